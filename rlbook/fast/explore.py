@@ -1,0 +1,49 @@
+"""Numba twin of ``rlbook/explore.py``: the strategies dispatched on their kind code.
+
+A strategy reaches the kernels as ``(kind, params)`` plus its per-run memory arrays
+``(table, count, clock)``; the draws are the ones documented in ``rlbook/explore.py``.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from ..explore import EPSILON_GREEDY, GREEDY, UNIFORM
+
+
+@njit(cache=True, nogil=True)
+def greedy_action(Q_s, rng):
+    best = Q_s[0]
+    n_best = 1
+    for a in range(1, Q_s.shape[0]):
+        if Q_s[a] > best:
+            best, n_best = Q_s[a], 1
+        elif Q_s[a] == best:
+            n_best += 1
+    pick = 0 if n_best == 1 else int(rng.random() * n_best)
+    for a in range(Q_s.shape[0]):
+        if Q_s[a] == best:
+            if pick == 0:
+                return a
+            pick -= 1
+    return -1  # unreachable
+
+
+@njit(cache=True, nogil=True)
+def select(explore, Q, s, rng, memory):
+    kind, params = explore
+    if kind == GREEDY:
+        return greedy_action(Q[s], rng)
+    if kind == UNIFORM:
+        return int(rng.random() * Q.shape[1])
+    if kind == EPSILON_GREEDY:
+        if rng.random() < params[0]:
+            return int(rng.random() * Q.shape[1])
+        return greedy_action(Q[s], rng)
+    return -1  # unknown kinds are refused before a kernel runs
+
+
+@njit(cache=True, nogil=True)
+def observe(explore, memory, s, a, r, s2, delta):
+    """Directed strategies learn their exploration table here; the undirected ones do nothing."""
+    return

@@ -1,0 +1,67 @@
+"""Numba twin of ``rlbook/agents/onestep.py``: SARSA and Q-learning, line for line."""
+
+from __future__ import annotations
+
+from numba import njit
+
+from .core import record, sample_start, sample_step, thread_cpu_ns
+from .explore import observe, select
+
+
+@njit(cache=True, nogil=True)
+def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
+    s = sample_start(tables, rng)
+    a = select(explore, Q, s, rng, memory)
+    total, updates = 0.0, 0
+    for t in range(tables.max_steps):
+        s2, r = sample_step(tables, s, a, rng)
+        total += r
+        if tables.terminal[s2]:
+            delta = r - Q[s, a]
+            Q[s, a] += alpha * delta
+            observe(explore, memory, s, a, r, s2, delta)
+            return t + 1, total, updates + 1, False
+        a2 = select(explore, Q, s2, rng, memory)
+        delta = r + gamma * Q[s2, a2] - Q[s, a]
+        Q[s, a] += alpha * delta
+        updates += 1
+        observe(explore, memory, s, a, r, s2, delta)
+        s, a = s2, a2
+    return tables.max_steps, total, updates, True
+
+
+@njit(cache=True, nogil=True)
+def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
+    s = sample_start(tables, rng)
+    total, updates = 0.0, 0
+    for t in range(tables.max_steps):
+        a = select(explore, Q, s, rng, memory)
+        s2, r = sample_step(tables, s, a, rng)
+        total += r
+        if tables.terminal[s2]:
+            delta = r - Q[s, a]
+            Q[s, a] += alpha * delta
+            observe(explore, memory, s, a, r, s2, delta)
+            return t + 1, total, updates + 1, False
+        delta = r + gamma * Q[s2].max() - Q[s, a]
+        Q[s, a] += alpha * delta
+        updates += 1
+        observe(explore, memory, s, a, r, s2, delta)
+        s = s2
+    return tables.max_steps, total, updates, True
+
+
+# One run = many episodes inside compiled code. numba cannot cache a kernel that receives another
+# kernel as an argument, so each learner has its own five-line loop.
+@njit(cache=True, nogil=True)
+def sarsa_run(tables, explore, memory, params, Q, rng, records):
+    for e in range(records[0].shape[0]):
+        t0 = thread_cpu_ns()
+        record(records, e, sarsa_episode(tables, explore, memory, params[0], params[1], Q, rng), t0)
+
+
+@njit(cache=True, nogil=True)
+def qlearning_run(tables, explore, memory, params, Q, rng, records):
+    for e in range(records[0].shape[0]):
+        t0 = thread_cpu_ns()
+        record(records, e, qlearning_episode(tables, explore, memory, params[0], params[1], Q, rng), t0)

@@ -1,0 +1,198 @@
+"""``RunResult`` and ``Comparison``: the records of many runs, their summaries, and files.
+
+Every record is an array of shape ``(runs, episodes)``; ``Q`` has shape
+``(runs, n_states, n_actions)``. ``save`` writes one ``.npz`` file (arrays stored bit for bit, the
+metadata as JSON inside it) and ``load`` reads it back equal to the last bit.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+RECORDS = ("steps", "reward", "cpu_time", "updates", "truncated")
+ARRAYS = RECORDS + ("Q",)
+META = ("agent", "world", "seed", "backend")
+
+
+@dataclass(eq=False)
+class RunResult:
+    """Records of ``runs`` independent runs of one agent on one world."""
+
+    steps: np.ndarray
+    reward: np.ndarray
+    cpu_time: np.ndarray
+    updates: np.ndarray
+    truncated: np.ndarray
+    Q: np.ndarray
+    agent: str = ""
+    world: str = ""
+    seed: int = 0
+    backend: str = "numba"
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def runs(self) -> int:
+        return self.steps.shape[0]
+
+    @property
+    def episodes(self) -> int:
+        return self.steps.shape[1]
+
+    def mean(self, name: str = "reward", cumulative: bool = False) -> np.ndarray:
+        """Mean over runs per episode of a record (optionally accumulated over episodes first)."""
+        values = self._record(name)
+        return (np.cumsum(values, axis=1) if cumulative else values).mean(axis=0)
+
+    def std(self, name: str = "reward", cumulative: bool = False) -> np.ndarray:
+        """Standard deviation over runs per episode (0 for a single run)."""
+        values = self._record(name)
+        return (np.cumsum(values, axis=1) if cumulative else values).std(axis=0)
+
+    def _record(self, name):
+        if name not in RECORDS:
+            raise ValueError(f"name must be one of {', '.join(RECORDS)}, got {name!r}")
+        return getattr(self, name).astype(np.float64)
+
+    def greedy_policy(self, run: int = 0) -> np.ndarray:
+        """The greedy action per state of one run's final Q (lowest index among ties)."""
+        return np.argmax(self.Q[run], axis=1)
+
+    def summary(self) -> dict:
+        """Totals per run, averaged: what a results table shows. Deterministic except cpu_time."""
+        return {
+            "runs": self.runs,
+            "episodes": self.episodes,
+            "total_reward": float(self.reward.sum(axis=1).mean()),
+            "total_steps": float(self.steps.sum(axis=1).mean()),
+            "total_updates": float(self.updates.sum(axis=1).mean()),
+            "final_steps": float(self.steps[:, -max(1, self.episodes // 10):].mean()),
+            "truncated_episodes": int(self.truncated.sum()),
+            "cpu_time": float(self.cpu_time.sum(axis=1).mean()),
+        }
+
+    def curves(self) -> dict:
+        return {"reward": self.reward, "steps": self.steps, "cpu_time": self.cpu_time}
+
+    def plot(self, label: str | None = None, **kwargs):
+        """The thesis's six learning-curve panels (Appendix A) for this agent."""
+        from .plot import learning_curves
+
+        return learning_curves({label or self.agent: self.curves()}, **kwargs)
+
+    def __eq__(self, other):
+        if not isinstance(other, RunResult):
+            return NotImplemented
+        return (all(np.array_equal(getattr(self, a), getattr(other, a)) for a in ARRAYS)
+                and all(getattr(self, m) == getattr(other, m) for m in META) and self.extra == other.extra)
+
+    def __repr__(self):
+        return (f"RunResult(agent={self.agent}, world={self.world!r}, runs={self.runs}, "
+                f"episodes={self.episodes}, backend={self.backend!r})")
+
+    # -- files -----------------------------------------------------------------------------------
+    def _payload(self, prefix=""):
+        arrays = {prefix + a: getattr(self, a) for a in ARRAYS}
+        meta = {m: getattr(self, m) for m in META} | {"extra": self.extra}
+        return arrays, meta
+
+    @classmethod
+    def _from_payload(cls, arrays, meta, prefix=""):
+        return cls(**{a: arrays[prefix + a] for a in ARRAYS}, **{m: meta[m] for m in META},
+                   extra=meta.get("extra", {}))
+
+    def save(self, path) -> Path:
+        path = _npz_path(path)
+        arrays, meta = self._payload()
+        np.savez_compressed(path, **arrays, meta=np.array(json.dumps({"kind": "RunResult", **meta})))
+        return path
+
+    @classmethod
+    def load(cls, path) -> "RunResult":
+        arrays, meta = _read(path, "RunResult")
+        return cls._from_payload(arrays, meta)
+
+
+class Comparison:
+    """Several named RunResults on the same world and seeds: ``cmp["SARSA"]``, ``cmp.plot()``."""
+
+    def __init__(self, results: dict):
+        self.results = dict(results)
+
+    def __getitem__(self, name) -> RunResult:
+        try:
+            return self.results[name]
+        except KeyError:
+            raise KeyError(f"no agent named {name!r}; the names are {list(self.results)}") from None
+
+    def __iter__(self):
+        return iter(self.results)
+
+    def __len__(self):
+        return len(self.results)
+
+    def names(self) -> list:
+        return list(self.results)
+
+    def items(self):
+        return self.results.items()
+
+    def summary(self) -> dict:
+        return {name: res.summary() for name, res in self.results.items()}
+
+    def table(self, keys=("total_reward", "total_steps", "final_steps", "total_updates")) -> str:
+        """A plain-text table of the deterministic summaries (safe to print in a notebook)."""
+        width = max(len(n) for n in self.results)
+        lines = [" " * width + "".join(f"{k:>16}" for k in keys)]
+        for name, res in self.results.items():
+            s = res.summary()
+            lines.append(f"{name:<{width}}" + "".join(f"{s[k]:>16.1f}" for k in keys))
+        return "\n".join(lines)
+
+    def plot(self, **kwargs):
+        """The thesis's six learning-curve panels with one line per agent."""
+        from .plot import learning_curves
+
+        return learning_curves({name: res.curves() for name, res in self.results.items()}, **kwargs)
+
+    def __eq__(self, other):
+        if not isinstance(other, Comparison):
+            return NotImplemented
+        return self.names() == other.names() and all(self[n] == other[n] for n in self.names())
+
+    def __repr__(self):
+        return f"Comparison({', '.join(self.results)})"
+
+    def save(self, path) -> Path:
+        path = _npz_path(path)
+        arrays, metas = {}, []
+        for i, res in enumerate(self.results.values()):
+            a, m = res._payload(prefix=f"{i}/")
+            arrays.update(a)
+            metas.append(m)
+        meta = {"kind": "Comparison", "names": self.names(), "results": metas}
+        np.savez_compressed(path, **arrays, meta=np.array(json.dumps(meta)))
+        return path
+
+    @classmethod
+    def load(cls, path) -> "Comparison":
+        arrays, meta = _read(path, "Comparison")
+        return cls({name: RunResult._from_payload(arrays, m, prefix=f"{i}/")
+                    for i, (name, m) in enumerate(zip(meta["names"], meta["results"]))})
+
+
+def _npz_path(path) -> Path:
+    path = Path(path)
+    return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+
+def _read(path, kind):
+    with np.load(_npz_path(path), allow_pickle=False) as data:
+        meta = json.loads(str(data["meta"]))
+        if meta.get("kind") != kind:
+            raise ValueError(f"{path} holds a {meta.get('kind')}, not a {kind}")
+        arrays = {k: data[k] for k in data.files if k != "meta"}
+    return arrays, meta

@@ -1,0 +1,4 @@
+"""Worlds: grid worlds compiled into the MDP tables that everything else consumes."""
+from .mdp import MDP
+
+__all__ = ["MDP"]
