@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 from importlib import import_module
 
@@ -20,9 +21,11 @@ from .agents.base import Agent, EpisodeRecords, run_episodes
 from .results import Comparison, RunResult
 
 BACKENDS = ("numba", "reference")
-# Episodes per kernel call: small enough for a responsive progress bar and Ctrl-C between calls,
-# large enough that the Python overhead per call (microseconds) does not show.
-CHUNK = 64
+# Episodes are run in chunks: Ctrl-C and the progress bar act between chunks. The chunk doubles
+# while a call takes less than CHUNK_SECONDS, so the Python overhead per call (tens of
+# microseconds) vanishes for short episodes. Chunking never changes a result: Q, the Generator
+# and the strategy's memory carry over from one chunk to the next.
+FIRST_CHUNK, CHUNK_SECONDS = 8, 0.05
 
 
 def _check_world(world):
@@ -67,15 +70,19 @@ def _one_run(mdp, agent, episodes, seed_seq, backend, max_steps, tick):
         explore = (agent.explore.kind, agent.explore.params())
         mem = (memory.table, memory.count, memory.clock)
         params = np.array(params, dtype=np.float64)
-    # Chunks of episodes continue exactly where the last one stopped: Q, rng and memory carry over.
-    for e0 in range(0, episodes, CHUNK):
+    e0, size = 0, FIRST_CHUNK
+    while e0 < episodes:
         chunk = EpisodeRecords(0)
         for field in ("steps", "reward", "cpu_time", "updates", "truncated"):
-            setattr(chunk, field, getattr(records, field)[e0:e0 + CHUNK])
+            setattr(chunk, field, getattr(records, field)[e0:e0 + size])
+        t0 = time.perf_counter()
         if backend == "reference":
             run_episodes(agent.reference_episode, tables, agent.explore, memory, params, Q_lists, rng, chunk)
         else:
             kernel(tables, explore, mem, params, Q, rng, chunk.arrays())
+        if time.perf_counter() - t0 < CHUNK_SECONDS:
+            size *= 2
+        e0 += len(chunk.steps)
         tick(len(chunk.steps))
     if backend == "reference":
         Q[:] = Q_lists

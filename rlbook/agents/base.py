@@ -21,7 +21,7 @@ class EpisodeRecords:
     def __init__(self, episodes: int):
         self.steps = np.zeros(episodes, dtype=np.int64)
         self.reward = np.zeros(episodes)
-        self.cpu_time = np.zeros(episodes)  # seconds of thread CPU time inside the episode loop
+        self.cpu_time = np.zeros(episodes)  # seconds spent computing the episode (inside the loop)
         self.updates = np.zeros(episodes, dtype=np.int64)  # value-table updates, a deterministic cost
         self.truncated = np.zeros(episodes, dtype=np.bool_)  # stopped by max_steps, not a terminal
 
@@ -32,13 +32,13 @@ class EpisodeRecords:
 def run_episodes(episode, tables, explore, memory, params, Q, rng, records: EpisodeRecords):
     """Run ``len(records.steps)`` episodes of ``episode(tables, explore, memory, *params, Q, rng)``.
 
-    The numba twin is ``rlbook.fast.base.run_episodes``; both time each episode with the
-    thread's CPU clock, so the timings mean the same thing on both backends.
+    The numba twins are the ``*_run`` kernels in ``rlbook/fast``; both time each episode with the
+    monotonic clock around the episode alone, so the timings mean the same on both backends.
     """
     for e in range(len(records.steps)):
-        t0 = time.thread_time_ns()
+        t0 = time.perf_counter_ns()
         steps, reward, updates, truncated = episode(tables, explore, memory, *params, Q, rng)
-        records.cpu_time[e] = (time.thread_time_ns() - t0) * 1e-9
+        records.cpu_time[e] = (time.perf_counter_ns() - t0) * 1e-9
         records.steps[e] = steps
         records.reward[e] = reward
         records.updates[e] = updates

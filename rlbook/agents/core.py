@@ -26,13 +26,14 @@ def sample_start(tables, rng) -> int:
     return s
 
 
-def sample_step(tables, s, a, rng):
-    """Take action ``a`` in state ``s``: return the next state and the reward."""
+def sample_outcome(cum_prob, s, a, u) -> int:
+    """The outcome ``k`` of action ``a`` in ``s`` for a uniform draw ``u``: the first ``k`` with
+    ``u < cum_prob[s][a][k]``. Learners call it only when the action has more than one outcome:
+
+        k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+        s2, r = next_state[s][a][k], reward[s][a][k]
+    """
     k = 0
-    n = tables.n_outcomes[s][a]
-    if n > 1:
-        u = rng.random()
-        cum = tables.cum_prob[s][a]
-        while u >= cum[k]:
-            k += 1
-    return tables.next_state[s][a][k], tables.reward[s][a][k]
+    while u >= cum_prob[s][a][k]:
+        k += 1
+    return k

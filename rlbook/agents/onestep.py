@@ -15,18 +15,20 @@ The numba twins in ``rlbook/fast/onestep.py`` say the same thing line for line.
 from __future__ import annotations
 
 from .base import Agent
-from .core import sample_start, sample_step
+from .core import sample_outcome, sample_start
 
 
 def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
     """One SARSA episode; returns (steps, reward, updates, truncated)."""
+    next_state, cum_prob, reward, n_outcomes, terminal = tables[:5]
     s = sample_start(tables, rng)
     a = explore.select(Q, s, rng, memory)
     total, updates = 0.0, 0
     for t in range(tables.max_steps):
-        s2, r = sample_step(tables, s, a, rng)
+        k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+        s2, r = next_state[s][a][k], reward[s][a][k]
         total += r
-        if tables.terminal[s2]:
+        if terminal[s2]:
             delta = r - Q[s][a]
             Q[s][a] += alpha * delta
             explore.observe(memory, s, a, r, s2, delta)
@@ -42,13 +44,15 @@ def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
 
 def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
     """One Q-learning episode; returns (steps, reward, updates, truncated)."""
+    next_state, cum_prob, reward, n_outcomes, terminal = tables[:5]
     s = sample_start(tables, rng)
     total, updates = 0.0, 0
     for t in range(tables.max_steps):
         a = explore.select(Q, s, rng, memory)
-        s2, r = sample_step(tables, s, a, rng)
+        k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+        s2, r = next_state[s][a][k], reward[s][a][k]
         total += r
-        if tables.terminal[s2]:
+        if terminal[s2]:
             delta = r - Q[s][a]
             Q[s][a] += alpha * delta
             explore.observe(memory, s, a, r, s2, delta)

@@ -1,4 +1,4 @@
-"""Numba twin of ``rlbook/agents/core.py``, plus the CPU clock the kernels time episodes with."""
+"""Numba twin of ``rlbook/agents/core.py``, plus the clock the kernels time episodes with."""
 
 from __future__ import annotations
 
@@ -7,14 +7,17 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-CLOCK_THREAD_CPUTIME_ID = 3  # Linux <time.h>; the same clock as Python's time.thread_time_ns()
+CLOCK_MONOTONIC = 1  # Linux <time.h>; the clock behind Python's time.perf_counter_ns()
 
 
 @intrinsic
-def thread_cpu_ns(typingctx):
-    """CPU time of the calling thread in nanoseconds, read inside compiled code.
+def clock_ns(typingctx):
+    """The monotonic clock in nanoseconds, read inside compiled code.
 
-    Calls libc's ``clock_gettime`` by name, so the compiled function can still be cached (a ctypes
+    An episode's compute time is measured with it around the episode, inside the compiled loop.
+    The thread CPU clock (CLOCK_THREAD_CPUTIME_ID) would exclude time the thread is descheduled
+    but costs a system call of about 0.2 us here: more than ten steps of the cliff walk. Calls
+    libc's ``clock_gettime`` by name, so the compiled function can still be cached (a ctypes
     function pointer would bake an address into the code and forbid caching).
     """
 
@@ -24,7 +27,7 @@ def thread_cpu_ns(typingctx):
         fnty = ir.FunctionType(i32, [i32, timespec.as_pointer()])
         clock_gettime = cgutils.get_or_insert_function(builder.module, fnty, "clock_gettime")
         ts = cgutils.alloca_once(builder, timespec)
-        builder.call(clock_gettime, [ir.Constant(i32, CLOCK_THREAD_CPUTIME_ID), ts])
+        builder.call(clock_gettime, [ir.Constant(i32, CLOCK_MONOTONIC), ts])
         sec = builder.load(cgutils.gep_inbounds(builder, ts, 0, 0))
         nsec = builder.load(cgutils.gep_inbounds(builder, ts, 0, 1))
         return builder.add(builder.mul(sec, ir.Constant(i64, 1_000_000_000)), nsec)
@@ -43,22 +46,22 @@ def sample_start(tables, rng):
     return s
 
 
+# The learners write the draw inline, ``k = 0 if n_outcomes[s, a] == 1 else sample_outcome(...)``:
+# numba compiles a helper that takes the Generator and draws conditionally into code about twice
+# as slow as the same draw written in the caller (measured on the cliff walk).
 @njit(cache=True, nogil=True)
-def sample_step(tables, s, a, rng):
+def sample_outcome(cum_prob, s, a, u):
     k = 0
-    n = tables.n_outcomes[s, a]
-    if n > 1:
-        u = rng.random()
-        while u >= tables.cum_prob[s, a, k]:
-            k += 1
-    return tables.next_state[s, a, k], tables.reward[s, a, k]
+    while u >= cum_prob[s, a, k]:
+        k += 1
+    return k
 
 
 @njit(cache=True, nogil=True)
 def record(records, e, outcome, t0):
     """Store one episode's (steps, reward, updates, truncated) and its CPU time."""
     steps, reward, cpu_time, updates, truncated = records
-    cpu_time[e] = (thread_cpu_ns() - t0) * 1e-9
+    cpu_time[e] = (clock_ns() - t0) * 1e-9
     steps[e] = outcome[0]
     reward[e] = outcome[1]
     updates[e] = outcome[2]

@@ -2,6 +2,10 @@
 
 A strategy reaches the kernels as ``(kind, params)`` plus its per-run memory arrays
 ``(table, count, clock)``; the draws are the ones documented in ``rlbook/explore.py``.
+
+The per-step helpers are inlined into the learners (``inline="always"``): called as separate
+functions, passing the strategy's arrays costs reference counting on every step, which made the
+cliff-walk kernel about twice as slow.
 """
 
 from __future__ import annotations
@@ -11,7 +15,7 @@ from numba import njit
 from ..explore import EPSILON_GREEDY, GREEDY, UNIFORM
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def greedy_action(Q_s, rng):
     best = Q_s[0]
     n_best = 1
@@ -29,7 +33,7 @@ def greedy_action(Q_s, rng):
     return -1  # unreachable
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def select(explore, Q, s, rng, memory):
     kind, params = explore
     if kind == GREEDY:
@@ -43,7 +47,17 @@ def select(explore, Q, s, rng, memory):
     return -1  # unknown kinds are refused before a kernel runs
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def max_value(Q, s):
+    """max_b Q[s, b], without making a row view (which costs reference counting)."""
+    best = Q[s, 0]
+    for b in range(1, Q.shape[1]):
+        if Q[s, b] > best:
+            best = Q[s, b]
+    return best
+
+
+@njit(cache=True, nogil=True, inline="always")
 def observe(explore, memory, s, a, r, s2, delta):
     """Directed strategies learn their exploration table here; the undirected ones do nothing."""
     return

@@ -4,19 +4,22 @@ from __future__ import annotations
 
 from numba import njit
 
-from .core import record, sample_start, sample_step, thread_cpu_ns
-from .explore import observe, select
+from .core import record, sample_outcome, sample_start, clock_ns
+from .explore import max_value, observe, select
 
 
 @njit(cache=True, nogil=True)
 def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
+    next_state, cum_prob, reward, n_outcomes, terminal = (tables.next_state, tables.cum_prob, tables.reward,
+                                                            tables.n_outcomes, tables.terminal)
     s = sample_start(tables, rng)
     a = select(explore, Q, s, rng, memory)
     total, updates = 0.0, 0
     for t in range(tables.max_steps):
-        s2, r = sample_step(tables, s, a, rng)
+        k = 0 if n_outcomes[s, a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+        s2, r = next_state[s, a, k], reward[s, a, k]
         total += r
-        if tables.terminal[s2]:
+        if terminal[s2]:
             delta = r - Q[s, a]
             Q[s, a] += alpha * delta
             observe(explore, memory, s, a, r, s2, delta)
@@ -32,18 +35,21 @@ def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
 
 @njit(cache=True, nogil=True)
 def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
+    next_state, cum_prob, reward, n_outcomes, terminal = (tables.next_state, tables.cum_prob, tables.reward,
+                                                            tables.n_outcomes, tables.terminal)
     s = sample_start(tables, rng)
     total, updates = 0.0, 0
     for t in range(tables.max_steps):
         a = select(explore, Q, s, rng, memory)
-        s2, r = sample_step(tables, s, a, rng)
+        k = 0 if n_outcomes[s, a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+        s2, r = next_state[s, a, k], reward[s, a, k]
         total += r
-        if tables.terminal[s2]:
+        if terminal[s2]:
             delta = r - Q[s, a]
             Q[s, a] += alpha * delta
             observe(explore, memory, s, a, r, s2, delta)
             return t + 1, total, updates + 1, False
-        delta = r + gamma * Q[s2].max() - Q[s, a]
+        delta = r + gamma * max_value(Q, s2) - Q[s, a]
         Q[s, a] += alpha * delta
         updates += 1
         observe(explore, memory, s, a, r, s2, delta)
@@ -56,12 +62,12 @@ def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
 @njit(cache=True, nogil=True)
 def sarsa_run(tables, explore, memory, params, Q, rng, records):
     for e in range(records[0].shape[0]):
-        t0 = thread_cpu_ns()
+        t0 = clock_ns()
         record(records, e, sarsa_episode(tables, explore, memory, params[0], params[1], Q, rng), t0)
 
 
 @njit(cache=True, nogil=True)
 def qlearning_run(tables, explore, memory, params, Q, rng, records):
     for e in range(records[0].shape[0]):
-        t0 = thread_cpu_ns()
+        t0 = clock_ns()
         record(records, e, qlearning_episode(tables, explore, memory, params[0], params[1], Q, rng), t0)

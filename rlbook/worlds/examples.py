@@ -1,0 +1,117 @@
+"""The small hand-made examples of chapter 2: fig. 2.3 (three optimality models) and fig. 2.8
+(batch TD against batch Monte Carlo).
+
+``optimality_example()`` rebuilds the MDP of Kaelbling, Littman & Moore (1996, fig. 3), which the
+thesis shows as fig. 2.3. From the start state three actions lead into three chains; each chain
+ends in a state whose every action loops back to itself and pays a reward for ever. All other
+transitions pay 0 and every non-start state behaves the same whatever the action::
+
+    action 0:  start -> a1 -> a2 (+2 for ever)                 first +2 at step 3
+    action 1:  start -> b1 -> b2 -> b3 -> b4 -> b5 (+10 ...)   first +10 at step 6
+    action 2:  start -> c1 -> ... -> c6 (+11 for ever)         first +11 at step 7
+
+(step 1 is the move out of the start state). The chain lengths are fixed by the numbers KLM
+quote: with gamma = 0.9 the three actions are worth 2*0.9^2/0.1 = 16.2, 10*0.9^5/0.1 = 59.0 and
+11*0.9^6/0.1 = 58.5, and over a horizon of 5 steps +6, 0, 0. So
+
+* finite horizon h = 4 (the thesis's h): 2 + 2 = 4 against 0 and 0: take the +2 branch;
+* discounted, gamma = 0.9: 59.05 > 58.46 > 16.2: take the +10 branch;
+* average reward: 2 < 10 < 11: take the +11 branch.
+
+``batch_example()`` is fig. 2.8 (after Sutton & Barto 1998, example 6.4): four recorded episodes,
+s1 -> s2 -> s5 with rewards 0, 0, then three times s2 -> s3 -> s4 with rewards 1, 1. Batch Monte
+Carlo gives V(s1) = 0 (the one return seen from s1); batch TD(0) gives the value of the
+maximum-likelihood Markov model, V(s1) = gamma * V(s2) = 0.75 * (gamma + gamma^2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .mdp import MDP
+
+__all__ = ["optimality_example", "batch_example", "BatchExample", "OPTIMALITY_BRANCHES"]
+
+# (name prefix, number of chain states before the looping state, loop reward)
+OPTIMALITY_BRANCHES = (("a", 2, 2.0), ("b", 5, 10.0), ("c", 6, 11.0))
+
+
+def optimality_example() -> MDP:
+    """The fig. 2.3 MDP (14 states, 3 actions, start state 0 named "start").
+
+    Action ``i`` in the start state enters branch ``i`` (+2, +10, +11); elsewhere all three
+    actions do the same thing. No state is terminal: it is a continuing task.
+    """
+    names = ["start"]
+    for prefix, length, _ in OPTIMALITY_BRANCHES:
+        names += [f"{prefix}{i}" for i in range(1, length + 1)]
+    index = {name: i for i, name in enumerate(names)}
+    n_states, n_actions = len(names), len(OPTIMALITY_BRANCHES)
+    next_state = np.zeros((n_states, n_actions, 1), dtype=np.int64)
+    reward = np.zeros((n_states, n_actions, 1))
+    for a, (prefix, length, loop_reward) in enumerate(OPTIMALITY_BRANCHES):
+        next_state[0, a, 0] = index[f"{prefix}1"]
+        for i in range(1, length + 1):
+            s = index[f"{prefix}{i}"]
+            if i < length:
+                next_state[s, :, 0] = index[f"{prefix}{i + 1}"]      # walk down the chain, reward 0
+            else:
+                next_state[s, :, 0] = s                              # the loop that keeps paying
+                reward[s, :, 0] = loop_reward
+    prob = np.ones((n_states, n_actions, 1))
+    n_outcomes = np.ones((n_states, n_actions), dtype=np.int64)
+    return MDP.from_outcomes(next_state, prob, reward, n_outcomes, np.zeros(n_states, dtype=bool), start=0,
+                             max_steps=100, name="optimality-example", state_names=names)
+
+
+@dataclass
+class BatchExample:
+    """Recorded episodes for batch prediction.
+
+    ``episodes`` is a list of episodes, each a list of ``(state, reward, next_state)`` transitions
+    with integer states; every episode ends in a terminal state. ``state_names[i]`` names state i.
+    """
+
+    episodes: list
+    state_names: list
+    terminal: np.ndarray
+
+    @property
+    def n_states(self) -> int:
+        return len(self.state_names)
+
+    def to_mdp(self) -> MDP:
+        """The maximum-likelihood (certainty-equivalence) model of the episodes: the observed
+        transition frequencies and mean rewards, one action, starts as observed. Its exact values
+        are what batch TD(0) converges to."""
+        S = self.n_states
+        counts = np.zeros((S, S))
+        reward_sum = np.zeros((S, S))
+        starts = np.zeros(S)
+        for episode in self.episodes:
+            starts[episode[0][0]] += 1
+            for s, r, s2 in episode:
+                counts[s, s2] += 1
+                reward_sum[s, s2] += r
+        P = np.zeros((S, 1, S))
+        R = np.zeros((S, 1, S))
+        for s in range(S):
+            total = counts[s].sum()
+            if total == 0:
+                P[s, 0, s] = 1.0          # never left (terminal or unseen): absorbing
+            else:
+                P[s, 0] = counts[s] / total
+                R[s, 0] = np.divide(reward_sum[s], counts[s], out=np.zeros(S), where=counts[s] > 0)
+        return MDP(P, R, terminal=self.terminal.copy(), start=starts / starts.sum(), name="batch-example",
+                   state_names=self.state_names)
+
+
+def batch_example() -> BatchExample:
+    """Fig. 2.8: s1 -> s2 -> s5 (rewards 0, 0) once, s2 -> s3 -> s4 (rewards 1, 1) three times."""
+    s1, s2, s3, s4, s5 = range(5)
+    episodes = [[(s1, 0.0, s2), (s2, 0.0, s5)]]
+    episodes += [[(s2, 1.0, s3), (s3, 1.0, s4)] for _ in range(3)]
+    terminal = np.array([False, False, False, True, True])
+    return BatchExample(episodes=episodes, state_names=["s1", "s2", "s3", "s4", "s5"], terminal=terminal)
