@@ -2,14 +2,26 @@
 
     import rlbook as rl
     world = rl.problems.load("sutton-cliff")
-    res = rl.run(world, rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
-                 episodes=500, runs=10, seed=0)
+    agent = rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))
+    res = rl.run(world, agent, episodes=500, runs=10, seed=0)
 """
+
+from importlib import import_module
 
 from .agents.onestep import QLearning, Sarsa
 from .explore import EpsilonGreedy, Greedy, Uniform
 from .results import Comparison, RunResult
 from .run import compare, run
-from .worlds import MDP
+from .worlds import MDP, GridWorld, Rewards, generators, problems
+from .worlds.mdp import greedy_path
 
 __version__ = "0.1.0"
+
+# Modules that pull in matplotlib or numba load on first use, so `import rlbook` stays quick.
+_LAZY = {"plot", "dp", "widgets", "figures", "fast"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        return import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'rlbook' has no attribute {name!r}")

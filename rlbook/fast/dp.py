@@ -29,7 +29,7 @@ def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, 
                 continue
             q = 0.0
             for k in range(n_outcomes[s, a]):
-                q += prob[s, a, k] * (reward[s, a, k] + gamma * V_read[next_state[s, a, k]])
+                q += prob[s, a, k] * reward[s, a, k] + gamma * prob[s, a, k] * V_read[next_state[s, a, k]]
             v += w * q
         change = abs(v - V[s])
         V[s] = v

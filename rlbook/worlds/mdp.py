@@ -225,3 +225,31 @@ def _start_distribution(start, n_states):
         dist[s] = 1.0
         return dist
     return check_distribution("start", start, n_states).copy()
+
+
+def greedy_path(world, Q, *, start=None, max_steps=None) -> list:
+    """The states visited by following the greedy action of ``Q`` from the start state.
+
+    Each step takes the greedy action (lowest index among ties, so the path is reproducible) and
+    its most likely outcome, and the walk stops at a terminal state, on revisiting a state (the
+    greedy policy loops) or after ``max_steps`` steps. This is the "converged path" the thesis
+    draws on the cliff (figs 5.1-5.2).
+    """
+    mdp = world.to_mdp()
+    Q = np.asarray(Q, dtype=np.float64)
+    if Q.shape != (mdp.n_states, mdp.n_actions):
+        raise ValueError(f"Q must have shape {(mdp.n_states, mdp.n_actions)}, got {Q.shape}")
+    s = int(np.argmax(mdp.start)) if start is None else check_int("start", start, 0, mdp.n_states - 1)
+    limit = mdp.max_steps if max_steps is None else check_int("max_steps", max_steps, 1)
+    path, seen = [s], {s}
+    for _ in range(limit):
+        if mdp.terminal[s]:
+            break
+        a = int(np.argmax(Q[s]))
+        k = int(np.argmax(mdp.prob[s, a]))
+        s = int(mdp.next_state[s, a, k])
+        path.append(s)
+        if s in seen:
+            break
+        seen.add(s)
+    return path

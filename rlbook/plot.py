@@ -1,0 +1,354 @@
+"""Pictures of worlds and of learning: mazes, values, policies, trajectories, learning curves.
+
+Every function draws into an ``ax`` (or ``axes``) you pass, or makes a new figure if you pass
+none, and returns what it drew on (the Axes, or the Figure for multi-panel plots). None of them
+touches pyplot's "current figure", so they can be combined freely, e.g.::
+
+    fig, (left, right) = plt.subplots(1, 2)
+    rl.plot.maze(world, ax=left, values=V, policy=policy)
+    rl.plot.maze(world, ax=right, path=episode_states)
+
+How the grid is drawn: cell (row, col) is centred on the point x = col, y = row, with row 0 at the
+top (like the map text). Cell types are one ``imshow`` image, values a second, semi-transparent one
+with a colorbar, and policy arrows one ``quiver`` (one arrow per state and greedy action), so that
+redrawing even a 100x100 maze costs a handful of artists, not one per cell.
+
+The six learning-curve panels follow the thesis's simulator (Appendix A, fig A.10): reward, steps
+and CPU time per episode, each also accumulated over the episodes.
+"""
+
+from __future__ import annotations
+
+
+import numpy as np
+from matplotlib.colors import to_rgb
+from matplotlib.patches import Patch
+
+from ._validate import check_choice, check_int
+
+#: Colour and legend label of each cell type.
+CELL_STYLE = {
+    ".": ("#f4f4f4", "free"),
+    "S": ("#8fc1e8", "start"),
+    "#": ("#2b2b2b", "wall"),
+    "G": ("#2ca02c", "goal"),
+    "g": ("#a6dba0", "sub-goal"),
+    "o": ("#ff9f40", "obstacle (penetrative)"),
+    "A": ("#d62728", "abyss (terminal)"),
+    "C": ("#7a0c0c", "cliff (back to start)"),
+    "^": ("#ddd3ee", "slide"),
+    ">": ("#ddd3ee", "slide"),
+    "v": ("#ddd3ee", "slide"),
+    "<": ("#ddd3ee", "slide"),
+}
+
+PANEL_TITLES = {
+    "reward": "Reward per episode",
+    "cum_reward": "Accumulated reward",
+    "steps": "Steps per episode",
+    "cum_steps": "Accumulated steps",
+    "cpu_time": "CPU time per episode [s]",
+    "cum_cpu_time": "Accumulated CPU time [s]",
+    "updates": "Value updates per episode",
+    "cum_updates": "Accumulated value updates",
+}
+PANELS = ("reward", "cum_reward", "steps", "cum_steps", "cpu_time", "cum_cpu_time")
+
+
+def _new_axes(figsize):
+    import matplotlib.pyplot as plt     # only to make a new figure; never its "current" state
+    fig, ax = plt.subplots(figsize=figsize)
+    return ax
+
+
+def _check_world(world):
+    if not all(hasattr(world, a) for a in ("cells", "coords", "action_deltas", "terminal")):
+        raise TypeError(f"world must be a GridWorld (with cells and coords), got {type(world).__name__}")
+
+
+def _state_array(name, values, world, *, ndim=1):
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.shape[:1] != (world.n_states,) or arr.ndim not in ((1,) if ndim == 1 else (1, 2)):
+        expected = f"({world.n_states},)" if ndim == 1 else f"({world.n_states},) or ({world.n_states}, " \
+                                                          f"{world.n_actions})"
+        raise ValueError(f"{name} must have shape {expected}, got {arr.shape}")
+    return arr
+
+
+def cell_image(world) -> np.ndarray:
+    """The RGB image (rows, cols, 3) of the map's cell types."""
+    lut = {ch: to_rgb(colour) for ch, (colour, _) in CELL_STYLE.items()}
+    rows, cols = world.shape
+    image = np.zeros((rows, cols, 3))
+    for ch, rgb in lut.items():
+        image[world.cells == ch] = rgb
+    return image
+
+
+def greedy_arrows(world, policy):
+    """Arrow tails and directions (x, y, u, v) for a policy or the greedy actions of a Q table.
+
+    ``policy`` is an (n_states,) array of actions, or an (n_states, n_actions) Q table whose tied
+    maxima all get an arrow. Terminal states get none. Directions are unit length.
+    """
+    pol = np.asarray(policy)
+    if pol.ndim == 1:
+        if pol.shape != (world.n_states,):
+            raise ValueError(f"policy must have shape ({world.n_states},) or ({world.n_states}, "
+                             f"{world.n_actions}), got {pol.shape}")
+        if not np.issubdtype(pol.dtype, np.integer):
+            if not np.all(np.isfinite(pol)) or np.any(pol != np.round(pol)):
+                raise ValueError("policy must hold integer actions")
+            pol = pol.astype(np.int64)
+        if pol.size and (pol.min() < 0 or pol.max() >= world.n_actions):
+            raise ValueError(f"policy must hold actions in [0, {world.n_actions - 1}], got values in "
+                             f"[{pol.min()}, {pol.max()}]")
+        mask = np.zeros((world.n_states, world.n_actions), dtype=bool)
+        mask[np.arange(world.n_states), pol] = True
+    elif pol.shape == (world.n_states, world.n_actions):
+        Q = pol.astype(np.float64)
+        best = Q.max(axis=1, keepdims=True)
+        # Ties within rounding error count as ties: a greedy agent would pick either.
+        mask = np.isclose(Q, best, rtol=1e-9, atol=1e-12)
+    else:
+        raise ValueError(f"policy must have shape ({world.n_states},) or ({world.n_states}, "
+                         f"{world.n_actions}), got {pol.shape}")
+    mask[np.asarray(world.terminal)] = False
+    s, a = np.nonzero(mask)
+    d = world.action_deltas[a].astype(np.float64)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    rc = world.coords[s]
+    return rc[:, 1].astype(float), rc[:, 0].astype(float), d[:, 1], d[:, 0]
+
+
+def maze(world, ax=None, values=None, policy=None, path=None, title=None, cmap="viridis", *,
+         legend=True, colorbar=True, contours=True, arrow_color="black", path_color="tab:red",
+         vmin=None, vmax=None):
+    """Draw a grid world: cell types, and optionally values, a policy and a trajectory.
+
+    Parameters
+    ----------
+    world : GridWorld
+    ax : matplotlib Axes or None (a new figure)
+    values : (n_states,) array, drawn as a heatmap with a colorbar (terminal cells keep their colour)
+    policy : (n_states,) int actions, or an (n_states, n_actions) Q table (arrows for all tied
+        greedy actions); terminal states get no arrow
+    path : sequence of states, drawn as a line from the first to the last
+    title : str
+    cmap : colormap of the heatmap
+
+    Returns the Axes. The artists are the Axes' usual lists: ``ax.images`` (cell image, heatmap),
+    ``ax.collections`` (the policy's ``Quiver``, contour lines), ``ax.lines`` (the path).
+    """
+    _check_world(world)
+    rows, cols = world.shape
+    if ax is None:
+        scale = 7.0 / max(rows, cols)
+        ax = _new_axes((max(3.0, cols * scale + (1.8 if values is not None else 0.6)),
+                        max(2.5, rows * scale + (1.0 if legend else 0.4))))
+    extent = (-0.5, cols - 0.5, rows - 0.5, -0.5)
+    ax.imshow(cell_image(world), interpolation="nearest", extent=extent, zorder=0)
+    show_letters = set("S^>v<")
+    if values is not None:
+        v = _state_array("values", values, world)
+        grid = np.full((rows, cols), np.nan)
+        keep = ~np.asarray(world.terminal)
+        grid[world.coords[keep, 0], world.coords[keep, 1]] = v[keep]
+        im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, interpolation="nearest", extent=extent,
+                       vmin=vmin, vmax=vmax, zorder=1)
+        if colorbar:
+            ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.03)
+        # Obstacles and cliffs are covered by the heatmap: outline them (one artist for all).
+        for ch in "oC":
+            rc = np.argwhere(world.cells == ch)
+            if rc.size:
+                ax.scatter(rc[:, 1], rc[:, 0], marker="s", s=(260.0 / max(rows, cols)) ** 2 * 0.5,
+                           facecolors="none", edgecolors=CELL_STYLE[ch][0], linewidths=1.5, zorder=2)
+    if contours and getattr(world, "heights", None) is not None:
+        ax.contour(np.arange(cols), np.arange(rows), world.heights, colors="black", alpha=0.35,
+                   linewidths=0.6, zorder=2)
+    letters = np.isin(world.cells, list(show_letters))
+    fontsize = max(5.0, min(12.0, 140.0 / max(rows, cols)))
+    for r, c in np.argwhere(letters):
+        ax.text(c, r, world.cells[r, c], ha="center", va="center", fontsize=fontsize,
+                fontweight="bold", color="#1f3b57", zorder=4)
+    if policy is not None:
+        x, y, u, v = greedy_arrows(world, policy)
+        ax.quiver(x, y, u, v, angles="xy", scale_units="xy", scale=2.4, pivot="tail", color=arrow_color,
+                  width=0.004 * 10 / max(10, min(rows, cols)) ** 0.5, headwidth=4, headlength=4,
+                  headaxislength=3.5, zorder=3)
+    if path is not None:
+        states = np.asarray(path, dtype=np.int64).ravel()
+        if states.size and (states.min() < 0 or states.max() >= world.n_states):
+            raise ValueError(f"path must hold states in [0, {world.n_states - 1}]")
+        rc = world.coords[states]
+        ax.plot(rc[:, 1], rc[:, 0], "-", color=path_color, linewidth=2.0, alpha=0.85, zorder=5)
+        if states.size:
+            ax.plot(rc[[0, -1], 1], rc[[0, -1], 0], "o", color=path_color, markersize=5, zorder=5)
+    if legend:
+        present = [ch for ch in CELL_STYLE if ch != "." and np.any(world.cells == ch)]
+        handles, seen = [], set()
+        for ch in present:
+            colour, label = CELL_STYLE[ch]
+            if label not in seen:
+                seen.add(label)
+                handles.append(Patch(facecolor=colour, edgecolor="#888888", label=label))
+        if handles:
+            ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=min(4, len(handles)),
+                      frameon=False, fontsize="small", handlelength=1.2, columnspacing=1.0)
+    ax.set_xlim(-0.5, cols - 0.5)
+    ax.set_ylim(rows - 0.5, -0.5)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    if title is not None:
+        ax.set_title(title)
+    return ax
+
+
+def value_heatmap(world, V, ax=None, **options):
+    """A maze with the state values ``V`` (n_states,) as a heatmap; see :func:`maze`."""
+    return maze(world, ax=ax, values=V, **options)
+
+
+def policy_arrows(world, policy, ax=None, **options):
+    """A maze with a policy (actions, or a Q table's greedy actions) as arrows; see :func:`maze`."""
+    return maze(world, ax=ax, policy=policy, **options)
+
+
+def trajectory(world, states, ax=None, **options):
+    """A maze with the visited ``states`` of an episode as a line; see :func:`maze`."""
+    return maze(world, ax=ax, path=states, **options)
+
+
+# -- learning curves ----------------------------------------------------------------------------
+
+def _field(curve, key, name):
+    if isinstance(curve, dict):
+        if key not in curve:
+            raise ValueError(f"curves[{name!r}] has no {key!r}; it has {sorted(curve)}")
+        value = curve[key]
+    elif hasattr(curve, key):
+        value = getattr(curve, key)
+    else:
+        raise ValueError(f"curves[{name!r}] must be a dict or a result with {key!r}, got {type(curve).__name__}")
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] == 0:
+        raise ValueError(f"curves[{name!r}][{key!r}] must have shape (runs, episodes), got {arr.shape}")
+    return arr
+
+
+def _moving_average(data, window):
+    """Trailing mean over ``window`` episodes (fewer at the start), same length as the input."""
+    if window <= 1:
+        return data
+    c = np.cumsum(data, axis=-1)
+    out = c.copy()
+    out[..., window:] = c[..., window:] - c[..., :-window]
+    counts = np.minimum(np.arange(1, data.shape[-1] + 1), window)
+    return out / counts
+
+
+def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, title=None, colors=None):
+    """The thesis's six result graphs: per-episode and accumulated reward, steps and CPU time.
+
+    Parameters
+    ----------
+    curves : dict name -> dict (or result object) with arrays "reward", "steps", "cpu_time"
+        (and any other per-episode record), each of shape (runs, episodes) or (episodes,).
+    axes : sequence of Axes (at least one per panel) or None (a new figure, two panels a row)
+    panels : which panels, in order: "reward", "steps", "cpu_time", "updates", each optionally
+        prefixed "cum_" for the accumulated version
+    spread : "std" (mean +- one standard deviation over runs), "sem" (standard error) or None
+    smooth : trailing moving-average window over episodes for the per-episode panels
+
+    The line is the mean over runs in each episode; accumulated panels take the cumulative sum
+    along the episodes of each run first and then average. Returns the Figure.
+    """
+    if not hasattr(curves, "items") or len(curves) == 0:
+        raise ValueError("curves must be a non-empty dict name -> record of arrays")
+    panels = tuple(panels)
+    if not panels:
+        raise ValueError("panels must name at least one panel")
+    for p in panels:
+        check_choice("panels", p, tuple(PANEL_TITLES))
+    if spread is not None:
+        check_choice("spread", spread, ("std", "sem"))
+    smooth = check_int("smooth", smooth, 1)
+    if axes is None:
+        import matplotlib.pyplot as plt
+        ncols = 2 if len(panels) > 1 else 1
+        nrows = -(-len(panels) // ncols)
+        fig, grid = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 2.7 * nrows + 0.6), squeeze=False,
+                                 layout="constrained")
+        axes = list(grid.ravel())
+        for extra in axes[len(panels):]:
+            extra.set_visible(False)
+        own_figure = True
+    else:
+        axes = list(np.ravel(np.asarray(axes, dtype=object)))
+        if len(axes) < len(panels):
+            raise ValueError(f"axes must hold at least {len(panels)} Axes (one per panel), got {len(axes)}")
+        fig = axes[0].figure
+        own_figure = False
+    if colors is None:
+        import matplotlib as mpl
+        cycle = mpl.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
+        colors = [cycle[i % len(cycle)] for i in range(len(curves))]
+    handles = []
+    for i, (name, curve) in enumerate(curves.items()):
+        color = colors[i % len(colors)]
+        for ax, panel in zip(axes, panels):
+            key = panel[4:] if panel.startswith("cum_") else panel
+            data = _field(curve, key, name)
+            if panel.startswith("cum_"):
+                data = np.cumsum(data, axis=1)
+            else:
+                data = _moving_average(data, smooth)
+            x = np.arange(1, data.shape[1] + 1)
+            mean = data.mean(axis=0)
+            (line,) = ax.plot(x, mean, color=color, linewidth=1.4, label=str(name))
+            if spread is not None and data.shape[0] > 1:
+                band = data.std(axis=0)
+                if spread == "sem":
+                    band = band / np.sqrt(data.shape[0])
+                ax.fill_between(x, mean - band, mean + band, color=color, alpha=0.2, linewidth=0)
+        handles.append(line)
+    for ax, panel in zip(axes, panels):
+        ax.set_title(PANEL_TITLES[panel], fontsize="medium")
+        ax.set_xlabel("Episode")
+        ax.grid(True, alpha=0.3)
+    labels = [h.get_label() for h in handles]
+    if own_figure:
+        fig.legend(handles, labels, loc="outside lower center", ncol=min(len(handles), 5), frameon=False)
+    else:
+        fig.legend(handles, labels, loc="lower center", ncol=min(len(handles), 5), frameon=False)
+    if title is not None:
+        fig.suptitle(title)
+    return fig
+
+
+def credit_assignment(weights, ax=None, title=None, xlabel="n (steps back)", ylabel="credit"):
+    """Credit-assignment curves: for each name, weights over n = 1, 2, ... steps back.
+
+    ``weights`` maps a label (e.g. "lambda=0.9") to a 1-D array (thesis figs 6.1 and 6.4).
+    Returns the Axes.
+    """
+    if not hasattr(weights, "items") or len(weights) == 0:
+        raise ValueError("weights must be a non-empty dict label -> 1-D array")
+    if ax is None:
+        ax = _new_axes((6.0, 3.5))
+    for label, w in weights.items():
+        w = np.asarray(w, dtype=np.float64)
+        if w.ndim != 1:
+            raise ValueError(f"weights[{label!r}] must be 1-D, got shape {w.shape}")
+        ax.plot(np.arange(1, w.size + 1), w, marker=".", label=str(label))
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    if title is not None:
+        ax.set_title(title)
+    return ax
