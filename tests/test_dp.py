@@ -412,3 +412,29 @@ def test_bad_policies_raise(policy, error, message):
 def test_not_an_mdp_raises():
     with pytest.raises(TypeError, match="mdp must be an rlbook MDP"):
         value_iteration(np.zeros((2, 2)), gamma=0.9)
+
+
+def test_value_change_counts_on_a_chain():
+    # 0 -> 1 -> 2 (terminal), reward 1 a step, gamma 1, in place in state order:
+    # sweep 1 changes V0 by 1 and V1 by 1, sweep 2 changes V0 by 1, sweep 3 changes nothing.
+    P = np.zeros((3, 1, 3))
+    P[0, 0, 1] = P[1, 0, 2] = P[2, 0, 2] = 1.0
+    mdp = MDP(P, np.ones((3, 1, 3)), terminal=np.array([False, False, True]))
+    policy = np.zeros(3, dtype=np.int64)
+    for backend in ("numba", "reference"):
+        half = policy_evaluation(mdp, policy, gamma=1.0, change_threshold=0.5, backend=backend)
+        assert half.sweeps == 3 and half.history["value_changes"][0] == 3 and half.updates == 6
+        one = policy_evaluation(mdp, policy, gamma=1.0, change_threshold=1.0, backend=backend)
+        assert one.history["value_changes"][0] == 0       # "changed by more than" the threshold
+        np.testing.assert_array_equal(half.V, [2.0, 1.0, 0.0])
+
+
+def test_capped_policy_iteration_waits_for_the_values():
+    # Start from an optimal policy: the first improvement changes nothing, but after one sweep the
+    # values are still far from V*, so policy iteration must go on sweeping.
+    mdp = random_mdp(13, n_states=3, n_actions=2)
+    gamma, eps = 0.9, 1e-8
+    V_star, best = brute_force_optimum(mdp, gamma)
+    res = policy_iteration(mdp, gamma=gamma, residual=eps, eval_sweeps=1, policy0=best[0])
+    assert res.converged and res.iterations > 10
+    np.testing.assert_allclose(res.V, V_star, atol=bound(gamma, eps))

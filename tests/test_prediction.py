@@ -101,6 +101,20 @@ def test_monte_carlo_sample_average_is_the_mean_return():
     np.testing.assert_allclose(res.history[:, 0], [0, 0.5, 0.75, 0.875, 0.9375, 0.96875])
 
 
+def test_td0_and_mc_by_hand_with_discount():
+    # 0 -> 1 -> 2 (terminal), reward 1 a step, gamma 0.5, alpha 1: TD needs two episodes to carry
+    # V1 back into V0; MC sees the whole return at once.
+    P = np.zeros((3, 1, 3))
+    P[0, 0, 1] = P[1, 0, 2] = P[2, 0, 2] = 1.0
+    mdp = MDP(P, np.ones((3, 1, 3)), terminal=np.array([False, False, True]))
+    policy = np.zeros(3, dtype=np.int64)
+    td = td0(mdp, policy, alpha=1.0, gamma=0.5, episodes=2, seed=0)
+    np.testing.assert_allclose(td.history, [[0, 0, 0], [1, 1, 0], [1.5, 1, 0]])
+    assert td.updates == 4 and list(td.steps) == [2, 2] and not td.truncated.any()
+    mc = monte_carlo(mdp, policy, gamma=0.5, episodes=1, seed=0)
+    np.testing.assert_allclose(mc.V, [1.5, 1, 0])
+
+
 def test_stochastic_policy_td0():
     # Two actions from the middle state: left (reward 0) and right (reward 1), both terminal.
     P = np.zeros((3, 2, 3))

@@ -29,13 +29,13 @@ def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, 
                 continue
             q = 0.0
             for k in range(n_outcomes[s, a]):
-                q += prob[s, a, k] * reward[s, a, k] + gamma * prob[s, a, k] * V_read[next_state[s, a, k]]
+                q += prob[s, a, k] * (reward[s, a, k] + gamma * V_read[next_state[s, a, k]])
             v += w * q
         change = abs(v - V[s])
         V[s] = v
         if change > max_change:
             max_change = change
-        if change > threshold:
+        if change >= threshold:
             n_changed += 1
     return max_change, n_changed
 
