@@ -57,6 +57,7 @@ Backends: ``backend="numba"`` (default) runs the sweeps compiled from ``rlbook/f
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -413,7 +414,7 @@ def policy_evaluation(mdp, policy, *, gamma, residual=DEFAULT_RESIDUAL, max_swee
 
 def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10_000, policy0=None,
                      eval_sweeps=None, max_sweeps=DEFAULT_MAX_SWEEPS, in_place=True, change_threshold=None,
-                     backend="numba") -> DPResult:
+                     record_policies=False, backend="numba") -> DPResult:
     """Policy iteration (fig. 2.4): evaluate, improve, until the policy is stable.
 
     Each iteration evaluates the current policy in place, starting from the previous values, until
@@ -427,7 +428,11 @@ def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10
     ``history`` (one entry per iteration): ``sweeps``, ``updates`` (state values written),
     ``value_changes`` (updates that moved a value by more than ``change_threshold``, default
     ``residual``; the thesis used 0.1), ``max_change`` (the residual of the last sweep),
-    ``eval_converged`` and ``policy_changes`` (actions the improvement changed).
+    ``eval_converged``, ``policy_changes`` (actions the improvement changed) and ``cpu_time``
+    (seconds of thread CPU time of the iteration: not reproducible, never print it in a notebook
+    checked by nbval; ``updates`` is the deterministic cost). With ``record_policies=True`` also
+    ``policy``, shape (iterations, S): the improved policy after each iteration, to run in the
+    world as the thesis did after every iteration (figs. 2.5-2.6).
     """
     mdp = as_mdp(mdp)
     gamma, residual, max_sweeps, threshold = _check_common(gamma, residual, max_sweeps, change_threshold, backend)
@@ -445,9 +450,12 @@ def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10
     n_live = int((~mdp.terminal).sum())
     V = np.zeros(S)
     log = {key: [] for key in ("sweeps", "updates", "value_changes", "max_change", "eval_converged",
-                               "policy_changes")}
+                               "policy_changes", "cpu_time")}
+    if record_policies:
+        log["policy"] = []
     converged = False
     for _ in range(max_iterations):
+        t0 = time.thread_time()
         # Policy evaluation: V <- V^pi (up to the residual, or after eval_sweeps sweeps).
         pi = policy_matrix(policy, S, A)
         sweeps, max_change, value_changes = evaluate_kernel(*_tables(mdp), pi, gamma, V, residual, eval_sweeps,
@@ -458,8 +466,10 @@ def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10
         changes = int(np.count_nonzero(new_policy != policy))
         for key, value in (("sweeps", sweeps), ("updates", sweeps * n_live), ("value_changes", value_changes),
                            ("max_change", max_change), ("eval_converged", eval_converged),
-                           ("policy_changes", changes)):
+                           ("policy_changes", changes), ("cpu_time", time.thread_time() - t0)):
             log[key].append(value)
+        if record_policies:
+            log["policy"].append(new_policy)
         policy = new_policy
         if changes == 0 and eval_converged:
             converged = True
@@ -471,34 +481,44 @@ def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10
 
 
 def value_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT_MAX_SWEEPS, V0=None,
-                    in_place=True, change_threshold=None, backend="numba") -> DPResult:
+                    in_place=True, change_threshold=None, record_policies=False, backend="numba") -> DPResult:
     """Value iteration: sweep V(s) <- max_a Q(s, a) in place until the residual is below ``residual``.
 
     The greedy action is found inside the sweep, as the thesis describes (p.16). ``policy`` is the
     greedy policy of the final values. ``history`` (one entry per sweep): ``max_change``,
     ``value_changes`` (states whose value moved by more than ``change_threshold``, default
     ``residual``) and ``policy_changes`` (greedy actions that changed during the sweep, the
-    first sweep compared with the greedy policy of ``V0``).
+    first sweep compared with the greedy policy of ``V0``). With ``record_policies=True`` the
+    sweeps run one call at a time and the history also holds ``policy`` (sweeps, S), the greedy
+    policy after each sweep, and ``cpu_time`` per sweep (not reproducible; see policy_iteration).
     """
     mdp = as_mdp(mdp)
     gamma, residual, max_sweeps, threshold = _check_common(gamma, residual, max_sweeps, change_threshold, backend)
     _, iterate_kernel = _kernels(backend)
     V = _start_values(mdp, V0)
     greedy = _greedy(q_from_v(mdp, V, gamma))
-    logs = []
+    logs, policies, cpu = [], [], []
     done, converged = 0, False
     while done < max_sweeps and not converged:
-        # The logs grow chunk by chunk, so a huge max_sweeps costs no memory up front.
-        n = min(_LOG_CHUNK, max_sweeps - done)
+        # The logs grow chunk by chunk, so a huge max_sweeps costs no memory up front; recording
+        # the policy of every sweep needs one sweep per call.
+        n = 1 if record_policies else min(_LOG_CHUNK, max_sweeps - done)
         chunk = (np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
+        t0 = time.thread_time()
         sweeps = iterate_kernel(*_tables(mdp), gamma, V, greedy, residual, bool(in_place), threshold, TIE_TOL,
                                 *chunk)
+        if record_policies:
+            cpu.append(time.thread_time() - t0)
+            policies.append(greedy.copy())
         logs.append(tuple(arr[:sweeps] for arr in chunk))
         done += sweeps
         converged = bool(chunk[0][sweeps - 1] < residual)
     history = {"max_change": np.concatenate([c[0] for c in logs]),
                "value_changes": np.concatenate([c[1] for c in logs]),
                "policy_changes": np.concatenate([c[2] for c in logs])}
+    if record_policies:
+        history["policy"] = np.array(policies)
+        history["cpu_time"] = np.array(cpu)
     Q = q_from_v(mdp, V, gamma)
     n_live = int((~mdp.terminal).sum())
     return DPResult(V=V, policy=_greedy(Q), Q=Q, sweeps=done, iterations=done, converged=converged,

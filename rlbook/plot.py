@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib.colors import to_rgb
-from matplotlib.patches import Patch
+from matplotlib.collections import PatchCollection
+from matplotlib.patches import Patch, Rectangle
 
 from ._validate import check_choice, check_int
 
@@ -162,8 +163,9 @@ def maze(world, ax=None, values=None, policy=None, path=None, title=None, cmap="
         for ch in "oC":
             rc = np.argwhere(world.cells == ch)
             if rc.size:
-                ax.scatter(rc[:, 1], rc[:, 0], marker="s", s=(260.0 / max(rows, cols)) ** 2 * 0.5,
-                           facecolors="none", edgecolors=CELL_STYLE[ch][0], linewidths=1.5, zorder=2)
+                boxes = [Rectangle((c - 0.42, r - 0.42), 0.84, 0.84) for r, c in rc]
+                ax.add_collection(PatchCollection(boxes, facecolors="none", edgecolors=CELL_STYLE[ch][0],
+                                                  linewidths=1.5, zorder=2))
     if contours and getattr(world, "heights", None) is not None:
         ax.contour(np.arange(cols), np.arange(rows), world.heights, colors="black", alpha=0.35,
                    linewidths=0.6, zorder=2)

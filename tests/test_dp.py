@@ -195,12 +195,17 @@ def test_policy_iteration_history_format():
     mdp = random_mdp(5, n_states=10, sparse=True)
     res = policy_iteration(mdp, gamma=0.95, residual=1e-8)
     h = res.history
-    assert set(h) == {"sweeps", "updates", "value_changes", "max_change", "eval_converged", "policy_changes"}
+    assert set(h) == {"sweeps", "updates", "value_changes", "max_change", "eval_converged", "policy_changes",
+                      "cpu_time"}
     assert all(len(v) == res.iterations for v in h.values())
     assert h["policy_changes"][-1] == 0 and h["eval_converged"][-1]
     assert h["policy_changes"][0] > 0
     assert res.sweeps == h["sweeps"].sum() and res.updates == h["updates"].sum() == res.sweeps * 10
     assert np.all(h["value_changes"] <= h["updates"])
+    recorded = policy_iteration(mdp, gamma=0.95, residual=1e-8, record_policies=True).history["policy"]
+    assert recorded.shape == (res.iterations, 10)
+    np.testing.assert_array_equal(recorded[-1], res.policy)
+    assert np.all((recorded[1:] != recorded[:-1]).sum(axis=1) == h["policy_changes"][1:])
 
 
 @pytest.mark.parametrize("limit", [{"eval_sweeps": 1}, {"residual": math.inf}, {"eval_sweeps": 3}])
@@ -225,6 +230,10 @@ def test_value_iteration_history_format():
     assert h["max_change"][-1] < 1e-6 <= h["max_change"][-2]
     assert res.updates == res.sweeps * 9 and res.iterations == res.sweeps
     assert h["policy_changes"][-1] == 0
+    recorded = value_iteration(mdp, gamma=0.9, residual=1e-6, record_policies=True)
+    np.testing.assert_array_equal(recorded.V, res.V)
+    assert recorded.history["policy"].shape == (res.sweeps, 9) and len(recorded.history["cpu_time"]) == res.sweeps
+    np.testing.assert_array_equal(recorded.history["policy_changes"], h["policy_changes"])
     capped = value_iteration(mdp, gamma=0.9, residual=1e-12, max_sweeps=5)
     assert not capped.converged and capped.sweeps == 5
 
@@ -246,7 +255,8 @@ def test_reference_and_numba_backends_are_identical(in_place):
         np.testing.assert_array_equal(a.V, b.V)
         np.testing.assert_array_equal(a.policy, b.policy)
         for key in a.history:
-            np.testing.assert_array_equal(a.history[key], b.history[key])
+            if key != "cpu_time":
+                np.testing.assert_array_equal(a.history[key], b.history[key])
 
 
 # ---------------------------------------------------------------------------------------------

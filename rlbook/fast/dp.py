@@ -35,7 +35,7 @@ def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, 
         V[s] = v
         if change > max_change:
             max_change = change
-        if change >= threshold:
+        if change > threshold:
             n_changed += 1
     return max_change, n_changed
 

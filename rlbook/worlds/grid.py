@@ -293,7 +293,8 @@ class GridWorld:
     def replace(self, **changes) -> "GridWorld":
         """A new world with the same map and some options changed (e.g. ``slip=``, ``rewards=``).
 
-        A dict given as ``rewards`` changes only the fields it names of this world's rewards.
+        A dict given as ``rewards`` changes only the fields it names of this world's rewards;
+        ``text=`` swaps the map and keeps the options.
         """
         unknown = set(changes) - set(self._options) - {"text"}
         if unknown:
@@ -304,10 +305,12 @@ class GridWorld:
         if "rewards" in changes:
             changes = dict(changes)
             changes["rewards"] = Rewards.of(changes["rewards"], default=self.rewards)
-        if "topology" in changes and changes["topology"] is None and "actions" not in changes:
-            options["actions"] = None
-        if "topology" in changes and changes["topology"] is not None and "actions" not in changes:
-            options["actions"] = 8
+        if "topology" in changes:
+            # Switching the landscape on or off changes the action count unless it is given too.
+            if "actions" not in changes:
+                options["actions"] = None
+            if changes["topology"] is None and "max_gradient" not in changes:
+                options["max_gradient"] = None
         options.update(changes)
         text = options.pop("text", self.text)
         return GridWorld(text, **options)
@@ -432,7 +435,7 @@ class GridWorld:
             if np.any(move_next[slide, d] == slide):
                 bad = slide[np.flatnonzero(move_next[slide, d] == slide)[0]]
                 raise ValueError(f"text has a slide {arrow!r} at (row, col) = {self.cell_of(bad)} that points "
-                                 "into a wall; a slide must lead somewhere")
+                                 "into a wall (or a slope steeper than max_gradient); a slide must lead somewhere")
             nxt[slide] = move_next[slide, d][:, None, None]
             rew[slide] = move_reward[slide, d][:, None, None]
             prob[slide] = 0.0

@@ -1,11 +1,12 @@
 """The problem library: every world the thesis's experiments use, by name.
 
->>> from rlbook.worlds import problems
->>> problems.names()[:3]
-['sutton-cliff', 'sutton-dyna-maze', 'thesis-cliff']
->>> world = problems.load("sutton-cliff")                  # a GridWorld with the problem's settings
->>> world = problems.load("maze-15x15", actions=4, slip=None)   # ... or with some of them changed
->>> print(problems.text("sutton-dyna-maze"))               # the map, to read, copy and edit
+Use it like this::
+
+    from rlbook.worlds import problems
+    problems.names()                                 # ['sutton-cliff', 'sutton-dyna-maze', ...]
+    world = problems.load("sutton-cliff")            # a GridWorld with the problem's settings
+    world = problems.load("maze-15x15", actions=4, slip=None)   # ... or some of them changed
+    print(problems.text("sutton-dyna-maze"))         # the map, to read, copy and edit
 
 Each grid problem is a text map (the module-level constants below; see :mod:`rlbook.worlds.grid`
 for the legend) plus the settings the thesis used for it: number of actions, slip, reward

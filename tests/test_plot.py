@@ -1,0 +1,177 @@
+"""Plots: they draw what they are given (counted in the returned artists), without pyplot state."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
+from matplotlib.quiver import Quiver  # noqa: E402
+
+from rlbook import plot  # noqa: E402
+from rlbook.worlds import GridWorld, problems  # noqa: E402
+
+SMALL = "S.#\n.oG\n.AC"   # 8 states, 2 of them terminal (G = 4, A = 6)
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture
+def world():
+    return GridWorld.from_text(SMALL)
+
+
+def quivers(ax):
+    return [c for c in ax.collections if isinstance(c, Quiver)]
+
+
+def test_policy_arrows_one_per_non_terminal_state(world):
+    policy = np.array([1, 2, 0, 1, 0, 3, 2, 1])    # an action for every state
+    ax = plot.policy_arrows(world, policy)
+    (q,) = quivers(ax)
+    assert q.N == world.n_states - int(world.terminal.sum()) == 6
+    # the arrow at the start (state 0) points east: +x in data coordinates
+    assert (q.X[0], q.Y[0], q.U[0], q.V[0]) == (0.0, 0.0, 1.0, 0.0)
+
+
+def test_q_table_draws_every_tied_greedy_action(world):
+    Q = np.zeros((world.n_states, 4))
+    Q[0] = [1, 1, 0, 1]          # three tied maxima
+    Q[1] = [0, 2, 0, 0]          # one
+    Q[2] = [0.5, 0.5, 0.5, 0.5]  # four
+    Q[3] = [-1, -3, -1, -2]      # two
+    ax = plot.maze(world, policy=Q)
+    # states 5 and 7 are all zero (four ties each); the terminal states 4 and 6 get no arrows
+    assert quivers(ax)[0].N == 3 + 1 + 4 + 2 + 4 + 4
+
+
+def test_eight_action_arrows_are_unit_length():
+    w = GridWorld.from_text("S..\n...\n..G", actions=8)
+    ax = plot.maze(w, policy=np.full(w.n_states, 1))             # NE everywhere
+    q = quivers(ax)[0]
+    np.testing.assert_allclose(np.hypot(q.U, q.V), 1.0)
+    np.testing.assert_allclose(q.V, -np.sqrt(0.5))              # up the page = row - 1
+
+
+def test_values_heatmap_masks_walls_and_terminals_and_adds_a_colorbar(world):
+    V = np.arange(world.n_states, dtype=float)
+    ax = plot.value_heatmap(world, V)
+    assert len(ax.images) == 2 and len(ax.figure.axes) == 2      # cells, heatmap; colorbar axes
+    heat = ax.images[1].get_array()
+    assert heat.mask[0, 2] and heat.mask[1, 2] and heat.mask[2, 1]    # wall, G, A
+    assert heat[1, 1] == V[world.state_of(1, 1)]
+
+
+def test_trajectory_line_goes_through_the_cells(world):
+    states = [world.state_of(0, 0), world.state_of(1, 0), world.state_of(1, 1), world.state_of(1, 2)]
+    ax = plot.trajectory(world, states)
+    line = ax.lines[0]
+    assert list(line.get_xdata()) == [0, 0, 1, 2] and list(line.get_ydata()) == [0, 1, 1, 1]
+
+
+def test_legend_lists_the_cell_types_present(world):
+    ax = plot.maze(world)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["start", "wall", "goal", "obstacle (penetrative)", "abyss (terminal)",
+                      "cliff (back to start)"]
+    assert any(t.get_text() == "S" for t in ax.texts)
+
+
+def test_drawing_into_a_given_ax_leaves_the_current_figure_alone(world):
+    fig, ax = plt.subplots()
+    current = plt.figure()                          # now pyplot's current figure
+    returned = plot.maze(world, ax=ax, values=np.zeros(world.n_states), policy=np.zeros(8, int), title="t")
+    assert returned is ax and ax.get_title() == "t"
+    assert current.axes == [] and plt.gcf() is current
+
+
+def test_plot_input_errors(world):
+    with pytest.raises(ValueError, match=r"values must have shape \(8,\)"):
+        plot.maze(world, values=np.zeros(5))
+    with pytest.raises(ValueError, match=r"policy must hold actions in \[0, 3\]"):
+        plot.maze(world, policy=np.full(8, 4))
+    with pytest.raises(ValueError, match="policy must have shape"):
+        plot.maze(world, policy=np.zeros((8, 3)))
+    with pytest.raises(TypeError, match="world must be a GridWorld"):
+        plot.maze(world.to_mdp())
+
+
+def test_a_large_maze_is_drawn_with_a_few_artists():
+    w = problems.load("random-100x100")
+    Q = np.random.default_rng(0).random((w.n_states, w.n_actions))
+    ax = plot.maze(w, values=Q.max(axis=1), policy=Q)
+    assert len(ax.images) == 2 and len(quivers(ax)) == 1 and quivers(ax)[0].N == w.n_states - 1
+    assert len(ax.patches) == 0 and len(ax.texts) <= 2
+
+
+# -- learning curves -----------------------------------------------------------------------------
+
+def _curves():
+    rng = np.random.default_rng(1)
+    return {
+        "Q-learning": dict(reward=rng.normal(size=(4, 30)), steps=rng.integers(10, 50, (4, 30)),
+                           cpu_time=rng.random((4, 30))),
+        "SARSA": dict(reward=rng.normal(size=(4, 30)), steps=rng.integers(10, 50, (4, 30)),
+                      cpu_time=rng.random((4, 30))),
+    }
+
+
+def test_learning_curves_six_panels_means_and_bands():
+    curves = _curves()
+    fig = plot.learning_curves(curves)
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in axes] == [
+        "Reward per episode", "Accumulated reward", "Steps per episode", "Accumulated steps",
+        "CPU time per episode [s]", "Accumulated CPU time [s]"]
+    reward_ax, cum_reward_ax = axes[0], axes[1]
+    q_line = reward_ax.lines[0]
+    np.testing.assert_allclose(q_line.get_ydata(), curves["Q-learning"]["reward"].mean(axis=0))
+    np.testing.assert_allclose(cum_reward_ax.lines[0].get_ydata(),
+                               np.cumsum(curves["Q-learning"]["reward"], axis=1).mean(axis=0))
+    assert sum(isinstance(c, PolyCollection) for c in reward_ax.collections) == 2
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()] == ["Q-learning", "SARSA"]
+
+
+def test_learning_curves_no_spread_smoothing_and_given_axes():
+    curves = {"const": dict(reward=np.ones((3, 10)), steps=np.arange(10.0)[None, :].repeat(3, 0))}
+    fig, axes = plt.subplots(1, 2)
+    out = plot.learning_curves(curves, axes=axes, panels=("reward", "steps"), spread=None, smooth=3)
+    assert out is fig
+    assert not any(isinstance(c, PolyCollection) for ax in axes for c in ax.collections)
+    np.testing.assert_allclose(axes[0].lines[0].get_ydata(), 1.0)
+    # trailing mean over 3 episodes (fewer at the start) of 0, 1, 2, ...
+    np.testing.assert_allclose(axes[1].lines[0].get_ydata()[:4], [0, 0.5, 1, 2])
+
+
+def test_learning_curves_accept_result_objects_and_single_runs():
+    class Result:
+        reward = np.array([1.0, 2.0, 3.0])
+    fig = plot.learning_curves({"one": Result()}, panels=("cum_reward",))
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [1, 3, 6])
+
+
+def test_learning_curve_errors():
+    with pytest.raises(ValueError, match="panels must be one of"):
+        plot.learning_curves(_curves(), panels=("rewards",))
+    with pytest.raises(ValueError, match="spread must be one of"):
+        plot.learning_curves(_curves(), spread="var")
+    with pytest.raises(ValueError, match=r"curves\['x'\] has no 'steps'"):
+        plot.learning_curves({"x": dict(reward=np.zeros((2, 3)))}, panels=("steps",))
+    with pytest.raises(ValueError, match="axes must hold at least 6"):
+        plot.learning_curves(_curves(), axes=plt.subplots(1, 2)[1])
+    with pytest.raises(ValueError, match="smooth must be an integer"):
+        plot.learning_curves(_curves(), smooth=0)
+
+
+def test_credit_assignment_curves():
+    lam = 0.9
+    n = np.arange(1, 21)
+    ax = plot.credit_assignment({"lambda=0.9": (1 - lam) * lam ** (n - 1)})
+    np.testing.assert_allclose(ax.lines[0].get_xdata(), n)
