@@ -9,6 +9,9 @@
 from importlib import import_module
 
 from .agents.onestep import QLearning, Sarsa
+from .agents.prediction import mc_batch, monte_carlo, td0, td0_batch
+from .dp import (average_reward, finite_horizon, policy_evaluation, policy_improvement, policy_iteration,
+                 q_from_v, value_iteration)
 from .explore import EpsilonGreedy, Greedy, Uniform
 from .results import Comparison, RunResult
 from .run import compare, run
@@ -18,7 +21,7 @@ from .worlds.mdp import greedy_path
 __version__ = "0.1.0"
 
 # Modules that pull in matplotlib or numba load on first use, so `import rlbook` stays quick.
-_LAZY = {"plot", "dp", "widgets", "figures", "fast"}
+_LAZY = {"plot", "widgets", "figures", "fast"}
 
 
 def __getattr__(name):

@@ -67,6 +67,8 @@ def _one_run(mdp, agent, episodes, seed_seq, backend, max_steps, tick):
         tables = mdp.tables()._replace(max_steps=max_steps)
         module, name = agent.fast_run
         kernel = getattr(import_module(f"rlbook.fast.{module}"), name)
+        from .fast.core import Stream
+        stream = Stream(rng)
         explore = (agent.explore.kind, agent.explore.params())
         mem = (memory.table, memory.count, memory.clock)
         params = np.array(params, dtype=np.float64)
@@ -79,7 +81,7 @@ def _one_run(mdp, agent, episodes, seed_seq, backend, max_steps, tick):
         if backend == "reference":
             run_episodes(agent.reference_episode, tables, agent.explore, memory, params, Q_lists, rng, chunk)
         else:
-            kernel(tables, explore, mem, params, Q, rng, chunk.arrays())
+            kernel(tables, explore, mem, params, Q, stream, chunk.arrays())
         if time.perf_counter() - t0 < CHUNK_SECONDS:
             size *= 2
         e0 += len(chunk.steps)

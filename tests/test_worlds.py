@@ -303,6 +303,23 @@ def test_replace_keeps_the_map_and_changes_the_option():
     assert w.replace(rewards={"cliff": -10}).rewards.step == -1
 
 
+def test_replace_switches_the_topology_on_and_off():
+    w = problems.load("topology-12x12")
+    assert w.n_actions == 8 and w.heights is not None and w.max_gradient is not None
+    flat = w.replace(topology=None)
+    assert flat.n_actions == 4 and flat.heights is None and flat.max_gradient is None
+    assert np.array_equal(w.replace(max_steps=7).heights, w.heights)
+
+
+def test_maps_can_be_indented_strings_or_lists():
+    a = GridWorld.from_text("""
+        S.
+        .G
+    """)
+    b = GridWorld.from_text(["S.", ".G"])
+    assert a.text == b.text == "S.\n.G"
+
+
 def test_repr_names_the_world_and_shows_the_map():
     r = repr(problems.load("sutton-cliff"))
     assert "sutton-cliff" in r and "48 states" in r and "SCCCCCCCCCCG" in r
@@ -383,9 +400,9 @@ def test_hidden_goal_pays_off_through_the_pain(name):
     assert w.states_of("g").size == 2 and w.states_of("G").size == 1 and w.states_of("o").size >= 2
     path = greedy_path(w, gamma=0.99)
     assert w.kind_of(path[-1]) == "G" and any(w.kind_of(s) == "o" for s in path)
-    # ... while the sub-optimal goals are much closer
+    # ... while the sub-optimal goals are at least as close, and painless
     g_path = w.shortest_path(targets=w.states_of("g"))
-    assert len(g_path) < len(path)
+    assert len(g_path) <= len(path) and not any(w.kind_of(s) == "o" for s in g_path)
 
 
 def test_delayed_reward_hill():

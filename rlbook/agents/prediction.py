@@ -32,7 +32,8 @@ Random draws (online learners), in this order, from one ``numpy.random.Generator
 an episode's start state, one ``rng.random()`` and only if more than one state can start; at each
 step the policy's action, one draw and only if pi(.|s) has more than one action with
 probability > 0; then the outcome, one draw and only if the action has more than one outcome
-(the first k with u < mdp.cum_prob[s, a, k]), as in ``rlbook/agents/core.py``.
+(the first k with u < mdp.cum_prob[s, a, k]). Start and outcome are drawn by the helpers of
+``rlbook/agents/core.py`` that every learner uses.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ import numpy as np
 
 from .._validate import check_int, check_real
 from ..dp import as_mdp, policy_matrix
+from .core import sample_outcome, sample_start
 
 __all__ = ["PredictionResult", "td0", "monte_carlo", "td0_batch", "mc_batch"]
 
@@ -181,38 +183,22 @@ def mc_batch(episodes, n_states, *, gamma, first_visit=True, alpha=0.01, residua
 # ---------------------------------------------------------------------------------------------
 # Online learners: generate episodes with the policy, learn as they come
 # ---------------------------------------------------------------------------------------------
-def _sample_start(mdp, first_start, rng):
-    """The first state of an episode: one draw, and only if more than one state can start
-    (``first_start`` is that state when only one can, else -1)."""
-    if first_start >= 0:
-        return first_start
-    u = rng.random()
-    s = 0
-    while u >= mdp.start_cum[s]:
-        s += 1
-    return s
-
-
 def _sample_action(only_action, pi_cum, s, rng):
     """The policy's action in s: one draw, and only if more than one action has probability > 0
     (``only_action[s]`` is that action when only one has, else -1)."""
     if only_action[s] >= 0:
-        return int(only_action[s])
+        return only_action[s]
     u = rng.random()
     a = 0
-    while u >= pi_cum[s, a]:
+    while u >= pi_cum[s][a]:
         a += 1
     return a
 
 
-def _sample_step(mdp, s, a, rng):
+def _sample_step(tables, s, a, rng):
     """The world's answer to a in s: one draw, and only if the action has more than one outcome."""
-    k = 0
-    if mdp.n_outcomes[s, a] > 1:
-        u = rng.random()
-        while u >= mdp.cum_prob[s, a, k]:
-            k += 1
-    return int(mdp.next_state[s, a, k]), float(mdp.reward[s, a, k])
+    k = 0 if tables.n_outcomes[s][a] == 1 else sample_outcome(tables.cum_prob, s, a, rng.random())
+    return tables.next_state[s][a][k], tables.reward[s][a][k]
 
 
 def _policy_tables(mdp, policy):
@@ -223,7 +209,7 @@ def _policy_tables(mdp, policy):
     # draw fall off the end.
     for s in range(mdp.n_states):
         pi_cum[s, np.flatnonzero(pi[s])[-1]:] = 1.0
-    return only_action, pi_cum
+    return only_action.tolist(), pi_cum.tolist()
 
 
 def _check_online(mdp, policy, gamma, episodes, V0):
@@ -238,14 +224,13 @@ def _check_online(mdp, policy, gamma, episodes, V0):
         if V.shape != (mdp.n_states,) or not np.all(np.isfinite(V)):
             raise ValueError(f"V0 must be {mdp.n_states} finite numbers, got shape {V.shape}")
     V[mdp.terminal] = 0.0
-    starts = np.flatnonzero(mdp.start)
-    first_start = int(starts[0]) if starts.size == 1 else -1
-    return mdp, only_action, pi_cum, first_start, gamma, episodes, V
+    return mdp, only_action, pi_cum, gamma, episodes, V
 
 
 def td0(mdp, policy, *, alpha, gamma, episodes, seed, V0=None) -> PredictionResult:
     """Online TD(0) prediction of V^pi: update after every step (eq. 2.10)."""
-    mdp, only_action, pi_cum, first_start, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
+    mdp, only_action, pi_cum, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
+    tables = mdp.tables(as_lists=True)     # plain lists: Python indexes them faster than numpy
     alpha = check_real("alpha", alpha, 0.0, 1.0, low_open=True)
     rng = _rng(seed)
     history = np.zeros((episodes + 1, mdp.n_states))
@@ -254,18 +239,18 @@ def td0(mdp, policy, *, alpha, gamma, episodes, seed, V0=None) -> PredictionResu
     truncated = np.zeros(episodes, dtype=bool)
     updates = 0
     for e in range(episodes):
-        s = _sample_start(mdp, first_start, rng)
+        s = sample_start(tables, rng)
         t = 0
-        while t < mdp.max_steps and not mdp.terminal[s]:
+        while t < mdp.max_steps and not tables.terminal[s]:
             a = _sample_action(only_action, pi_cum, s, rng)
-            s2, r = _sample_step(mdp, s, a, rng)
+            s2, r = _sample_step(tables, s, a, rng)
             delta = r + gamma * V[s2] - V[s]        # V[terminal] stays 0
             V[s] += alpha * delta
             updates += 1
             t += 1
             s = s2
         steps[e] = t
-        truncated[e] = not mdp.terminal[s]
+        truncated[e] = not tables.terminal[s]
         history[e + 1] = V
     return PredictionResult(V=V, history=history, updates=updates, steps=steps, truncated=truncated)
 
@@ -276,7 +261,8 @@ def monte_carlo(mdp, policy, *, gamma, episodes, seed, first_visit=True, alpha=N
     ``alpha=None`` takes sample averages (alpha = 1/N(s)); a number is a constant step size.
     A truncated episode (``mdp.max_steps``) is learned from as if it had ended there.
     """
-    mdp, only_action, pi_cum, first_start, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
+    mdp, only_action, pi_cum, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
+    tables = mdp.tables(as_lists=True)     # plain lists: Python indexes them faster than numpy
     if alpha is not None:
         alpha = check_real("alpha", alpha, 0.0, 1.0, low_open=True)
     rng = _rng(seed)
@@ -289,10 +275,10 @@ def monte_carlo(mdp, policy, *, gamma, episodes, seed, first_visit=True, alpha=N
     for e in range(episodes):
         # Generate one whole episode with pi ...
         episode = []
-        s = _sample_start(mdp, first_start, rng)
-        while len(episode) < mdp.max_steps and not mdp.terminal[s]:
+        s = sample_start(tables, rng)
+        while len(episode) < mdp.max_steps and not tables.terminal[s]:
             a = _sample_action(only_action, pi_cum, s, rng)
-            s2, r = _sample_step(mdp, s, a, rng)
+            s2, r = _sample_step(tables, s, a, rng)
             episode.append((s, r, s2))
             s = s2
         # ... then learn from its returns.
@@ -306,6 +292,6 @@ def monte_carlo(mdp, policy, *, gamma, episodes, seed, first_visit=True, alpha=N
             V[s_t] += step * (G[t] - V[s_t])
             updates += 1
         steps[e] = len(episode)
-        truncated[e] = not mdp.terminal[s]
+        truncated[e] = not tables.terminal[s]
         history[e + 1] = V
     return PredictionResult(V=V, history=history, updates=updates, steps=steps, truncated=truncated)

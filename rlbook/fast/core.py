@@ -1,11 +1,22 @@
-"""Numba twin of ``rlbook/agents/core.py``, plus the clock the kernels time episodes with."""
+"""Numba twin of ``rlbook/agents/core.py``, plus the clock and the random stream the kernels use.
+
+``Stream`` holds a run's random numbers for the kernels: the state of the run's
+``numpy.random.Generator`` (PCG64) copied into a small array, advanced in place by ``.random()``
+compiled inline into the kernel. It draws exactly the numbers ``Generator.random()`` would draw,
+and ``Stream.restore()`` puts the advanced state back into the Generator. Why not pass the
+Generator itself: numba unboxes a Generator with three ``ctypes.cast`` calls (about 7 us a kernel
+call, more than a short chunk of episodes takes) and every draw is an indirect call into NumPy
+that the compiler cannot see through (about 2.5x the cost of the inline draw).
+"""
 
 from __future__ import annotations
 
+import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
-from numba.extending import intrinsic
+from numba.extending import (NativeValue, intrinsic, make_attribute_wrapper, models, overload_method,
+                             register_model, typeof_impl, unbox)
 
 CLOCK_MONOTONIC = 1  # Linux <time.h>; the clock behind Python's time.perf_counter_ns()
 
@@ -14,11 +25,11 @@ CLOCK_MONOTONIC = 1  # Linux <time.h>; the clock behind Python's time.perf_count
 def clock_ns(typingctx):
     """The monotonic clock in nanoseconds, read inside compiled code.
 
-    An episode's compute time is measured with it around the episode, inside the compiled loop.
-    The thread CPU clock (CLOCK_THREAD_CPUTIME_ID) would exclude time the thread is descheduled
-    but costs a system call of about 0.2 us here: more than ten steps of the cliff walk. Calls
-    libc's ``clock_gettime`` by name, so the compiled function can still be cached (a ctypes
-    function pointer would bake an address into the code and forbid caching).
+    An episode's compute time is measured with it inside the compiled loop. The thread CPU clock
+    (CLOCK_THREAD_CPUTIME_ID) would exclude time the thread is descheduled but costs a system call
+    of about 0.2 us here: more than ten steps of the cliff walk. Calls libc's ``clock_gettime`` by
+    name, so the compiled function can still be cached (a ctypes function pointer would bake an
+    address into the code and forbid caching).
     """
 
     def codegen(context, builder, signature, args):
@@ -35,7 +46,117 @@ def clock_ns(typingctx):
     return types.int64(), codegen
 
 
-@njit(cache=True, nogil=True)
+# -- the random stream ---------------------------------------------------------------------------
+
+_MASK64 = (1 << 64) - 1
+# NumPy's PCG64 (pcg_setseq_128_xsl_rr_64): 128-bit LCG, output xor-shift-low + random rotation.
+_PCG_MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341
+
+
+class Stream:
+    """The random numbers of one run, for the kernels: ``Stream(generator)`` ... ``.restore()``.
+
+    ``state`` is ``uint64[4]``: the PCG64 state (low, high word) and increment (low, high word).
+    Only ``.random()`` is compiled (the only draw the learners make); the Generator's buffered
+    32-bit half-word, used by small ``integers()`` draws, is left untouched and restored as it was.
+    """
+
+    def __init__(self, generator: np.random.Generator):
+        bit_generator = generator.bit_generator
+        if type(bit_generator) is not np.random.PCG64:
+            raise TypeError(f"the kernels draw from a PCG64 Generator, got {type(bit_generator).__name__}")
+        self.generator = generator
+        self._saved = bit_generator.state
+        pcg = self._saved["state"]
+        self.state = np.array([pcg["state"] & _MASK64, pcg["state"] >> 64, pcg["inc"] & _MASK64, pcg["inc"] >> 64],
+                              dtype=np.uint64)
+
+    def restore(self) -> np.random.Generator:
+        """Write the advanced state back into the Generator (which then continues the stream)."""
+        lo, hi, inc_lo, inc_hi = (int(x) for x in self.state)
+        state = dict(self._saved, state={"state": lo | hi << 64, "inc": inc_lo | inc_hi << 64})
+        self.generator.bit_generator.state = state
+        return self.generator
+
+    def random(self) -> float:
+        """The next ``Generator.random()`` draw, in plain Python (for checking the compiled one)."""
+        lo, hi, inc_lo, inc_hi = (int(x) for x in self.state)
+        s = ((lo | hi << 64) * _PCG_MULTIPLIER + (inc_lo | inc_hi << 64)) & ((1 << 128) - 1)
+        self.state[0], self.state[1] = s & _MASK64, s >> 64
+        x = ((s >> 64) ^ s) & _MASK64
+        rot = s >> 122
+        out = ((x >> rot) | (x << (-rot & 63))) & _MASK64
+        return (out >> 11) * (1.0 / 9007199254740992.0)
+
+
+class StreamType(types.Type):
+    def __init__(self):
+        super().__init__(name="Stream")
+
+
+stream_type = StreamType()
+_STATE_ARRAY = types.Array(types.uint64, 1, "C")
+
+
+@typeof_impl.register(Stream)
+def _typeof_stream(val, c):
+    return stream_type
+
+
+@register_model(StreamType)
+class _StreamModel(models.StructModel):
+    def __init__(self, dmm, fe_type):
+        super().__init__(dmm, fe_type, [("state", _STATE_ARRAY)])
+
+
+make_attribute_wrapper(StreamType, "state", "state")
+
+
+@unbox(StreamType)
+def _unbox_stream(typ, obj, c):
+    # Unboxing costs one attribute lookup and one array: well under a microsecond.
+    state_obj = c.pyapi.object_getattr_string(obj, "state")
+    state = c.unbox(_STATE_ARRAY, state_obj)
+    c.pyapi.decref(state_obj)
+    stream = cgutils.create_struct_proxy(typ)(c.context, c.builder)
+    stream.state = state.value
+    return NativeValue(stream._getvalue(), is_error=state.is_error, cleanup=state.cleanup)
+
+
+@intrinsic
+def _pcg64_next(typingctx, state):
+    """Advance the 128-bit state in place and return the next 64-bit output (LLVM's i128 does the
+    multiply in three machine instructions)."""
+
+    def codegen(context, builder, signature, args):
+        data = context.make_array(signature.args[0])(context, builder, args[0]).data
+        i64, i128 = ir.IntType(64), ir.IntType(128)
+        words = builder.bitcast(data, i128.as_pointer())
+        inc = builder.load(builder.gep(words, [ir.Constant(ir.IntType(32), 1)]), align=8)
+        s = builder.add(builder.mul(builder.load(words, align=8), ir.Constant(i128, _PCG_MULTIPLIER)), inc)
+        builder.store(s, words, align=8)
+        high = builder.trunc(builder.lshr(s, ir.Constant(i128, 64)), i64)
+        x = builder.xor(high, builder.trunc(s, i64))
+        rot = builder.lshr(high, ir.Constant(i64, 58))
+        left = builder.and_(builder.sub(ir.Constant(i64, 0), rot), ir.Constant(i64, 63))
+        return builder.or_(builder.lshr(x, rot), builder.shl(x, left))  # rotate right by rot
+
+    return types.uint64(state), codegen
+
+
+@overload_method(StreamType, "random", inline="always")
+def _stream_random(stream):
+    def impl(stream):
+        # NumPy's next_double: the top 53 bits of the next output, scaled to [0, 1).
+        return (_pcg64_next(stream.state) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+    return impl
+
+
+# -- episodes --------------------------------------------------------------------------------------
+
+
+@njit(cache=True, nogil=True, inline="always")
 def sample_start(tables, rng):
     if tables.first_start >= 0:
         return tables.first_start
@@ -49,20 +170,9 @@ def sample_start(tables, rng):
 # The learners write the draw inline, ``k = 0 if n_outcomes[s, a] == 1 else sample_outcome(...)``:
 # numba compiles a helper that takes the Generator and draws conditionally into code about twice
 # as slow as the same draw written in the caller (measured on the cliff walk).
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def sample_outcome(cum_prob, s, a, u):
     k = 0
     while u >= cum_prob[s, a, k]:
         k += 1
     return k
-
-
-@njit(cache=True, nogil=True)
-def record(records, e, outcome, t0):
-    """Store one episode's (steps, reward, updates, truncated) and its CPU time."""
-    steps, reward, cpu_time, updates, truncated = records
-    cpu_time[e] = (clock_ns() - t0) * 1e-9
-    steps[e] = outcome[0]
-    reward[e] = outcome[1]
-    updates[e] = outcome[2]
-    truncated[e] = outcome[3]

@@ -17,15 +17,16 @@ from ..explore import EPSILON_GREEDY, GREEDY, UNIFORM
 
 @njit(cache=True, nogil=True, inline="always")
 def greedy_action(Q_s, rng):
-    best = Q_s[0]
-    n_best = 1
+    best, n_best, first = Q_s[0], 1, 0
     for a in range(1, Q_s.shape[0]):
         if Q_s[a] > best:
-            best, n_best = Q_s[a], 1
+            best, n_best, first = Q_s[a], 1, a
         elif Q_s[a] == best:
             n_best += 1
-    pick = 0 if n_best == 1 else int(rng.random() * n_best)
-    for a in range(Q_s.shape[0]):
+    if n_best == 1:
+        return first
+    pick = int(rng.random() * n_best)
+    for a in range(first, Q_s.shape[0]):
         if Q_s[a] == best:
             if pick == 0:
                 return a
@@ -36,14 +37,14 @@ def greedy_action(Q_s, rng):
 @njit(cache=True, nogil=True, inline="always")
 def select(explore, Q, s, rng, memory):
     kind, params = explore
+    if kind == EPSILON_GREEDY:  # the common case first
+        if rng.random() < params[0]:
+            return int(rng.random() * Q.shape[1])
+        return greedy_action(Q[s], rng)
     if kind == GREEDY:
         return greedy_action(Q[s], rng)
     if kind == UNIFORM:
         return int(rng.random() * Q.shape[1])
-    if kind == EPSILON_GREEDY:
-        if rng.random() < params[0]:
-            return int(rng.random() * Q.shape[1])
-        return greedy_action(Q[s], rng)
     return -1  # unknown kinds are refused before a kernel runs
 
 

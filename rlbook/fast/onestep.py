@@ -4,11 +4,14 @@ from __future__ import annotations
 
 from numba import njit
 
-from .core import record, sample_outcome, sample_start, clock_ns
+from .core import clock_ns, sample_outcome, sample_start
 from .explore import max_value, observe, select
 
 
-@njit(cache=True, nogil=True)
+# The episode functions are inlined into the run loops below: called as functions they cost about
+# 0.5 us an episode (their 20-odd array arguments are reference-counted at every call), which is
+# two-thirds of an average late cliff-walk episode.
+@njit(cache=True, nogil=True, inline="always")
 def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
     next_state, cum_prob, reward, n_outcomes, terminal = (tables.next_state, tables.cum_prob, tables.reward,
                                                             tables.n_outcomes, tables.terminal)
@@ -33,7 +36,7 @@ def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
     return tables.max_steps, total, updates, True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
     next_state, cum_prob, reward, n_outcomes, terminal = (tables.next_state, tables.cum_prob, tables.reward,
                                                             tables.n_outcomes, tables.terminal)
@@ -58,16 +61,27 @@ def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
 
 
 # One run = many episodes inside compiled code. numba cannot cache a kernel that receives another
-# kernel as an argument, so each learner has its own five-line loop.
+# kernel as an argument, so each learner has its own loop. One clock reading per episode: the end
+# of one episode is the start of the next (the record writes in between take nanoseconds).
 @njit(cache=True, nogil=True)
 def sarsa_run(tables, explore, memory, params, Q, rng, records):
-    for e in range(records[0].shape[0]):
-        t0 = clock_ns()
-        record(records, e, sarsa_episode(tables, explore, memory, params[0], params[1], Q, rng), t0)
+    steps, reward, cpu_time, updates, truncated = records
+    t0 = clock_ns()
+    for e in range(steps.shape[0]):
+        steps[e], reward[e], updates[e], truncated[e] = sarsa_episode(tables, explore, memory, params[0],
+                                                                      params[1], Q, rng)
+        t1 = clock_ns()
+        cpu_time[e] = (t1 - t0) * 1e-9
+        t0 = t1
 
 
 @njit(cache=True, nogil=True)
 def qlearning_run(tables, explore, memory, params, Q, rng, records):
-    for e in range(records[0].shape[0]):
-        t0 = clock_ns()
-        record(records, e, qlearning_episode(tables, explore, memory, params[0], params[1], Q, rng), t0)
+    steps, reward, cpu_time, updates, truncated = records
+    t0 = clock_ns()
+    for e in range(steps.shape[0]):
+        steps[e], reward[e], updates[e], truncated[e] = qlearning_episode(tables, explore, memory, params[0],
+                                                                          params[1], Q, rng)
+        t1 = clock_ns()
+        cpu_time[e] = (t1 - t0) * 1e-9
+        t0 = t1

@@ -64,7 +64,7 @@ one outcome. Slides ignore slip.
 Topology dimension
 ------------------
 ``topology`` is a height map ``z`` (a 2-D array with the map's shape, or text with one digit per
-cell, or whitespace-separated numbers per row). With it on, the agent has 8 actions (the thesis:
+cell, walls included, or whitespace-separated numbers per row). With it on, the agent has 8 actions (the thesis:
 "eight connectivity is always used when the topology is turned on"), and a move from ``s`` to
 ``s'`` that is not blocked earns, on top of the reward of the cell it enters::
 
@@ -247,7 +247,7 @@ class GridWorld:
                                  "with topology=None")
             max_gradient = check_real("max_gradient", max_gradient, 0.0, math.pi / 2, low_open=True)
         # Kept as given, for replace(): a changed copy is checked again when it is built.
-        self._options = dict(actions=actions, slip=slip, rewards=rewards, topology=topology,
+        self._options = dict(actions=actions, slip=slip, rewards=rewards, topology=heights,
                              max_gradient=max_gradient, max_steps=max_steps, name=name)
         self.slip = slip_probabilities(slip)
         self.rewards = Rewards.of(rewards)
@@ -286,9 +286,11 @@ class GridWorld:
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
-    def from_text(cls, text, **options) -> "GridWorld":
-        """Build a grid world from a text map; the keyword options are those of the class."""
-        return cls(text, **options)
+    def from_text(cls, text, *, actions=None, slip=None, rewards=None, topology=None, max_gradient=None,
+                  max_steps=DEFAULT_MAX_STEPS, name=None) -> "GridWorld":
+        """Build a grid world from a text map (the same as ``GridWorld(text, ...)``)."""
+        return cls(text, actions=actions, slip=slip, rewards=rewards, topology=topology,
+                   max_gradient=max_gradient, max_steps=max_steps, name=name)
 
     def replace(self, **changes) -> "GridWorld":
         """A new world with the same map and some options changed (e.g. ``slip=``, ``rewards=``).

@@ -98,8 +98,9 @@ S....#.........
 ......#....#..G
 """
 
-#: Thesis figs 4.7-4.8: two easy sub-optimal goals g (reward 0) in the start room, and the
-#: high-reward goal G hidden behind two penetrative, painful obstacles o.
+#: Thesis figs 4.7-4.8: two easy sub-optimal goals g (reward 0) in the start room, 7 steps from S,
+#: and the high-reward goal G, also 7 steps away but behind two penetrative, painful obstacles o
+#: and around a corner, with dead ends beside it.
 HIDDEN_GOAL = """
 ############
 #g........g#
@@ -109,14 +110,15 @@ HIDDEN_GOAL = """
 #..........#
 #..........#
 ####oo######
-#...oo.....#
-#.######...#
-#.......#.G#
+#...oo.#...#
+#.####.#.#.#
+#.....G#...#
 ############
 """
 
-#: Thesis fig 4.10: the tougher hidden-goal task: a single door through three painful cells, and
-#: G at the far end of a maze with dead ends (31 steps from S instead of 11).
+#: Thesis fig 4.10: the tougher hidden-goal task: a bigger start room with the sub-optimal goals
+#: 8 steps from S; a single door through three painful cells, then G 14 steps from S, with a
+#: maze of dead ends beside the route.
 HIDDEN_GOAL_HARD = """
 ###############
 #g...........g#
@@ -124,14 +126,12 @@ HIDDEN_GOAL_HARD = """
 #......S......#
 #.............#
 #.............#
-############o##
-############o##
-#G#.........o.#
-#.#.#######.#.#
-#.#.#.....#.#.#
-#.#.#.###.#...#
-#.#...#...#####
-#.....#########
+###########o###
+#.........#o#.#
+#.#######.#o#.#
+#.#.....#.....#
+#.#.###.#####.#
+#...#.......#G#
 ###############
 """
 
@@ -243,8 +243,8 @@ _PROBLEMS = {
         settings=dict(gamma=0.99, alpha=0.2)),
     "hidden-goal-hard": dict(
         map=_fixed(HIDDEN_GOAL_HARD), actions=4, slip=None, rewards=HIDDEN_GOAL_REWARDS,
-        description="The tougher hidden-goal task: three painful cells in a single door, the high-reward "
-                    "goal at the end of a maze with dead ends.",
+        description="The tougher hidden-goal task: a bigger start room, three painful cells in a single "
+                    "door, the high-reward goal 14 steps from the start beside a maze of dead ends.",
         figures="thesis fig 4.10",
         settings=dict(gamma=0.99, alpha=0.2)),
     "delayed-reward-hill": dict(
@@ -342,6 +342,8 @@ def load(name, *, seed=None, **overrides):
     """
     spec = _lookup(name)
     if spec is None:
+        if seed is not None:
+            raise ValueError(f"seed is only for the random problems, {name!r} is fixed (got seed={seed!r})")
         from . import examples   # written separately; imported only when asked for
         return getattr(examples, _EXAMPLES[name][0])(**overrides)
     unknown = sorted(set(overrides) - set(_OVERRIDABLE))
