@@ -86,6 +86,15 @@ def cell_image(world) -> np.ndarray:
     return image
 
 
+def state_grid(world, values) -> np.ma.MaskedArray:
+    """Per-state ``values`` laid out on the map, walls and terminal cells masked (for heatmaps)."""
+    v = _state_array("values", values, world)
+    grid = np.full(world.shape, np.nan)
+    keep = ~np.asarray(world.terminal)
+    grid[world.coords[keep, 0], world.coords[keep, 1]] = v[keep]
+    return np.ma.masked_invalid(grid)
+
+
 def greedy_arrows(world, policy):
     """Arrow tails and directions (x, y, u, v) for a policy or the greedy actions of a Q table.
 
@@ -151,11 +160,7 @@ def maze(world, ax=None, values=None, policy=None, path=None, title=None, cmap="
     ax.imshow(cell_image(world), interpolation="nearest", extent=extent, zorder=0)
     show_letters = set("S^>v<")
     if values is not None:
-        v = _state_array("values", values, world)
-        grid = np.full((rows, cols), np.nan)
-        keep = ~np.asarray(world.terminal)
-        grid[world.coords[keep, 0], world.coords[keep, 1]] = v[keep]
-        im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, interpolation="nearest", extent=extent,
+        im = ax.imshow(state_grid(world, values), cmap=cmap, interpolation="nearest", extent=extent,
                        vmin=vmin, vmax=vmax, zorder=1)
         if colorbar:
             ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.03)

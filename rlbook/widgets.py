@@ -146,7 +146,7 @@ def dp_draw(fig, world, result, method):
     right.set_title("changes per " + ("sweep" if method == "value" else "iteration"))
 
     def refresh(result):
-        heat.set_data(_value_grid(world, result.V))
+        heat.set_data(plot.state_grid(world, result.V))
         heat.autoscale()
         arrows.set_UVC(*plot.greedy_arrows(world, result.policy)[2:])
         for line, key in zip(lines, ("value_changes", "policy_changes")):
@@ -155,13 +155,6 @@ def dp_draw(fig, world, result, method):
         right.autoscale_view()
 
     return refresh
-
-
-def _value_grid(world, V):
-    grid = np.full(world.shape, np.nan)
-    keep = ~np.asarray(world.terminal)
-    grid[world.coords[keep, 0], world.coords[keep, 1]] = V[keep]
-    return np.ma.masked_invalid(grid)
 
 
 def _history(result, key):

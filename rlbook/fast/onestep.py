@@ -63,7 +63,7 @@ def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
 # One run = many episodes inside compiled code. numba cannot cache a kernel that receives another
 # kernel as an argument, so each learner has its own loop. One clock reading per episode: the end
 # of one episode is the start of the next (the record writes in between take nanoseconds).
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def sarsa_run(tables, explore, memory, params, Q, rng, records):
     steps, reward, cpu_time, updates, truncated = records
     t0 = clock_ns()
@@ -75,7 +75,7 @@ def sarsa_run(tables, explore, memory, params, Q, rng, records):
         t0 = t1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def qlearning_run(tables, explore, memory, params, Q, rng, records):
     steps, reward, cpu_time, updates, truncated = records
     t0 = clock_ns()
