@@ -1,0 +1,20 @@
+"""The rlbook command."""
+
+import rlbook as rl
+from rlbook.cli import main
+
+
+def test_problems_lists_the_library(capsys):
+    assert main(["problems"]) == 0
+    assert capsys.readouterr().out.split() == rl.problems.names()
+
+
+def test_show_prints_a_map_that_builds_the_same_world(capsys):
+    assert main(["show", "sutton-dyna-maze"]) == 0
+    text = capsys.readouterr().out
+    assert rl.GridWorld.from_text(text).n_states == rl.problems.load("sutton-dyna-maze").n_states
+
+
+def test_unknown_names_fail_with_a_message(capsys):
+    assert main(["show", "no-such-maze"]) == 2
+    assert "sutton-cliff" in capsys.readouterr().err
