@@ -15,7 +15,7 @@ from .dp import (average_reward, finite_horizon, policy_evaluation, policy_impro
 from .explore import EpsilonGreedy, Greedy, Uniform
 from .results import Comparison, RunResult
 from .run import compare, run
-from .worlds import MDP, GridWorld, Rewards, generators, problems
+from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems
 from .worlds.mdp import greedy_path
 
 __version__ = "0.1.0"

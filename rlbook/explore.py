@@ -43,15 +43,16 @@ class ExploreMemory:
 
 def greedy_action(Q_s, rng) -> int:
     """The best action of one row of Q, ties broken uniformly at random (one draw, only on ties)."""
-    best = Q_s[0]
-    n_best = 1
+    best, n_best, first = Q_s[0], 1, 0
     for a in range(1, len(Q_s)):
         if Q_s[a] > best:
-            best, n_best = Q_s[a], 1
+            best, n_best, first = Q_s[a], 1, a
         elif Q_s[a] == best:
             n_best += 1
-    pick = 0 if n_best == 1 else int(rng.random() * n_best)
-    for a in range(len(Q_s)):
+    if n_best == 1:
+        return first  # the usual case: one best action, no draw, no second pass
+    pick = int(rng.random() * n_best)
+    for a in range(first, len(Q_s)):  # the tied actions in index order, from the first of them
         if Q_s[a] == best:
             if pick == 0:
                 return a

@@ -26,6 +26,7 @@ BACKENDS = ("numba", "reference")
 # microseconds) vanishes for short episodes. Chunking never changes a result: Q, the Generator
 # and the strategy's memory carry over from one chunk to the next.
 FIRST_CHUNK, CHUNK_SECONDS = 8, 0.05
+_FIELDS = ("steps", "reward", "cpu_time", "updates", "truncated")  # EpisodeRecords.arrays() order
 
 
 def _check_world(world):
@@ -53,39 +54,77 @@ def _check_common(episodes, runs, seed, backend, n_jobs, max_steps):
     return episodes, runs, seed, n_jobs, max_steps
 
 
-def _one_run(mdp, agent, episodes, seed_seq, backend, max_steps, tick):
-    """One run from its own seed: returns (Q, records)."""
+class _FastKernel:
+    """A numba kernel and what every run of one agent passes it, prepared once per ``run``.
+
+    numba's dispatcher spends about 5 us typing the arguments on every call (the ``Tables``
+    namedtuple and the ``Stream`` take its slow, Python-level path): as long as a chunk of eight
+    cliff-walk episodes. So after a few calls this calls the compiled entry point directly.
+    Finding it means typing the arguments once in Python (about 0.2 ms, hence not on the first
+    calls: a slider's single short run should not pay it). Every run builds its arguments the same
+    way, so their types do not change; if the signature is not among the compiled ones, every call
+    goes through the dispatcher.
+    """
+
+    RESOLVE_AFTER = 16  # calls
+
+    def __init__(self, mdp, agent, max_steps):
+        module, name = agent.fast_run
+        self.dispatcher = getattr(import_module(f"rlbook.fast.{module}"), name)
+        self.call, self.calls = self.dispatcher, 0
+        self.tables = mdp.tables()._replace(max_steps=max_steps)
+        self.explore = (agent.explore.kind, agent.explore.params())
+        self.params = np.array(agent.kernel_params(), dtype=np.float64)
+
+    def __call__(self, memory, Q, stream, records):
+        args = (self.tables, self.explore, memory, self.params, Q, stream, records)
+        self.call(*args)
+        self.calls += 1
+        if self.calls == self.RESOLVE_AFTER:
+            compiled = self.dispatcher.overloads.get(tuple(self.dispatcher.typeof_pyval(a) for a in args))
+            if compiled is not None:
+                self.call = compiled.entry_point
+
+
+def _one_run(mdp, agent, episodes, seed_seq, backend, max_steps, tick, kernel=None, out=None):
+    """One run from its own seed: returns (Q, records), filling ``out = (Q, records)`` if given
+    (rows of the arrays of all runs). ``kernel``: the ``_FastKernel`` the runs share."""
     rng = np.random.default_rng(seed_seq)
-    Q = agent.initial_q(mdp.n_states, mdp.n_actions, mdp.terminal)
+    if out is None:
+        out = agent.initial_q(mdp.n_states, mdp.n_actions, mdp.terminal), EpisodeRecords(episodes)
+    Q, records = out
     memory = agent.explore.new_memory(mdp.n_states, mdp.n_actions)
-    records = EpisodeRecords(episodes)
-    params = agent.kernel_params()
     if backend == "reference":
         tables = mdp.tables(as_lists=True)._replace(max_steps=max_steps)
+        params = agent.kernel_params()
         Q_lists = Q.tolist()
+
+        def chunk_of(e0, e1):
+            chunk = EpisodeRecords(0)
+            for field in _FIELDS:
+                setattr(chunk, field, getattr(records, field)[e0:e1])
+            run_episodes(agent.reference_episode, tables, agent.explore, memory, params, Q_lists, rng, chunk)
     else:
-        tables = mdp.tables()._replace(max_steps=max_steps)
-        module, name = agent.fast_run
-        kernel = getattr(import_module(f"rlbook.fast.{module}"), name)
         from .fast.core import Stream
+
+        kernel = kernel or _FastKernel(mdp, agent, max_steps)
+        # The kernels draw from a Stream (the Generator's state, advanced inline); the Generator
+        # is dropped with the run, so the state is not written back (Stream.restore()).
         stream = Stream(rng)
-        explore = (agent.explore.kind, agent.explore.params())
         mem = (memory.table, memory.count, memory.clock)
-        params = np.array(params, dtype=np.float64)
+        arrays = records.arrays()
+
+        def chunk_of(e0, e1):
+            kernel(mem, Q, stream, tuple(a[e0:e1] for a in arrays))
     e0, size = 0, FIRST_CHUNK
     while e0 < episodes:
-        chunk = EpisodeRecords(0)
-        for field in ("steps", "reward", "cpu_time", "updates", "truncated"):
-            setattr(chunk, field, getattr(records, field)[e0:e0 + size])
+        e1 = min(e0 + size, episodes)
         t0 = time.perf_counter()
-        if backend == "reference":
-            run_episodes(agent.reference_episode, tables, agent.explore, memory, params, Q_lists, rng, chunk)
-        else:
-            kernel(tables, explore, mem, params, Q, stream, chunk.arrays())
+        chunk_of(e0, e1)
         if time.perf_counter() - t0 < CHUNK_SECONDS:
             size *= 2
-        e0 += len(chunk.steps)
-        tick(len(chunk.steps))
+        tick(e1 - e0)
+        e0 = e1
     if backend == "reference":
         Q[:] = Q_lists
     return Q, records
@@ -104,16 +143,27 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, bar)
     steps = mdp.max_steps if max_steps is None else max_steps
     tick = bar.update if bar is not None else (lambda n: None)
     workers = (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
-    job = lambda r: _one_run(mdp, agent, episodes, seeds[r], backend, steps, tick)  # noqa: E731
+    kernel = _FastKernel(mdp, agent, steps) if backend == "numba" else None
+    # Every run writes into its rows of arrays shared by all runs (no stacking at the end), and
+    # starts from a copy of one initial Q table (initial_q draws nothing).
+    Q = np.empty((runs, mdp.n_states, mdp.n_actions))
+    Q[:] = agent.initial_q(mdp.n_states, mdp.n_actions, mdp.terminal)
+    empty = EpisodeRecords(0)
+    fields = {f: np.zeros((runs, episodes), dtype=getattr(empty, f).dtype) for f in _FIELDS}
+
+    def job(r):
+        rows = EpisodeRecords(0)
+        for f in _FIELDS:
+            setattr(rows, f, fields[f][r])
+        _one_run(mdp, agent, episodes, seeds[r], backend, steps, tick, kernel, out=(Q[r], rows))
+
     if workers == 1 or runs == 1:
-        outcomes = [job(r) for r in range(runs)]
+        for r in range(runs):
+            job(r)
     else:
         # The kernels release the GIL (nogil=True), so threads run them on all cores at once.
         with ThreadPoolExecutor(max_workers=min(workers, runs)) as pool:
-            outcomes = list(pool.map(job, range(runs)))
-    Q = np.stack([q for q, _ in outcomes])
-    fields = {f: np.stack([getattr(rec, f) for _, rec in outcomes])
-              for f in ("steps", "reward", "cpu_time", "updates", "truncated")}
+            list(pool.map(job, range(runs)))
     return RunResult(**fields, Q=Q, agent=repr(agent), world=mdp.name, seed=seed, backend=backend)
 
 

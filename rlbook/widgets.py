@@ -179,22 +179,28 @@ def dp_panel(world, *, method="value", gamma=0.9, residual=1e-3):
 # -- chapter 2: optimality models -----------------------------------------------------------------
 
 def optimality_compute(mdp, *, horizon=4, gamma=0.9, start=0):
-    """The first action each optimality model picks at ``start`` and the values behind the choice."""
+    """The first action each optimality model picks at ``start`` and the values behind the choice:
+    the h-step reward (finite horizon), Q (discounted) and, for the average reward model, the
+    long-run reward per step that each first action leads to (the gain of its next states; the
+    relative values r + P h that ``average_reward`` puts in Q do not compare across the loops)."""
     fh = dp.finite_horizon(mdp, horizon)
     disc = dp.value_iteration(mdp, gamma=gamma, residual=1e-10)
     avg = dp.average_reward(mdp)
+    gain = np.einsum("ak,ak->a", mdp.prob[start], avg.gain[mdp.next_state[start]])
     return {"finite horizon": (int(fh.policy[0, start]), fh.Q[start]),
             "discounted": (int(disc.policy[start]), disc.Q[start]),
-            "average reward": (int(avg.policy[start]), avg.Q[start])}
+            "average reward": (int(np.argmax(gain)), gain)}
 
 
 def optimality_draw(fig, data, labels=None):
-    axes = fig.subplots(1, 3, sharey=True)
+    # One y axis per model: h-step sums, discounted values and gains have different scales.
+    axes = fig.subplots(1, 3)
     bars = []
     for ax, (model, (choice, q)) in zip(axes, data.items()):
         names = labels or [f"a{a}" for a in range(len(q))]
         bars.append(ax.bar(names, q))
-    axes[0].set_ylabel("value of each first action")
+        ax.tick_params(axis="x", labelsize="small")
+    axes[0].set_ylabel("worth of each first action")
 
     def refresh(data):
         for ax, bar, (model, (choice, q)) in zip(axes, bars, data.items()):
@@ -372,3 +378,81 @@ BENCHMARK_DEMOS = {
     "ch2 SARSA vs Q-learning (cliff, alpha slider)": _bench_control,
     "ch2 batch TD vs MC (fig 2.8, gamma slider)": _bench_td_mc,
 }
+
+
+# -- chapter 1: a first agent learns a maze -------------------------------------------------------
+
+def first_agent_compute(world, *, alpha=0.1, gamma=0.95, epsilon=0.1, episodes=50, runs=20, seed=0):
+    """Q-learning with epsilon-greedy exploration on ``world``: the runs and each run's greedy path."""
+    from .run import run
+
+    agent = QLearning(alpha=alpha, gamma=gamma, explore=EpsilonGreedy(epsilon))
+    res = run(world, agent, episodes=episodes, runs=runs, seed=seed)
+    return {"result": res, "paths": [greedy_path(world, q) for q in res.Q],
+            "shortest": len(world.shortest_path()) - 1}
+
+
+def _reaches_goal(world, path):
+    return bool(world.terminal[path[-1]])
+
+
+def first_agent_draw(fig, world, data):
+    """Left: mean steps per episode (log scale) against the shortest path; right: run 0's greedy
+    policy (arrows for every tied best action) and greedy path."""
+    curve, board = fig.subplots(1, 2, width_ratios=(1.1, 1))
+    res = data["result"]
+    x = np.arange(1, res.episodes + 1)
+    (line,) = curve.plot(x, res.mean("steps"), color="tab:blue", label="mean of the runs")
+    curve.axhline(data["shortest"], color="tab:green", linestyle="--", label="shortest path")
+    curve.set_yscale("log")
+    curve.set_xlabel("episode")
+    curve.set_ylabel("steps per episode")
+    curve.grid(True, which="both", alpha=0.3)
+    curve.legend(fontsize="small")
+
+    def draw_board(data):
+        board.clear()
+        path = data["paths"][0]
+        steps = len(path) - 1 if _reaches_goal(world, path) else None
+        title = f"run 0: greedy path {steps} steps" if steps is not None else "run 0: greedy policy loops"
+        plot.maze(world, ax=board, policy=data["result"].Q[0], path=path, legend=False, title=title)
+
+    def refresh(data):
+        line.set_data(x, data["result"].mean("steps"))
+        curve.relim()
+        curve.autoscale_view()
+        draw_board(data)
+
+    draw_board(data)
+    return refresh
+
+
+def first_agent_panel(world, *, alpha=0.1, gamma=0.95, epsilon=0.1, episodes=50, runs=20, seed=0):
+    """alpha, gamma and epsilon sliders over Q-learning on a maze (chapter 1): steps per episode
+    and the greedy path after ``episodes`` episodes."""
+    controls = {"alpha": _slider("float", alpha, 0.01, 1.0, 0.01, "alpha"),
+                "gamma": _slider("float", gamma, 0.5, 1.0, 0.01, "gamma"),
+                "epsilon": _slider("float", epsilon, 0.0, 1.0, 0.01, "epsilon")}
+
+    def status(data):
+        res, shortest = data["result"], data["shortest"]
+        best = sum(_reaches_goal(world, p) and len(p) - 1 == shortest for p in data["paths"])
+        last = res.steps[:, -10:].mean()
+        return (f"{best} of {res.runs} runs end with a shortest greedy path ({shortest} steps); "
+                f"mean steps over the last 10 episodes: {last:.1f}")
+
+    return LivePanel(controls,
+                     lambda **v: first_agent_compute(world, episodes=episodes, runs=runs, seed=seed, **v),
+                     lambda fig, data: first_agent_draw(fig, world, data), figsize=(10, 3.8), status=status,
+                     title=f"Q-learning on {world.name}")
+
+
+def _bench_first_agent():
+    from .worlds import problems
+
+    world = problems.load("sutton-dyna-maze")
+    return _time_panel(lambda: first_agent_panel(world),
+                       [{"epsilon": e} for e in (0.0, 0.05, 0.2, 0.5, 1.0)] + [{"alpha": 0.5}, {"gamma": 1.0}])
+
+
+BENCHMARK_DEMOS["ch1 Q-learning on the Dyna maze (alpha/gamma/epsilon sliders)"] = _bench_first_agent

@@ -168,8 +168,8 @@ def sample_start(tables, rng):
 
 
 # The learners write the draw inline, ``k = 0 if n_outcomes[s, a] == 1 else sample_outcome(...)``:
-# numba compiles a helper that takes the Generator and draws conditionally into code about twice
-# as slow as the same draw written in the caller (measured on the cliff walk).
+# numba compiled a helper that takes the Generator and draws conditionally into code about twice
+# as slow as the same draw written in the caller (measured on the cliff walk, numba Generator).
 @njit(cache=True, nogil=True, inline="always")
 def sample_outcome(cum_prob, s, a, u):
     k = 0

@@ -3,9 +3,10 @@
 A strategy reaches the kernels as ``(kind, params)`` plus its per-run memory arrays
 ``(table, count, clock)``; the draws are the ones documented in ``rlbook/explore.py``.
 
-The per-step helpers are inlined into the learners (``inline="always"``): called as separate
-functions, passing the strategy's arrays costs reference counting on every step, which made the
-cliff-walk kernel about twice as slow.
+The per-step helpers are inlined into the learners (``inline="always"``) and the learners' run
+kernels are compiled without reference counting (see ``rlbook/fast/onestep.py``): a helper that
+takes arrays costs two atomic reference-count updates per array per call otherwise, even when
+inlined, which made the cliff-walk kernel about twice as slow.
 """
 
 from __future__ import annotations
@@ -24,9 +25,9 @@ def greedy_action(Q_s, rng):
         elif Q_s[a] == best:
             n_best += 1
     if n_best == 1:
-        return first
+        return first  # the usual case: one best action, no draw, no second pass
     pick = int(rng.random() * n_best)
-    for a in range(first, Q_s.shape[0]):
+    for a in range(first, Q_s.shape[0]):  # the tied actions in index order, from the first of them
         if Q_s[a] == best:
             if pick == 0:
                 return a

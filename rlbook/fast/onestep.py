@@ -9,8 +9,8 @@ from .explore import max_value, observe, select
 
 
 # The episode functions are inlined into the run loops below: called as functions they cost about
-# 0.5 us an episode (their 20-odd array arguments are reference-counted at every call), which is
-# two-thirds of an average late cliff-walk episode.
+# 0.5 us an episode (their 20-odd array arguments are passed and reference-counted at every call),
+# as much as an average cliff-walk episode of 20 steps.
 @njit(cache=True, nogil=True, inline="always")
 def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
     next_state, cum_prob, reward, n_outcomes, terminal = (tables.next_state, tables.cum_prob, tables.reward,
@@ -61,8 +61,15 @@ def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
 
 
 # One run = many episodes inside compiled code. numba cannot cache a kernel that receives another
-# kernel as an argument, so each learner has its own loop. One clock reading per episode: the end
-# of one episode is the start of the next (the record writes in between take nanoseconds).
+# kernel as an argument, so each learner has its own loop.
+# _nrt=False compiles the loop and everything inlined into it without reference counting. With it,
+# each inlined helper that takes an array (Q, the Stream's state, a strategy's tables) costs an
+# atomic increment and decrement of that array's count at every call, which numba's pruning does
+# not remove once the helper has branches: two to four per step, as much as the step itself. The
+# kernels allocate nothing, and the arrays they are given stay alive for the call, held by the
+# Python caller, so there is nothing to count.
+# One clock reading per episode: the end of one episode is the start of the next (the four record
+# writes in between take a nanosecond; a second reading would cost 20 ns, one cliff-walk step).
 @njit(cache=True, nogil=True, _nrt=False)
 def sarsa_run(tables, explore, memory, params, Q, rng, records):
     steps, reward, cpu_time, updates, truncated = records
