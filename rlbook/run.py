@@ -22,9 +22,9 @@ from .results import Comparison, RunResult
 
 BACKENDS = ("numba", "reference")
 # Episodes are run in chunks: Ctrl-C and the progress bar act between chunks. The chunk doubles
-# while a call takes less than CHUNK_SECONDS, so the Python overhead per call (tens of
-# microseconds) vanishes for short episodes. Chunking never changes a result: Q, the Generator
-# and the strategy's memory carry over from one chunk to the next.
+# while a call takes less than CHUNK_SECONDS, so the Python overhead per call (a few
+# microseconds) vanishes for short episodes. Chunking never changes a result: Q, the random
+# stream and the strategy's memory carry over from one chunk to the next.
 FIRST_CHUNK, CHUNK_SECONDS = 8, 0.05
 _FIELDS = ("steps", "reward", "cpu_time", "updates", "truncated")  # EpisodeRecords.arrays() order
 

@@ -33,7 +33,7 @@ def run_episodes(episode, tables, explore, memory, params, Q, rng, records: Epis
     """Run ``len(records.steps)`` episodes of ``episode(tables, explore, memory, *params, Q, rng)``.
 
     The numba twins are the ``*_run`` kernels in ``rlbook/fast``; both time each episode with the
-    monotonic clock around the episode alone, so the timings mean the same on both backends.
+    monotonic clock inside the loop, so the timings mean the same on both backends.
     """
     for e in range(len(records.steps)):
         t0 = time.perf_counter_ns()

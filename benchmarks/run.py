@@ -1,0 +1,492 @@
+"""``make bench``: measure the budgets of DESIGN.md and write BENCHMARKS.md (overwritten).
+
+    .venv/bin/python benchmarks/run.py            (the Makefile sets NUMBA_CACHE_DIR and MPLBACKEND)
+
+Sections: (1) steps per second of every learner on both backends, (2) the fast Q-learning against
+the C reference in ../shared/bench, compiled and run in this same script, (3) a plain-Python
+Q-learning for context, (4) cold and cached numba start-up, (5) peak memory of a large run,
+(6) slider latency of the chapter demos. Benchmarks are never tests: a time means little on a
+shared machine, so budgets are reported PASS/FAIL here and never asserted.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import platform
+import random
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+
+import rlbook as rl
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "BENCHMARKS.md"
+C_SOURCE = ROOT.parent / "shared" / "bench" / "qlearning_cliff.c"
+
+C_RATIO_BUDGET = 0.5            # fast Q-learning / C, steps per second
+REFERENCE_BUDGET = 100_000      # reference one-step learners, steps per second
+COLD_BUDGET, CACHED_BUDGET = 20.0, 2.0   # seconds
+MEMORY_BUDGET = 200.0           # MB
+RECOMPUTE_BUDGET, REDRAW_BUDGET = 0.050, 0.150   # seconds
+
+WORLDS = ("sutton-cliff", "maze-15x15")
+
+
+def learners():
+    """Every learner the benchmarks time, with the settings of the cliff walk (S&B Example 6.6)."""
+    return {
+        "SARSA, epsilon-greedy 0.1": rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
+        "Q-learning, epsilon-greedy 0.1": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
+        "Q-learning, greedy": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.Greedy()),
+        "Q-learning, uniform": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.Uniform()),
+    }
+
+
+def verdict(ok: bool) -> str:
+    return "PASS" if ok else "FAIL"
+
+
+def fmt_rate(x: float) -> str:
+    return f"{x / 1e6:.2f} M" if x >= 1e6 else f"{x / 1e3:.0f} k"
+
+
+def log(message: str) -> None:
+    print(message, flush=True)
+
+
+# -- machine ---------------------------------------------------------------------------------------
+
+def machine() -> dict:
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    gcc = shutil.which("gcc")
+    gcc_version = subprocess.run([gcc, "-dumpfullversion"], capture_output=True, text=True).stdout.strip() if gcc else "none"
+    try:
+        commit = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True,
+                                text=True, timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown"
+    return {
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "cpu": cpu,
+        "cores": f"{os.cpu_count()} logical, {len(os.sched_getaffinity(0))} usable",
+        "load": "%.2f %.2f %.2f" % os.getloadavg(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "gcc": gcc_version,
+        "platform": platform.platform(),
+        "commit": commit,
+    }
+
+
+# -- (1) steps per second --------------------------------------------------------------------------
+
+def steps_per_second(world, agent, backend, min_seconds, repeats, episodes=200):
+    """Best-of-``repeats`` steps per second of ``rl.run`` (wall clock, everything included), with
+    the number of runs grown until one call takes ``min_seconds``. Also returns the rate inside
+    the episodes (steps / recorded episode time), which leaves out the Python around the kernels."""
+    rl.run(world, agent, episodes=2, backend=backend)  # compile, or load from the cache, first
+    runs = 1
+    while True:
+        t0 = time.perf_counter()
+        res = rl.run(world, agent, episodes=episodes, runs=runs, seed=0, backend=backend)
+        seconds = time.perf_counter() - t0
+        if seconds >= min_seconds or runs >= 4096:
+            break
+        runs = min(4096, max(2 * runs, int(runs * min_seconds / max(seconds, 1e-6) * 1.2)))
+    best, episodes_rate = seconds, res.steps.sum() / float(res.cpu_time.sum())
+    for _ in range(repeats - 1):
+        t0 = time.perf_counter()
+        res = rl.run(world, agent, episodes=episodes, runs=runs, seed=0, backend=backend)
+        best = min(best, time.perf_counter() - t0)
+        episodes_rate = max(episodes_rate, res.steps.sum() / float(res.cpu_time.sum()))
+    steps = int(res.steps.sum())
+    return {"runs": runs, "episodes": episodes, "steps": steps, "wall": steps / best,
+            "episodes_rate": float(episodes_rate), "truncated": float(res.truncated.mean())}
+
+
+def section_learners():
+    rows = []
+    for world_name in WORLDS:
+        world = rl.problems.load(world_name)
+        for name, agent in learners().items():
+            fast = steps_per_second(world, agent, "numba", min_seconds=0.3, repeats=3)
+            ref = steps_per_second(world, agent, "reference", min_seconds=0.4, repeats=2)
+            rows.append((world_name, name, fast, ref))
+            log(f"  {world_name:13s} {name:32s} numba {fmt_rate(fast['wall'])}/s  reference {fmt_rate(ref['wall'])}/s")
+    return rows
+
+
+# -- (2) against the C reference -------------------------------------------------------------------
+
+def section_c(repeats=5):
+    world = rl.problems.load("sutton-cliff")
+    agents = {"Q-learning": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
+              "SARSA": rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))}
+    gcc = shutil.which("gcc")
+    if gcc is None or not C_SOURCE.exists():
+        return {"error": "gcc not found" if gcc is None else f"{C_SOURCE} not found"}
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "qlearning_cliff"
+        subprocess.run([gcc, "-O2", "-march=native", "-o", str(exe), str(C_SOURCE)], check=True)
+        for agent in agents.values():
+            rl.run(world, agent, episodes=10, runs=2)  # warm: compile or load the kernels
+        c_best, c_out = 0.0, None
+        ours = {name: {"wall": 0.0, "episodes_rate": 0.0} for name in agents}
+        # Alternate C and ours so that both see the same machine load; compare the best of each.
+        for i in range(repeats):
+            out = json.loads(subprocess.run([str(exe), "500", "200"], capture_output=True, text=True,
+                                            check=True).stdout)
+            if out["steps_per_s"] > c_best:
+                c_best, c_out = out["steps_per_s"], out
+            for name, agent in agents.items():
+                t0 = time.perf_counter()
+                res = rl.run(world, agent, episodes=500, runs=200, seed=i)
+                seconds = time.perf_counter() - t0
+                steps = int(res.steps.sum())
+                o = ours[name]
+                if steps / seconds > o["wall"]:
+                    o.update(wall=steps / seconds, steps=steps, seconds=seconds,
+                             mean_reward=float(res.reward.mean()))
+                o["episodes_rate"] = max(o["episodes_rate"], steps / float(res.cpu_time.sum()))
+    return {"c": c_out, "ours": ours, "ratio": ours["Q-learning"]["wall"] / c_best,
+            "sarsa_ratio": ours["SARSA"]["wall"] / c_best, "repeats": repeats}
+
+
+# -- (3) plain Python ------------------------------------------------------------------------------
+
+def python_qlearning_cliff(episodes, runs, seed=0, alpha=0.5, gamma=1.0, epsilon=0.1, max_steps=10_000):
+    """Q-learning on the 4x12 cliff the way one would first write it: a dict of lists, no numpy."""
+    rows, cols = 4, 12
+    moves = [(-1, 0), (1, 0), (0, -1), (0, 1)]
+    rnd = random.Random(seed)
+    steps = 0
+    for _ in range(runs):
+        Q = {(r, c): [0.0, 0.0, 0.0, 0.0] for r in range(rows) for c in range(cols)}
+        for _ in range(episodes):
+            r, c = rows - 1, 0
+            for _ in range(max_steps):
+                q = Q[(r, c)]
+                if rnd.random() < epsilon:
+                    a = rnd.randrange(4)
+                else:
+                    best = max(q)
+                    a = rnd.choice([i for i in range(4) if q[i] == best])
+                nr = min(max(r + moves[a][0], 0), rows - 1)
+                nc = min(max(c + moves[a][1], 0), cols - 1)
+                reward = -1.0
+                if nr == rows - 1 and 0 < nc < cols - 1:  # the cliff: -100 and back to the start
+                    reward, nr, nc = -100.0, rows - 1, 0
+                done = nr == rows - 1 and nc == cols - 1
+                target = reward if done else reward + gamma * max(Q[(nr, nc)])
+                q[a] += alpha * (target - q[a])
+                steps += 1
+                r, c = nr, nc
+                if done:
+                    break
+    return steps
+
+
+def section_python(repeats=3):
+    best = 0.0
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        steps = python_qlearning_cliff(episodes=500, runs=5, seed=i)
+        best = max(best, steps / (time.perf_counter() - t0))
+    return {"rate": best}
+
+
+# -- (4) compile time ------------------------------------------------------------------------------
+
+STARTUP = textwrap.dedent("""
+    import json, time
+    t0 = time.perf_counter()
+    import rlbook as rl
+    t1 = time.perf_counter()
+    world = rl.problems.load("sutton-cliff")
+    for agent in (rl.Sarsa(explore=rl.EpsilonGreedy(0.1)), rl.QLearning(explore=rl.EpsilonGreedy(0.1))):
+        rl.run(world, agent, episodes=2, runs=1)
+    t2 = time.perf_counter()
+    rl.value_iteration(world, gamma=0.9)
+    rl.policy_iteration(world, gamma=0.9)
+    t3 = time.perf_counter()
+    print(json.dumps({"import": t1 - t0, "learners": t2 - t1, "dp": t3 - t2, "total": t3 - t0}))
+""")
+
+
+def run_child(code, env=None):
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"benchmark subprocess failed:\n{proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1]) | {"process": wall}
+
+
+def section_compile():
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        cold = run_child(STARTUP, env)
+        cached = run_child(STARTUP, env)
+    return {"cold": cold, "cached": cached}
+
+
+# -- (5) memory ------------------------------------------------------------------------------------
+
+MEMORY = textwrap.dedent("""
+    import json, resource, sys
+    import rlbook as rl
+    extra = {}
+    if sys.argv[1:] == ["numba"]:
+        rl.run(rl.problems.load("sutton-cliff"), rl.QLearning(), episodes=1)
+    elif sys.argv[1:] == ["run"]:
+        world = rl.problems.load("random-100x100")
+        agent = rl.QLearning(alpha=0.2, gamma=0.99, explore=rl.EpsilonGreedy(0.1))
+        res = rl.run(world, agent, episodes=100, runs=100, seed=0)
+        extra = {"steps": int(res.steps.sum()), "Q_MB": res.Q.nbytes / 2**20, "n_states": world.n_states}
+    print(json.dumps({"maxrss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, **extra}))
+""")
+
+
+# Linux carries a process's peak RSS across fork and exec into ru_maxrss, so a child started from
+# this (by now large) process would report at least our own peak. Each measured child is therefore
+# started by a small launcher process, whose own peak is far below anything measured.
+LAUNCHER = "import subprocess, sys; sys.exit(subprocess.run(sys.argv[1:]).returncode)"
+
+
+def section_memory():
+    def child(arg):
+        t0 = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-c", LAUNCHER, sys.executable, "-c", MEMORY, arg],
+                              capture_output=True, text=True, cwd=ROOT)
+        if proc.returncode != 0:
+            raise RuntimeError(f"memory subprocess failed:\n{proc.stderr[-2000:]}")
+        return json.loads(proc.stdout.strip().splitlines()[-1]) | {"process": time.perf_counter() - t0}
+
+    return {"baseline": child("import"), "numba": child("numba"), "run": child("run")}
+
+
+# -- (6) slider latency ----------------------------------------------------------------------------
+
+def section_sliders(repeats=5):
+    try:
+        import rlbook.widgets as widgets
+    except Exception as exc:  # noqa: BLE001 - any import failure means: not available here
+        return {"missing": f"rlbook.widgets cannot be imported ({type(exc).__name__}: {exc})"}
+    demos = getattr(widgets, "BENCHMARK_DEMOS", {})
+    if not demos:
+        return {"missing": "rlbook.widgets has no BENCHMARK_DEMOS"}
+    rows = []
+    for name, demo in demos.items():
+        times = [demo() for _ in range(repeats)]
+        rows.append((name, statistics.median(t[0] for t in times), statistics.median(t[1] for t in times)))
+        log(f"  {name}: recompute {rows[-1][1] * 1e3:.1f} ms, redraw {rows[-1][2] * 1e3:.1f} ms")
+    return {"rows": rows, "repeats": repeats}
+
+
+# -- report ----------------------------------------------------------------------------------------
+
+def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -> str:
+    lines = []
+    add = lines.append
+    add("# Benchmarks")
+    add("")
+    add(f"Written by `make bench` (`benchmarks/run.py`) on {info['date']}, in {seconds:.0f} s. "
+        "The machine may be shared and loaded: absolute rates move between runs; the ratios measured "
+        "within this run (C against ours, alternating) are what to compare.")
+    add("")
+    add("## Machine")
+    add("")
+    add("| | |")
+    add("|---|---|")
+    for key in ("cpu", "cores", "load", "platform", "python", "numpy", "numba", "gcc", "commit"):
+        add(f"| {key} | {info[key]} |")
+    add("")
+
+    # Budgets first: the headline.
+    add("## Budgets (DESIGN.md)")
+    add("")
+    add("| budget | target | measured | |")
+    add("|---|---|---|---|")
+    if "error" in c:
+        add(f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | not measured: {c['error']} | FAIL |")
+    else:
+        add(f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | {c['ratio']:.2f}x "
+            f"({fmt_rate(c['ours']['Q-learning']['wall'])} vs {fmt_rate(c['c']['steps_per_s'])} steps/s) "
+            f"| {verdict(c['ratio'] >= C_RATIO_BUDGET)} |")
+    slowest_ref = min((ref["wall"], f"{w}, {n}") for w, n, _, ref in learners_rows)
+    add(f"| reference one-step learners | >= {REFERENCE_BUDGET // 1000}k steps/s | slowest "
+        f"{fmt_rate(slowest_ref[0])} ({slowest_ref[1]}) | {verdict(slowest_ref[0] >= REFERENCE_BUDGET)} |")
+    cold, cached = compile_["cold"]["total"], compile_["cached"]["total"]
+    add(f"| cold numba compilation (chapter 2 kernels) | < {COLD_BUDGET:.0f} s | {cold:.1f} s | "
+        f"{verdict(cold < COLD_BUDGET)} |")
+    add(f"| start-up from the on-disk cache | < {CACHED_BUDGET:.0f} s | {cached:.2f} s | "
+        f"{verdict(cached < CACHED_BUDGET)} |")
+    run_mb, base_mb = memory["run"]["maxrss_MB"], memory["baseline"]["maxrss_MB"]
+    add(f"| peak memory, random-100x100, 100 runs x 100 episodes | < {MEMORY_BUDGET:.0f} MB | "
+        f"{run_mb - base_mb:.0f} MB above `import rlbook` ({run_mb:.0f} MB in all) | "
+        f"{verdict(run_mb - base_mb < MEMORY_BUDGET)} |")
+    if "missing" in sliders:
+        add(f"| slider recompute / redraw | < {RECOMPUTE_BUDGET * 1e3:.0f} / {REDRAW_BUDGET * 1e3:.0f} ms | "
+            "not yet available | - |")
+    else:
+        worst_c = max(sliders["rows"], key=lambda r: r[1])
+        worst_d = max(sliders["rows"], key=lambda r: r[2])
+        add(f"| slider recompute | < {RECOMPUTE_BUDGET * 1e3:.0f} ms | slowest {worst_c[1] * 1e3:.1f} ms "
+            f"({worst_c[0]}) | {verdict(worst_c[1] < RECOMPUTE_BUDGET)} |")
+        add(f"| slider redraw | < {REDRAW_BUDGET * 1e3:.0f} ms | slowest {worst_d[2] * 1e3:.1f} ms "
+            f"({worst_d[0]}) | {verdict(worst_d[2] < REDRAW_BUDGET)} |")
+    add("")
+
+    add("## 1. Steps per second, both backends")
+    add("")
+    add("`rl.run(world, agent, episodes=200, runs=R, seed=0)` with R grown until a call takes 0.3 s "
+        "(numba) or 0.4 s (reference); best of 3 (numba) or 2 (reference). *wall* counts everything "
+        "`rl.run` does (seeding, set-up, Python between chunks); *in episodes* divides by the episode "
+        "times recorded inside the loop. Learners use alpha 0.5, gamma 1.")
+    add("")
+    add("| world | learner | numba, wall | numba, in episodes | reference, wall | numba / reference | steps (numba, runs) | truncated |")
+    add("|---|---|---:|---:|---:|---:|---:|---:|")
+    for world, name, fast, ref in learners_rows:
+        add(f"| {world} | {name} | {fmt_rate(fast['wall'])} | {fmt_rate(fast['episodes_rate'])} | "
+            f"{fmt_rate(ref['wall'])} | {fast['wall'] / ref['wall']:.0f}x | {fast['steps']:,} ({fast['runs']}) | "
+            f"{fast['truncated']:.0%} |")
+    add("")
+    add("maze-15x15: 167 states, 8 actions, slip [2, 5, 86, 5, 2] %. *truncated*: episodes stopped at "
+        "max_steps (10,000). The uniform learner scans no Q row and its episodes are thousands of steps "
+        "long (so the per-episode and per-call costs vanish), hence its higher rate.")
+    add("")
+
+    add("## 2. Fast Q-learning against the C reference")
+    add("")
+    if "error" in c:
+        add(f"Not measured: {c['error']}.")
+    else:
+        q, s = c["ours"]["Q-learning"], c["ours"]["SARSA"]
+        add(f"`../shared/bench/qlearning_cliff.c` compiled with `gcc -O2 -march=native` into a temporary "
+            f"directory and run as `qlearning_cliff 500 200`, alternating {c['repeats']} times with "
+            "`rl.run(sutton-cliff, QLearning(alpha=0.5, gamma=1, EpsilonGreedy(0.1)), episodes=500, runs=200)`; "
+            "best of each. C times its loop only; ours is the wall time of the whole public call.")
+        add("")
+        add("| | steps/s | steps | mean episode reward |")
+        add("|---|---:|---:|---:|")
+        add(f"| C reference (specialised, xorshift128+) | {fmt_rate(c['c']['steps_per_s'])} | {c['c']['steps']:,} | "
+            f"{c['c']['mean_episode_reward']:.2f} |")
+        add(f"| rlbook numba Q-learning, wall | {fmt_rate(q['wall'])} | {q['steps']:,} | {q['mean_reward']:.2f} |")
+        add(f"| rlbook numba Q-learning, in episodes | {fmt_rate(q['episodes_rate'])} | | |")
+        add(f"| rlbook numba SARSA, wall (not a budget) | {fmt_rate(s['wall'])} | {s['steps']:,} | {s['mean_reward']:.2f} |")
+        add("")
+        add(f"**Ratio {c['ratio']:.2f}x (budget >= {C_RATIO_BUDGET}x): {verdict(c['ratio'] >= C_RATIO_BUDGET)}.** "
+            f"SARSA: {c['sarsa_ratio']:.2f}x.")
+        add("")
+        add("Where the rest goes: the C program hard-codes the 4x12 grid and uses xorshift128+; the kernel "
+            "reads the general outcome tables (any world, slip, start distribution), draws NumPy's PCG64 "
+            "stream (bit-identical to the reference backend), records five numbers and a clock reading per "
+            "episode, and `rl.run` seeds 200 Generators and calls the kernel in growing chunks (6 calls a run).")
+    add("")
+
+    add("## 3. Plain Python, for context")
+    add("")
+    add(f"Q-learning on the cliff as one would first write it (`python_qlearning_cliff` in "
+        f"`benchmarks/run.py`: a dict of lists, `random.Random`, no numpy), 500 episodes x 5 runs: "
+        f"**{fmt_rate(python['rate'])} steps/s**.")
+    if "error" not in c:
+        add(f"The numba kernel is {c['ours']['Q-learning']['wall'] / python['rate']:.0f}x faster, "
+            f"the C reference {c['c']['steps_per_s'] / python['rate']:.0f}x.")
+    add("")
+
+    add("## 4. numba start-up")
+    add("")
+    add("A subprocess imports rlbook and runs one tiny `rl.run` per learner (SARSA, Q-learning) and one "
+        "`value_iteration` and `policy_iteration` (chapter 2's kernels), first with an empty temporary "
+        "`NUMBA_CACHE_DIR` (cold: everything compiles), then again with that cache filled.")
+    add("")
+    add("| | import rlbook | learner kernels | DP kernels | total | process wall |")
+    add("|---|---:|---:|---:|---:|---:|")
+    for label, key in (("cold", "cold"), ("cached", "cached")):
+        t = compile_[key]
+        add(f"| {label} | {t['import']:.2f} s | {t['learners']:.2f} s | {t['dp']:.2f} s | {t['total']:.2f} s | "
+            f"{t['process']:.2f} s |")
+    add("")
+
+    add("## 5. Peak memory")
+    add("")
+    r = memory["run"]
+    add(f"`ru_maxrss` of subprocesses. The run: Q-learning (alpha 0.2, gamma 0.99, epsilon-greedy 0.1) "
+        f"on random-100x100 ({r['n_states']:,} states, 8 actions, slip), 100 runs x 100 episodes, "
+        f"{r['steps']:,} steps in {r['process']:.1f} s; the Q tables it returns take {r['Q_MB']:.0f} MB.")
+    add("")
+    add("| process | peak RSS |")
+    add("|---|---:|")
+    add(f"| `import rlbook` only (baseline) | {memory['baseline']['maxrss_MB']:.0f} MB |")
+    add(f"| `import rlbook` + one tiny run (numba and its compiler loaded; context) | {memory['numba']['maxrss_MB']:.0f} MB |")
+    add(f"| the run | {r['maxrss_MB']:.0f} MB |")
+    add(f"| the run minus the baseline | {r['maxrss_MB'] - memory['baseline']['maxrss_MB']:.0f} MB |")
+    add("")
+
+    add("## 6. Slider latency")
+    add("")
+    if "missing" in sliders:
+        add(f"not yet available ({sliders['missing']}).")
+    else:
+        add(f"Each demo in `rlbook.widgets.BENCHMARK_DEMOS` returns (recompute, redraw) seconds for a series "
+            f"of slider moves; the median of {sliders['repeats']} calls is shown. Budgets: recompute "
+            f"< {RECOMPUTE_BUDGET * 1e3:.0f} ms, redraw < {REDRAW_BUDGET * 1e3:.0f} ms.")
+        add("")
+        add("| demo | recompute | redraw | |")
+        add("|---|---:|---:|---|")
+        for name, comp, draw in sliders["rows"]:
+            add(f"| {name} | {comp * 1e3:.1f} ms | {draw * 1e3:.1f} ms | "
+                f"{verdict(comp < RECOMPUTE_BUDGET and draw < REDRAW_BUDGET)} |")
+    add("")
+    return "\n".join(lines)
+
+
+def main():
+    start = time.perf_counter()
+    info = machine()
+    log(f"rlbook benchmarks on {info['cpu']} ({info['cores']})")
+    log("(1) steps per second")
+    learners_rows = section_learners()
+    log("(2) against the C reference")
+    c = section_c()
+    if "error" not in c:
+        log(f"  ratio {c['ratio']:.2f}x")
+    log("(3) plain Python")
+    python = section_python()
+    log("(4) numba start-up")
+    compile_ = section_compile()
+    log(f"  cold {compile_['cold']['total']:.1f} s, cached {compile_['cached']['total']:.2f} s")
+    log("(5) peak memory")
+    memory = section_memory()
+    log(f"  run {memory['run']['maxrss_MB']:.0f} MB, baseline {memory['baseline']['maxrss_MB']:.0f} MB")
+    log("(6) slider latency")
+    sliders = section_sliders()
+    if "missing" in sliders:
+        log(f"  not yet available: {sliders['missing']}")
+    text = report(info, learners_rows, c, python, compile_, memory, sliders, time.perf_counter() - start)
+    OUT.write_text(text)
+    log(f"wrote {OUT.relative_to(ROOT)} in {time.perf_counter() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
