@@ -48,7 +48,8 @@ __all__ = ["FIGURES", "figure", "optimality_choices", "fig_2_3", "PolicyRunner",
            "goal_first_order", "residual_experiment", "dp_comparison", "fig_2_5", "fig_2_6", "fig_2_5_2_6",
            "fig_2_7", "exact_values", "evaluation_bound", "greedy_loss", "batch_td_mc", "fig_2_8",
            "learning_rate_weights", "fig_learning_rate_weights", "random_walk", "td_mc_online",
-           "fig_td_mc_online", "cliff_comparison", "fig_cliff_paths", "describe_steps", "residual_label"]
+           "fig_td_mc_online", "cliff_comparison", "fig_cliff_paths", "describe_steps", "residual_label",
+           "residual_robustness", "run_policy_iteration", "run_value_iteration"]
 
 BRANCH_LABELS = tuple(f"+{r:g} branch" for _, _, r in OPTIMALITY_BRANCHES)
 
@@ -428,6 +429,27 @@ def dp_comparison(world=None, *, residual=1e-6, gamma=0.99, episodes=100, max_st
     return out
 
 
+def residual_robustness(seeds=range(1, 13), *, residuals=RESIDUALS, gamma=0.99) -> dict:
+    """The residual experiment on other random 20x20 obstacle mazes (``seed=`` of the problem):
+    for each seed the first episode whose policy reaches the goal, per residual, or None for a
+    maze where the optimal policy does not go to the goal at all (from the start every route
+    crosses an obstacle, and its -1 outweighs the discounted goal reward)."""
+    out = {}
+    for seed in seeds:
+        world = problems.load("random-obstacles-20x20", seed=seed)
+        mdp = world.to_mdp()
+        runner = PolicyRunner(mdp, max_steps=mdp.n_states)   # a deterministic path to the goal is shorter
+        if not runner(dp.value_iteration(mdp, gamma=gamma, residual=1e-10).policy)[2]:
+            out[seed] = None
+            continue
+        row = {}
+        for r in residuals:
+            policies = dp.policy_iteration(mdp, gamma=gamma, residual=r, record_policies=True).history["policy"]
+            row[residual_label(r)] = next(i + 1 for i, p in enumerate(policies) if runner(p)[2])
+        out[seed] = row
+    return out
+
+
 def describe_steps(run: DPRun) -> str:
     """The steps of each iteration's maze run, run-length encoded: '1-22: truncated, 23-25: 38'."""
     values = ["truncated" if not ok else str(int(s))
@@ -730,12 +752,14 @@ def cliff_comparison(*, alpha=0.5, gamma=1.0, epsilon=0.1, episodes=500, runs=20
     return compare(world, agents, episodes=episodes, runs=runs, seed=seed)
 
 
-def fig_cliff_paths(cmp, world=None, run=0):
+def fig_cliff_paths(cmp=None, world=None, run=0):
     """The greedy actions (all tied best ones) and the greedy path of one run of each agent on the
-    cliff. The cliff cells get no arrows: the agent never stays in one (it is sent back to S)."""
+    cliff. The cliff cells get no arrows: the agent never stays in one (it is sent back to S).
+    ``cmp`` defaults to ``cliff_comparison()``."""
     from . import plot
 
     world = problems.load("sutton-cliff") if world is None else world
+    cmp = cliff_comparison(world=world) if cmp is None else cmp
     fig, axes = _subplots(len(cmp), 1, figsize=(8, 2.3 * len(cmp)), squeeze=False)
     rows, cols = world.shape
     for ax, (name, res) in zip(axes[:, 0], cmp.items()):

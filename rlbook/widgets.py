@@ -85,6 +85,9 @@ class LivePanel:
 
 def _figure_view(figure):
     """A widget showing ``figure`` and a function that pushes a fresh rendering of it."""
+    import matplotlib
+
+    backend = matplotlib.get_backend()
     try:
         from ipympl.backend_nbagg import Canvas, FigureManager
     except ImportError:  # fall back to an inline PNG re-rendered into an Output widget
@@ -99,6 +102,10 @@ def _figure_view(figure):
                 display(figure)
 
         return out, show
+    if matplotlib.get_backend() != backend:
+        # Importing ipympl switches pyplot's backend to ipympl when matplotlib is already loaded;
+        # switch it back, or every later plt figure of an inline notebook becomes a widget.
+        matplotlib.use(backend)
     canvas = Canvas(figure)
     FigureManager(canvas, 0)
     canvas.header_visible = False
@@ -200,7 +207,6 @@ def optimality_draw(fig, data, labels=None):
         names = labels or [f"a{a}" for a in range(len(q))]
         bars.append(ax.bar(names, q))
         ax.tick_params(axis="x", labelsize="small")
-    axes[0].set_ylabel("worth of each first action")
 
     def refresh(data):
         for ax, bar, (model, (choice, q)) in zip(axes, bars, data.items()):
@@ -227,7 +233,7 @@ def optimality_panel(mdp, *, horizon=4, gamma=0.9, labels=None):
 
     return LivePanel(controls, lambda **v: optimality_compute(mdp, **v),
                      lambda fig, d: optimality_draw(fig, d, labels), figsize=(10, 3), status=status,
-                     title="Three optimality models")
+                     title="Three optimality models: the worth of each first action (green: the choice)")
 
 
 # -- chapter 2: batch TD versus batch Monte Carlo -------------------------------------------------
@@ -291,7 +297,10 @@ def control_draw(fig, world, cmp, window=10):
         ax = fig.add_subplot(grid[row, 1])
         plot.maze(world, ax=ax, policy=res.greedy_policy(0), path=greedy_path(world, res.Q[0]), legend=False,
                   title=f"{name}: greedy path of run 0")
-        mazes.append((ax.collections[-1], ax.lines[0], ax.lines[1]))
+        arrows = ax.collections[-1]
+        arrows.minlength = 0          # the hidden arrows (see _policy_uv) draw nothing, not a dot
+        arrows.set_UVC(*_policy_uv(world, res.greedy_policy(0)))
+        mazes.append((arrows, ax.lines[0], ax.lines[1]))
 
     def refresh(cmp):
         for line, res in zip(lines, cmp.results.values()):
@@ -299,12 +308,20 @@ def control_draw(fig, world, cmp, window=10):
         curve.relim()
         curve.autoscale_view()
         for (arrows, path, ends), res in zip(mazes, cmp.results.values()):
-            arrows.set_UVC(*plot.greedy_arrows(world, res.greedy_policy(0))[2:])
+            arrows.set_UVC(*_policy_uv(world, res.greedy_policy(0)))
             rc = world.coords[greedy_path(world, res.Q[0])]
             path.set_data(rc[:, 1], rc[:, 0])
             ends.set_data(rc[[0, -1], 1], rc[[0, -1], 0])
 
     return refresh
+
+
+def _policy_uv(world, policy):
+    """Arrow directions of a policy, with zero-length arrows on cells the agent never stays in
+    (the cliff 'C' sends it back to the start), so their meaningless actions are not drawn."""
+    x, y, u, v = plot.greedy_arrows(world, policy)
+    hide = world.cells[y.astype(int), x.astype(int)] == "C"
+    return np.where(hide, 0.0, u), np.where(hide, 0.0, v)
 
 
 def _smoothed(res, window):

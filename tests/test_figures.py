@@ -205,5 +205,6 @@ def test_recipes_return_figures(experiment, comparison):
 
 def test_figure_registry():
     assert set(figures.FIGURES) == {"2.3", "2.5", "2.6", "2.7", "2.8"}
+    assert len(figures.figure("2.8").axes) == 3                    # what `rlbook figure 2.8` draws
     with pytest.raises(ValueError, match="2.5"):
         figures.figure("9.9")

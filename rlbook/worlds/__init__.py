@@ -7,6 +7,6 @@ named problems and ``generators`` makes new, always solvable mazes.
 from .mdp import MDP
 from .rewards import Rewards
 from .grid import GridWorld, LEGEND
-from . import generators, problems
+from . import examples, generators, problems
 
-__all__ = ["MDP", "GridWorld", "Rewards", "LEGEND", "generators", "problems"]
+__all__ = ["MDP", "GridWorld", "Rewards", "LEGEND", "examples", "generators", "problems"]
