@@ -99,7 +99,7 @@ def greedy_arrows(world, policy):
     """Arrow tails and directions (x, y, u, v) for a policy or the greedy actions of a Q table.
 
     ``policy`` is an (n_states,) array of actions, or an (n_states, n_actions) Q table whose tied
-    maxima all get an arrow. Terminal states get none. Directions are unit length.
+    maxima all get an arrow. Terminal states and cliff cells get none. Directions are unit length.
     """
     pol = np.asarray(policy)
     if pol.ndim == 1:
@@ -124,6 +124,8 @@ def greedy_arrows(world, policy):
         raise ValueError(f"policy must have shape ({world.n_states},) or ({world.n_states}, "
                          f"{world.n_actions}), got {pol.shape}")
     mask[np.asarray(world.terminal)] = False
+    # A cliff cell ('C') sends the agent back to the start: it never stays there to act.
+    mask[world.cells[world.coords[:, 0], world.coords[:, 1]] == "C"] = False
     s, a = np.nonzero(mask)
     d = world.action_deltas[a].astype(np.float64)
     d /= np.linalg.norm(d, axis=1, keepdims=True)

@@ -298,8 +298,6 @@ def control_draw(fig, world, cmp, window=10):
         plot.maze(world, ax=ax, policy=res.greedy_policy(0), path=greedy_path(world, res.Q[0]), legend=False,
                   title=f"{name}: greedy path of run 0")
         arrows = ax.collections[-1]
-        arrows.minlength = 0          # the hidden arrows (see _policy_uv) draw nothing, not a dot
-        arrows.set_UVC(*_policy_uv(world, res.greedy_policy(0)))
         mazes.append((arrows, ax.lines[0], ax.lines[1]))
 
     def refresh(cmp):
@@ -308,20 +306,12 @@ def control_draw(fig, world, cmp, window=10):
         curve.relim()
         curve.autoscale_view()
         for (arrows, path, ends), res in zip(mazes, cmp.results.values()):
-            arrows.set_UVC(*_policy_uv(world, res.greedy_policy(0)))
+            arrows.set_UVC(*plot.greedy_arrows(world, res.greedy_policy(0))[2:])
             rc = world.coords[greedy_path(world, res.Q[0])]
             path.set_data(rc[:, 1], rc[:, 0])
             ends.set_data(rc[[0, -1], 1], rc[[0, -1], 0])
 
     return refresh
-
-
-def _policy_uv(world, policy):
-    """Arrow directions of a policy, with zero-length arrows on cells the agent never stays in
-    (the cliff 'C' sends it back to the start), so their meaningless actions are not drawn."""
-    x, y, u, v = plot.greedy_arrows(world, policy)
-    hide = world.cells[y.astype(int), x.astype(int)] == "C"
-    return np.where(hide, 0.0, u), np.where(hide, 0.0, v)
 
 
 def _smoothed(res, window):

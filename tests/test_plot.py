@@ -35,7 +35,8 @@ def test_policy_arrows_one_per_non_terminal_state(world):
     policy = np.array([1, 2, 0, 1, 0, 3, 2, 1])    # an action for every state
     ax = plot.policy_arrows(world, policy)
     (q,) = quivers(ax)
-    assert q.N == world.n_states - int(world.terminal.sum()) == 6
+    # terminal states and the cliff cell (the agent never stays there) get no arrow
+    assert q.N == world.n_states - int(world.terminal.sum()) - 1 == 5
     # the arrow at the start (state 0) points east: +x in data coordinates
     assert (q.X[0], q.Y[0], q.U[0], q.V[0]) == (0.0, 0.0, 1.0, 0.0)
 
@@ -47,8 +48,8 @@ def test_q_table_draws_every_tied_greedy_action(world):
     Q[2] = [0.5, 0.5, 0.5, 0.5]  # four
     Q[3] = [-1, -3, -1, -2]      # two
     ax = plot.maze(world, policy=Q)
-    # states 5 and 7 are all zero (four ties each); the terminal states 4 and 6 get no arrows
-    assert quivers(ax)[0].N == 3 + 1 + 4 + 2 + 4 + 4
+    # state 5 is all zero (four ties); the terminal states 4 and 6 and the cliff cell 7 get none
+    assert quivers(ax)[0].N == 3 + 1 + 4 + 2 + 4
 
 
 def test_eight_action_arrows_are_unit_length():
