@@ -343,8 +343,10 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
         f"{verdict(cached < CACHED_BUDGET)} |")
     run_mb, base_mb = memory["run"]["maxrss_MB"], memory["baseline"]["maxrss_MB"]
     add(f"| peak memory, random-100x100, 100 runs x 100 episodes | < {MEMORY_BUDGET:.0f} MB | "
-        f"{run_mb - base_mb:.0f} MB above `import rlbook` ({run_mb:.0f} MB in all) | "
-        f"{verdict(run_mb - base_mb < MEMORY_BUDGET)} |")
+        f"{run_mb - base_mb:.0f} MB above `import rlbook` ({run_mb:.0f} MB for the whole process) | "
+        # Strict reading: the whole process, numba's compiler (about 120 MB) included.
+        f"{verdict(run_mb < MEMORY_BUDGET)}"
+        f"{'' if run_mb < MEMORY_BUDGET else ' (the run alone passes)' if run_mb - base_mb < MEMORY_BUDGET else ''} |")
     if "missing" in sliders:
         add(f"| slider recompute / redraw | < {RECOMPUTE_BUDGET * 1e3:.0f} / {REDRAW_BUDGET * 1e3:.0f} ms | "
             "not yet available | - |")

@@ -11,18 +11,6 @@ import argparse
 import sys
 
 
-def _figures() -> dict:
-    """Figure id ("2.8") -> recipe, from the functions named fig_<chapter>_<number>... in figures.py."""
-    from . import figures
-
-    registry = dict(getattr(figures, "FIGURES", {}))
-    for name in dir(figures):
-        if name.startswith("fig_") and callable(getattr(figures, name)):
-            parts = name[4:].split("_")
-            registry.setdefault(".".join(parts[:2]), getattr(figures, name))
-    return registry
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="rlbook", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -47,21 +35,16 @@ def main(argv=None) -> int:
             print(err, file=sys.stderr)
             return 2
         return 0
-    registry = _figures()
-    if args.id not in registry:
-        print(f"no recipe for figure {args.id!r}; available: {', '.join(sorted(registry))}", file=sys.stderr)
-        return 2
     import matplotlib
 
     matplotlib.use("Agg")
-    result = registry[args.id]()
-    figure = getattr(result, "figure", None) or (result if hasattr(result, "savefig") else None)
-    if figure is None:
-        import matplotlib.pyplot as plt
+    from . import figures
 
-        figure = plt.gcf()
+    if args.id not in figures.FIGURES:
+        print(f"no recipe for figure {args.id!r}; available: {', '.join(figures.FIGURES)}", file=sys.stderr)
+        return 2
     out = args.out or f"fig-{args.id}.png"
-    figure.savefig(out, dpi=120)
+    figures.figure(args.id).savefig(out, dpi=120)  # every recipe returns its Figure
     print(out)
     return 0
 

@@ -18,3 +18,11 @@ def test_show_prints_a_map_that_builds_the_same_world(capsys):
 def test_unknown_names_fail_with_a_message(capsys):
     assert main(["show", "no-such-maze"]) == 2
     assert "sutton-cliff" in capsys.readouterr().err
+
+
+def test_figure_writes_a_png(tmp_path, capsys):
+    out = tmp_path / "f.png"
+    assert main(["figure", "2.8", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["figure", "9.9"]) == 2
+    assert "2.8" in capsys.readouterr().err
