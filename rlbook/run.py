@@ -130,12 +130,20 @@ def _one_run(mdp, agent, episodes, seed_seq, backend, max_steps, tick, kernel=No
     return Q, records
 
 
-def _progress(total, enabled, desc):
-    if not enabled:
+# With progress=None a bar appears only once a call has taken this long: quick runs (sliders,
+# tests) print nothing, long experiments show how far they are.
+PROGRESS_DELAY = 2.0
+
+
+def _progress(total, progress, desc):
+    if progress is not None and not isinstance(progress, bool):
+        raise TypeError(f"progress must be True, False or None (a bar for long runs only), got {progress!r}")
+    if progress is False:
         return None
     from tqdm import tqdm  # text bar on stderr: nbval ignores stderr, widgets would not be ignored
 
-    return tqdm(total=total, desc=desc, unit="ep", file=sys.stderr, leave=False)
+    return tqdm(total=total, desc=desc, unit="ep", file=sys.stderr, leave=False,
+                delay=0.0 if progress else PROGRESS_DELAY)
 
 
 def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, bar):
@@ -168,12 +176,13 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, bar)
 
 
 def run(world, agent, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "numba",
-        n_jobs: int = 1, max_steps: int | None = None, progress: bool = False) -> RunResult:
+        n_jobs: int = 1, max_steps: int | None = None, progress: bool | None = None) -> RunResult:
     """Run ``agent`` on ``world`` for ``episodes`` episodes, ``runs`` times from independent seeds.
 
     ``backend="numba"`` runs the compiled kernels, ``"reference"`` the readable Python; both give
     identical records and Q tables. ``n_jobs`` spreads runs over threads (-1: every core) with
-    identical results. ``max_steps`` overrides the world's episode bound.
+    identical results. ``max_steps`` overrides the world's episode bound. ``progress``: True shows
+    a progress bar (on stderr), False never, None (default) only once the call has run 2 s.
     """
     mdp = _check_world(world)
     agent = _check_agent("agent", agent)
@@ -187,7 +196,7 @@ def run(world, agent, *, episodes: int, runs: int = 1, seed: int = 0, backend: s
 
 
 def compare(world, agents: dict, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "numba",
-            n_jobs: int = 1, max_steps: int | None = None, progress: bool = False) -> Comparison:
+            n_jobs: int = 1, max_steps: int | None = None, progress: bool | None = None) -> Comparison:
     """Run several named agents on the same world with the same per-run seeds."""
     mdp = _check_world(world)
     if not isinstance(agents, dict) or not agents:

@@ -164,3 +164,12 @@ def test_dense_round_trip():
     again = rl.MDP(P, R, terminal=mdp.terminal, start=mdp.start, max_steps=mdp.max_steps)
     np.testing.assert_allclose(again.dense()[0], P)
     np.testing.assert_allclose(again.expected_reward(), mdp.expected_reward())
+
+
+def test_progress_bar_only_when_asked_or_long(cliff, capsys):
+    rl.run(cliff, rl.QLearning(), episodes=20, progress=True)
+    assert "ep" in capsys.readouterr().err
+    rl.run(cliff, rl.QLearning(), episodes=20)  # quick: the default bar never appears
+    assert capsys.readouterr().err == ""
+    with pytest.raises(TypeError, match="progress must be True, False or None"):
+        rl.run(cliff, rl.QLearning(), episodes=2, progress="yes")
