@@ -29,7 +29,7 @@ from .worlds.mdp import greedy_path
 class LivePanel:
     """Sliders + figure + status line; ``update()`` recomputes and redraws with the current values."""
 
-    def __init__(self, controls: dict, compute, draw, *, figsize=(9, 4), status=None, title=None):
+    def __init__(self, controls: dict, compute, draw, *, figsize=(8.6, 3.6), status=None, title=None):
         import ipywidgets as w
 
         self.controls = dict(controls)
@@ -107,6 +107,12 @@ def _figure_view(figure):
         # switch it back, or every later plt figure of an inline notebook becomes a widget.
         matplotlib.use(backend)
     canvas = Canvas(figure)
+    # ipympl keeps an embedded PNG (_data_url) in sync until a front end says it is ready, but the
+    # one it writes when the figure is drawn before being displayed lacks its "data:" prefix: a
+    # browser then fails to load it and leaves the canvas at 0x0 pixels (found in a headless
+    # Chromium check of JupyterLab 4 with ipympl 0.10). The panels draw before they are shown, so
+    # turn the embedding off: the front end asks for a fresh image when it starts.
+    canvas.syncing_data_url = False
     FigureManager(canvas, 0)
     canvas.header_visible = False
     canvas.toolbar_visible = False
@@ -179,7 +185,7 @@ def dp_panel(world, *, method="value", gamma=0.9, residual=1e-3):
                 f"converged: {res.converged}")
 
     return LivePanel(controls, lambda **v: dp_compute(world, method=method, **v),
-                     lambda fig, res: dp_draw(fig, world, res, method), figsize=(10, 4.2), status=status,
+                     lambda fig, res: dp_draw(fig, world, res, method), figsize=(8.6, 3.7), status=status,
                      title=f"{'Value' if method == 'value' else 'Policy'} iteration on {world.name}")
 
 
@@ -232,7 +238,7 @@ def optimality_panel(mdp, *, horizon=4, gamma=0.9, labels=None):
         return ", ".join(f"{m}: {names[c]}" for m, (c, _) in data.items())
 
     return LivePanel(controls, lambda **v: optimality_compute(mdp, **v),
-                     lambda fig, d: optimality_draw(fig, d, labels), figsize=(10, 3), status=status,
+                     lambda fig, d: optimality_draw(fig, d, labels), figsize=(8.6, 2.8), status=status,
                      title="Three optimality models: the worth of each first action (green: the choice)")
 
 
@@ -332,7 +338,7 @@ def control_panel(world, *, alpha=0.5, gamma=1.0, epsilon=0.1, episodes=200, run
 
     return LivePanel(controls,
                      lambda **v: control_compute(world, episodes=episodes, runs=runs, seed=seed, **v),
-                     lambda fig, cmp: control_draw(fig, world, cmp), figsize=(10, 4.5), status=status,
+                     lambda fig, cmp: control_draw(fig, world, cmp), figsize=(8.6, 4.0), status=status,
                      title=f"SARSA and Q-learning on {world.name}")
 
 
@@ -450,7 +456,7 @@ def first_agent_panel(world, *, alpha=0.1, gamma=0.95, epsilon=0.1, episodes=50,
 
     return LivePanel(controls,
                      lambda **v: first_agent_compute(world, episodes=episodes, runs=runs, seed=seed, **v),
-                     lambda fig, data: first_agent_draw(fig, world, data), figsize=(10, 3.8), status=status,
+                     lambda fig, data: first_agent_draw(fig, world, data), figsize=(8.6, 3.4), status=status,
                      title=f"Q-learning on {world.name}")
 
 
