@@ -565,8 +565,9 @@ def _merge_outcomes(nxt, prob, rew):
 
     Works on whole (S, A, K) tables at once: outcome k is folded into the first earlier live
     outcome j with the same (next state, reward). Returns (next, prob, reward, n_outcomes).
+    Changes ``prob`` in place (the caller's arrays are its own temporaries: a 100x100 maze with
+    slip has 300,000 outcomes, and every extra copy of a table costs 2.4 MB).
     """
-    nxt, prob, rew = nxt.copy(), prob.copy(), rew.copy()
     alive = prob > 0
     K = nxt.shape[2]
     for k in range(1, K):
@@ -575,11 +576,8 @@ def _merge_outcomes(nxt, prob, rew):
             prob[..., j] += np.where(same, prob[..., k], 0.0)
             alive[..., k] &= ~same
     order = np.argsort(~alive, axis=2, kind="stable")      # live outcomes first, in slip order
-    nxt, prob, rew, alive = (np.take_along_axis(x, order, axis=2) for x in (nxt, prob, rew, alive))
     n_out = alive.sum(axis=2)
-    width = int(n_out.max())
-    nxt, prob, rew, alive = nxt[..., :width], prob[..., :width], rew[..., :width], alive[..., :width]
-    nxt = np.where(alive, nxt, 0)
-    prob = np.where(alive, prob, 0.0)
-    rew = np.where(alive, rew, 0.0)
-    return nxt.astype(np.int64), prob, rew, n_out.astype(np.int64)
+    order = order[..., :int(n_out.max())]
+    nxt, prob, rew, alive = (np.take_along_axis(x, order, axis=2) for x in (nxt, prob, rew, alive))
+    nxt[~alive], prob[~alive], rew[~alive] = 0, 0.0, 0.0
+    return nxt.astype(np.int64, copy=False), prob, rew, n_out.astype(np.int64)

@@ -105,8 +105,8 @@ class MDP:
         valid = np.arange(width)[None, None, :] < n_outcomes[:, :, None]
         if np.any(prob < 0) or np.any(np.abs(np.where(valid, prob, 0).sum(axis=2) - 1) > 1e-9):
             raise ValueError("prob must be >= 0 and each state-action's outcomes must sum to 1")
-        prob = np.where(valid, prob, 0.0)
-        self._set_tables(next_state, prob, np.where(valid, reward, 0.0), n_outcomes,
+        prob[~valid], reward[~valid] = 0.0, 0.0  # both are our own copies
+        self._set_tables(next_state, prob, reward, n_outcomes,
                          _terminal_mask(terminal, n_states), start, max_steps, name, state_names)
         return self
 
