@@ -19,8 +19,11 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
+# Jupyter refuses to run as root unless told; containers often are root.
+ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
+
 lab: $(STAMP)
-	env -u MPLBACKEND $(BIN)/jupyter lab chapters/
+	env -u MPLBACKEND $(BIN)/jupyter lab $(ROOT_FLAG) chapters/
 
 test: unit notebooks
 
