@@ -154,7 +154,7 @@ def dp_draw(fig, world, result, method):
     for key, style in (("value_changes", "o-"), ("policy_changes", "s-")):
         lines += right.plot(*_history(result, key), style, ms=3, label=key.replace("_", " "))
     right.set_xlabel("sweep" if method == "value" else "policy-iteration iteration")
-    right.set_yscale("symlog")
+    right.set_ylabel("states")
     right.legend(fontsize="small")
     right.set_title("changes per " + ("sweep" if method == "value" else "iteration"))
 
