@@ -19,7 +19,7 @@ import time
 import numpy as np
 from matplotlib.figure import Figure
 
-from . import dp, plot
+from . import dp, figures, plot
 from .agents.onestep import QLearning, Sarsa
 from .explore import EpsilonGreedy
 from .run import compare
@@ -191,20 +191,6 @@ def dp_panel(world, *, method="value", gamma=0.9, residual=1e-3):
 
 # -- chapter 2: optimality models -----------------------------------------------------------------
 
-def optimality_compute(mdp, *, horizon=4, gamma=0.9, start=0):
-    """The first action each optimality model picks at ``start`` and the values behind the choice:
-    the h-step reward (finite horizon), Q (discounted) and, for the average reward model, the
-    long-run reward per step that each first action leads to (the gain of its next states; the
-    relative values r + P h that ``average_reward`` puts in Q do not compare across the loops)."""
-    fh = dp.finite_horizon(mdp, horizon)
-    disc = dp.value_iteration(mdp, gamma=gamma, residual=1e-10)
-    avg = dp.average_reward(mdp)
-    gain = np.einsum("ak,ak->a", mdp.prob[start], avg.gain[mdp.next_state[start]])
-    return {"finite horizon": (int(fh.policy[0, start]), fh.Q[start]),
-            "discounted": (int(disc.policy[start]), disc.Q[start]),
-            "average reward": (int(np.argmax(gain)), gain)}
-
-
 def optimality_draw(fig, data, labels=None):
     # One y axis per model: h-step sums, discounted values and gains have different scales.
     axes = fig.subplots(1, 3)
@@ -237,7 +223,7 @@ def optimality_panel(mdp, *, horizon=4, gamma=0.9, labels=None):
         names = labels or [f"a{a}" for a in range(len(next(iter(data.values()))[1]))]
         return ", ".join(f"{m}: {names[c]}" for m, (c, _) in data.items())
 
-    return LivePanel(controls, lambda **v: optimality_compute(mdp, **v),
+    return LivePanel(controls, lambda **v: figures.optimality_choices(mdp=mdp, **v),
                      lambda fig, d: optimality_draw(fig, d, labels), figsize=(8.6, 2.8), status=status,
                      title="Three optimality models: the worth of each first action (green: the choice)")
 
