@@ -8,11 +8,13 @@
 
 from importlib import import_module
 
+from .agents.base import Learner
 from .agents.onestep import QLearning, Sarsa
 from .agents.prediction import mc_batch, monte_carlo, td0, td0_batch
 from .dp import (average_reward, finite_horizon, policy_evaluation, policy_improvement, policy_iteration,
                  q_from_v, value_iteration)
-from .explore import EpsilonGreedy, Greedy, Uniform
+from .explore import EpsilonGreedy, Greedy, Strategy, Uniform
+from .parts import Choice, Int, Real, register, registered
 from .results import Comparison, RunResult
 from .run import compare, run
 from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems
@@ -21,10 +23,31 @@ from .worlds.mdp import greedy_path
 __version__ = "0.1.0"
 
 # Modules that pull in matplotlib or numba load on first use, so `import rlbook` stays quick.
-_LAZY = {"plot", "widgets", "figures", "fast"}
+_LAZY = ("plot", "widgets", "figures", "fast")
+
+__all__ = [
+    # worlds
+    "GridWorld", "MDP", "Rewards", "LEGEND", "problems", "generators", "greedy_path",
+    # dynamic programming
+    "policy_evaluation", "policy_improvement", "policy_iteration", "value_iteration", "q_from_v",
+    "finite_horizon", "average_reward",
+    # prediction
+    "td0", "monte_carlo", "td0_batch", "mc_batch",
+    # learners and strategies, and how to declare new ones
+    "Learner", "Sarsa", "QLearning", "Strategy", "Greedy", "Uniform", "EpsilonGreedy",
+    "register", "registered", "Real", "Int", "Choice",
+    # running and results
+    "run", "compare", "RunResult", "Comparison",
+    *_LAZY,
+]
 
 
 def __getattr__(name):
     if name in _LAZY:
         return import_module(f".{name}", __name__)
     raise AttributeError(f"module 'rlbook' has no attribute {name!r}")
+
+
+def __dir__():
+    # Tab completion in Jupyter lists the lazily loaded modules too.
+    return sorted(set(globals()) | set(__all__))

@@ -1,133 +1,114 @@
 """Exploration strategies: how an agent turns its action values into a choice (thesis ch. 4).
 
-Every strategy is a small object that stores its parameters (checked when it is built) and has a
-``select(Q, s, rng, memory)`` method written to be read. Its numba twin lives in
-``rlbook/fast/explore.py`` and makes the same random draws in the same order, so both backends
-choose the same actions for the same seed.
+A strategy is a small part (``rlbook/parts.py``): it declares its parameters, and it is registered
+with a ``select`` function written to be read, here, and its numba twin of the same name in
+``rlbook/fast/explore.py``. During a run the strategy's code receives its *workspace* ``explore``
+(its parameters by name, e.g. ``explore.epsilon``, and any per-run arrays it declared), the Q table,
+the state, the random stream and the run's context ``ctx`` (``ctx.episode`` is the run's global
+episode index, for schedules). A strategy that learns from experience (the directed ones, to come)
+also registers an ``observe`` function, called after every real step.
 
 The order of random draws (the contract both backends keep):
 
-* ``greedy_action``: no draw when one action is best; with ``n`` tied best actions, one
-  ``u = rng.random()`` and the ``floor(u * n)``-th of the tied actions (in index order).
-  Ties are broken at random because taking the first maximum (``argmax``) biases the agent and can
-  make it walk into the same wall forever while all values are still zero.
+* ``greedy_action`` (``rlbook/greedy.py``): no draw when one action is best; with ``n`` tied best
+  actions, one ``u = rng.random()`` and the ``floor(u * n)``-th of the tied actions (in index order).
 * ``Greedy``: ``greedy_action`` only.
 * ``Uniform``: one draw, action ``floor(u * n_actions)``.
 * ``EpsilonGreedy``: one draw ``u``; if ``u < epsilon`` one more draw for a uniform action,
   otherwise ``greedy_action``.
 
-Directed strategies (frequency, recency and error based, to come) keep an exploration table per
-run; ``memory`` carries it, and ``observe`` is called after every real step so that they can learn
-it. The three strategies here need no memory and learn nothing.
+``observe`` is called after the learner's update of the real step, and before the next ``select``.
+
+Adding a strategy: a ``Strategy`` subclass with its parameters declared, a ``select`` function
+below, its twin in ``rlbook/fast/explore.py``, and the ``@register(select=...)`` line. The
+conformance suite (``tests/test_conformance.py``) then tests it with every learner.
 """
 
 from __future__ import annotations
 
-import numpy as np
+from types import SimpleNamespace
 
-from ._validate import check_real
-
-# Kind codes shared with the numba dispatcher in rlbook/fast/explore.py.
-GREEDY, UNIFORM, EPSILON_GREEDY = 0, 1, 2
+from .greedy import greedy_action
+from .parts import Part, Real, entry, register
 
 
-class ExploreMemory:
-    """Per-run scratch tables of an exploration strategy: ``table`` and ``count`` of shape (S, A)
-    and a global step ``clock``. Strategies that need no memory leave them at zero."""
+class Strategy(Part):
+    """Base class of the exploration strategies. ``DRAWS``: the possible numbers of random draws
+    of one ``select`` on a Q row without ties (the conformance suite counts them)."""
 
-    def __init__(self, n_states: int, n_actions: int):
-        self.table = np.zeros((n_states, n_actions))
-        self.count = np.zeros((n_states, n_actions))
-        self.clock = np.zeros(1, dtype=np.int64)
+    example = "rl.EpsilonGreedy(0.1)"
+    DRAWS: tuple = ()
 
+    def select(self, Q, s, rng, episode: int = 0) -> int:
+        """One choice by hand, outside a run: ``rl.EpsilonGreedy(0.3).select(Q, s, rng)``.
 
-def greedy_action(Q_s, rng) -> int:
-    """The best action of one row of Q, ties broken uniformly at random (one draw, only on ties)."""
-    best, n_best, first = Q_s[0], 1, 0
-    for a in range(1, len(Q_s)):
-        if Q_s[a] > best:
-            best, n_best, first = Q_s[a], 1, a
-        elif Q_s[a] == best:
-            n_best += 1
-    if n_best == 1:
-        return first  # the usual case: one best action, no draw, no second pass
-    pick = int(rng.random() * n_best)
-    for a in range(first, len(Q_s)):  # the tied actions in index order, from the first of them
-        if Q_s[a] == best:
-            if pick == 0:
-                return a
-            pick -= 1
-    raise AssertionError("unreachable: a maximum always exists")
+        A fresh workspace each call, so a strategy that learns starts from scratch every time."""
+        Q = [list(map(float, row)) for row in Q]
+        ws = self.workspace(SimpleNamespace(n_states=len(Q), n_actions=len(Q[0])))
+        return select(ws, Q, s, rng, SimpleNamespace(episode=episode))
 
 
-class Strategy:
-    """Base class: parameters as attributes, a kind code and a parameter vector for the kernels."""
-
-    kind: int = -1
-
-    def params(self) -> np.ndarray:
-        """The strategy's parameters as the float vector the numba dispatcher reads."""
-        return np.zeros(1)
-
-    def new_memory(self, n_states: int, n_actions: int) -> ExploreMemory:
-        return ExploreMemory(n_states, n_actions)
-
-    def select(self, Q, s, rng, memory) -> int:  # pragma: no cover - abstract
-        raise NotImplementedError
-
-    def observe(self, memory, s, a, r, s2, delta) -> None:
-        """Learn from one real step (directed strategies override this)."""
-
-    def _fields(self):
-        return {}
-
-    def __repr__(self):
-        args = ", ".join(f"{k}={v!r}" for k, v in self._fields().items())
-        return f"{type(self).__name__}({args})"
-
-    def __eq__(self, other):
-        return type(self) is type(other) and self._fields() == other._fields()
-
-    def __hash__(self):
-        return hash((type(self).__name__, tuple(self._fields().items())))
+# -- the generic calls the learners make ---------------------------------------------------------
+_FUNCTIONS: dict = {}
 
 
+def _function(workspace, role):
+    """The registered reference function ``role`` of the part whose workspace this is (cached)."""
+    key = (type(workspace), role)
+    fn = _FUNCTIONS.get(key, _FUNCTIONS)
+    if fn is _FUNCTIONS:
+        fn = entry(type(workspace).part).reference.get(role)
+        _FUNCTIONS[key] = fn
+    return fn
+
+
+def select(explore, Q, s, rng, ctx) -> int:
+    """The strategy's action in state ``s``."""
+    return _function(explore, "select")(explore, Q, s, rng, ctx)
+
+
+def observe(explore, s, a, r, s2, change, ctx) -> None:
+    """Let the strategy learn from one real step (``change``: how much the step moved Q(s, a))."""
+    fn = _function(explore, "observe")
+    if fn is not None:
+        fn(explore, s, a, r, s2, change, ctx)
+
+
+# -- the strategies ------------------------------------------------------------------------------
+def greedy_select(explore, Q, s, rng, ctx) -> int:
+    return greedy_action(Q[s], rng)
+
+
+def uniform_select(explore, Q, s, rng, ctx) -> int:
+    return int(rng.random() * len(Q[s]))
+
+
+def epsilon_greedy_select(explore, Q, s, rng, ctx) -> int:
+    if rng.random() < explore.epsilon:
+        return int(rng.random() * len(Q[s]))
+    return greedy_action(Q[s], rng)
+
+
+@register(select=greedy_select)
 class Greedy(Strategy):
     """Always the best action by the current Q (random among ties): pure exploitation."""
 
-    kind = GREEDY
-
-    def select(self, Q, s, rng, memory) -> int:
-        return greedy_action(Q[s], rng)
+    DRAWS = (0,)
 
 
+@register(select=uniform_select)
 class Uniform(Strategy):
     """Every action equally likely, whatever Q says: pure exploration."""
 
-    kind = UNIFORM
-
-    def select(self, Q, s, rng, memory) -> int:
-        return int(rng.random() * len(Q[s]))
+    DRAWS = (1,)
 
 
+@register(select=epsilon_greedy_select)
 class EpsilonGreedy(Strategy):
     """With probability ``epsilon`` a uniformly random action, otherwise the greedy one."""
 
-    kind = EPSILON_GREEDY
-
-    def __init__(self, epsilon: float = 0.1):
-        self.epsilon = check_real("epsilon", epsilon, 0.0, 1.0)
-
-    def params(self) -> np.ndarray:
-        return np.array([self.epsilon])
-
-    def select(self, Q, s, rng, memory) -> int:
-        if rng.random() < self.epsilon:
-            return int(rng.random() * len(Q[s]))
-        return greedy_action(Q[s], rng)
-
-    def _fields(self):
-        return {"epsilon": self.epsilon}
+    epsilon = Real(0.1, 0.0, 1.0, doc="probability of a uniformly random action")
+    DRAWS = (1, 2)
 
 
 def check_strategy(explore) -> Strategy:

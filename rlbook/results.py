@@ -1,8 +1,12 @@
 """``RunResult`` and ``Comparison``: the records of many runs, their summaries, and files.
 
 Every record is an array of shape ``(runs, episodes)``; ``Q`` has shape
-``(runs, n_states, n_actions)``. ``save`` writes one ``.npz`` file (arrays stored bit for bit, the
-metadata as JSON inside it) and ``load`` reads it back equal to the last bit.
+``(runs, n_states, n_actions)``. A learner's extra series come in two dicts: ``episode_records``
+(name -> ``(runs, episodes)``, e.g. planning updates) and, when the run asked for them,
+``step_records`` (name -> ``(values (runs, cap), count (runs,), cut (runs,))``: run ``r``'s series
+is ``values[r, :count[r]]``, and ``cut[r]`` says the cap stopped it). ``save`` writes one ``.npz``
+file (arrays stored bit for bit, the metadata as JSON inside it) and ``load`` reads it back equal
+to the last bit.
 """
 
 from __future__ import annotations
@@ -12,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .greedy import first_best
 
 RECORDS = ("steps", "reward", "cpu_time", "updates", "truncated")
 ARRAYS = RECORDS + ("Q",)
@@ -33,6 +39,8 @@ class RunResult:
     seed: int = 0
     backend: str = "numba"
     extra: dict = field(default_factory=dict)
+    episode_records: dict = field(default_factory=dict)
+    step_records: dict = field(default_factory=dict)
 
     @property
     def runs(self) -> int:
@@ -53,13 +61,29 @@ class RunResult:
         return (np.cumsum(values, axis=1) if cumulative else values).std(axis=0)
 
     def _record(self, name):
-        if name not in RECORDS:
-            raise ValueError(f"name must be one of {', '.join(RECORDS)}, got {name!r}")
-        return getattr(self, name).astype(np.float64)
+        if name in RECORDS:
+            return getattr(self, name).astype(np.float64)
+        if name in self.episode_records:
+            return np.asarray(self.episode_records[name], dtype=np.float64)
+        allowed = ", ".join(RECORDS + tuple(self.episode_records))
+        raise ValueError(f"name must be one of {allowed}, got {name!r}")
+
+    def step_series(self, name: str, run: int = 0) -> np.ndarray:
+        """One run's per-step series ``name`` (only if the run was made with ``step_records``)."""
+        if name not in self.step_records:
+            have = ", ".join(self.step_records) or "none (run with step_records=True)"
+            raise ValueError(f"no per-step series {name!r}; this result has: {have}")
+        values, count, _ = self.step_records[name]
+        return values[run, : count[run]]
+
+    def step_series_cut(self, name: str) -> np.ndarray:
+        """Per run, whether the per-step buffer's cap cut the series ``name`` short."""
+        self.step_series(name)
+        return self.step_records[name][2]
 
     def greedy_policy(self, run: int = 0) -> np.ndarray:
-        """The greedy action per state of one run's final Q (lowest index among ties)."""
-        return np.argmax(self.Q[run], axis=1)
+        """The greedy action per state of one run's final Q (lowest index among exact ties)."""
+        return first_best(self.Q[run])
 
     def summary(self) -> dict:
         """Totals per run, averaged: what a results table shows. Deterministic except cpu_time."""
@@ -75,7 +99,9 @@ class RunResult:
         }
 
     def curves(self) -> dict:
-        return {"reward": self.reward, "steps": self.steps, "cpu_time": self.cpu_time}
+        """Every per-episode record by name, as the learning-curve panels take them."""
+        return {"reward": self.reward, "steps": self.steps, "cpu_time": self.cpu_time, "updates": self.updates,
+                **self.episode_records}
 
     def plot(self, label: str | None = None, **kwargs):
         """The thesis's six learning-curve panels (Appendix A) for this agent."""
@@ -87,22 +113,34 @@ class RunResult:
         if not isinstance(other, RunResult):
             return NotImplemented
         return (all(np.array_equal(getattr(self, a), getattr(other, a)) for a in ARRAYS)
-                and all(getattr(self, m) == getattr(other, m) for m in META) and self.extra == other.extra)
+                and all(getattr(self, m) == getattr(other, m) for m in META) and self.extra == other.extra
+                and _same_arrays(self._extra_arrays(), other._extra_arrays()))
 
     def __repr__(self):
         return (f"RunResult(agent={self.agent}, world={self.world!r}, runs={self.runs}, "
                 f"episodes={self.episodes}, backend={self.backend!r})")
 
     # -- files -----------------------------------------------------------------------------------
+    def _extra_arrays(self) -> dict:
+        arrays = {f"episode/{n}": v for n, v in self.episode_records.items()}
+        for n, (values, count, cut) in self.step_records.items():
+            arrays |= {f"step/{n}/values": values, f"step/{n}/count": count, f"step/{n}/cut": cut}
+        return arrays
+
     def _payload(self, prefix=""):
         arrays = {prefix + a: getattr(self, a) for a in ARRAYS}
-        meta = {m: getattr(self, m) for m in META} | {"extra": self.extra}
+        arrays |= {prefix + k: v for k, v in self._extra_arrays().items()}
+        meta = {m: getattr(self, m) for m in META} | {"extra": self.extra, "episode_records": list(self.episode_records),
+                                                       "step_records": list(self.step_records)}
         return arrays, meta
 
     @classmethod
     def _from_payload(cls, arrays, meta, prefix=""):
+        episode = {n: arrays[f"{prefix}episode/{n}"] for n in meta.get("episode_records", [])}
+        step = {n: tuple(arrays[f"{prefix}step/{n}/{part}"] for part in ("values", "count", "cut"))
+                for n in meta.get("step_records", [])}
         return cls(**{a: arrays[prefix + a] for a in ARRAYS}, **{m: meta[m] for m in META},
-                   extra=meta.get("extra", {}))
+                   extra=meta.get("extra", {}), episode_records=episode, step_records=step)
 
     def save(self, path) -> Path:
         path = _npz_path(path)
@@ -182,6 +220,10 @@ class Comparison:
         arrays, meta = _read(path, "Comparison")
         return cls({name: RunResult._from_payload(arrays, m, prefix=f"{i}/")
                     for i, (name, m) in enumerate(zip(meta["names"], meta["results"]))})
+
+
+def _same_arrays(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
 
 
 def _npz_path(path) -> Path:

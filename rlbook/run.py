@@ -1,32 +1,37 @@
 """``run`` and ``compare``: many independent seeded runs of an agent on a world.
 
-Seeds (DESIGN.md principle 3): run ``r`` owns ``numpy.random.default_rng(SeedSequence(seed).spawn(runs)[r])``.
-``spawn`` hands out children by index, so run ``r`` draws the same numbers whether 1 or 1000 runs
-were asked for, in whatever order or on whatever thread they are computed. ``compare`` gives every
-agent the same per-run seeds (common random numbers), which makes their differences less noisy.
+Seeds (DESIGN.md principle 3): run ``r`` draws from the PCG64 stream of
+``SeedSequence(seed).spawn(runs)[r]``, the stream ``numpy.random.default_rng`` of that child would
+give. ``spawn`` hands out children by index, so run ``r`` draws the same numbers whether 1 or 1000
+runs were asked for, in whatever order or on whatever thread they are computed. ``compare`` gives
+every agent the same per-run seeds (common random numbers), which makes their differences less
+noisy.
+
+Backends: ``"numba"`` runs the compiled run loop (``rlbook/fast/loop.py``) on worker threads,
+``"reference"`` the readable Python loop (``rlbook/agents/loop.py``) in the calling thread; both
+give identical records and Q tables. ``"auto"`` (the default) takes numba when every part (the
+learner and its strategy) has a kernel, and the reference otherwise. Either way Jupyter's
+interrupt stops the call within a second and raises ``KeyboardInterrupt`` (``rlbook/workers.py``).
 """
 
 from __future__ import annotations
 
 import os
 import sys
-import time
-from concurrent.futures import ThreadPoolExecutor
-from importlib import import_module
 
 import numpy as np
 
 from ._validate import check_choice, check_int
-from .agents.base import Agent, EpisodeRecords, run_episodes
+from .agents.base import Learner
+from .agents.loop import Records, run_runs
+from .parts import entry, kernel_missing
 from .results import Comparison, RunResult
+from .workers import new_control, progress, run_workers
 
-BACKENDS = ("numba", "reference")
-# Episodes are run in chunks: Ctrl-C and the progress bar act between chunks. The chunk doubles
-# while a call takes less than CHUNK_SECONDS, so the Python overhead per call (a few
-# microseconds) vanishes for short episodes. Chunking never changes a result: Q, the random
-# stream and the strategy's memory carry over from one chunk to the next.
-FIRST_CHUNK, CHUNK_SECONDS = 8, 0.05
-_FIELDS = ("steps", "reward", "cpu_time", "updates", "truncated")  # EpisodeRecords.arrays() order
+BACKENDS = ("auto", "numba", "reference")
+MAX_STEPS = 2**62              # the bound on an episode's length: far beyond any run, safe from overflow
+MAX_RECORD_BYTES = 4 * 2**30   # the records of one call (runs x episodes, or the per-step buffers)
+DEFAULT_STEP_CAP = 100_000     # per-step records kept per run when step_records=True
 
 
 def _check_world(world):
@@ -36,12 +41,14 @@ def _check_world(world):
 
 
 def _check_agent(name, agent):
-    if not isinstance(agent, Agent):
+    if not isinstance(agent, Learner):
         raise TypeError(f"{name} must be an agent such as rl.QLearning(...), got {agent!r}")
+    for part in agent.parts():
+        entry(part)  # a TypeError that says how to register an unregistered part
     return agent
 
 
-def _check_common(episodes, runs, seed, backend, n_jobs, max_steps):
+def _check_common(episodes, runs, seed, backend, n_jobs, max_steps, step_records):
     episodes = check_int("episodes", episodes, 1)
     runs = check_int("runs", runs, 1)
     seed = check_int("seed", seed, 0)
@@ -50,84 +57,62 @@ def _check_common(episodes, runs, seed, backend, n_jobs, max_steps):
     if n_jobs == 0:
         raise ValueError("n_jobs must be >= 1, or -1 for all cores, got 0")
     if max_steps is not None:
-        max_steps = check_int("max_steps", max_steps, 1)
-    return episodes, runs, seed, n_jobs, max_steps
-
-
-class _FastKernel:
-    """A numba kernel and what every run of one agent passes it, prepared once per ``run``.
-
-    numba's dispatcher spends about 5 us typing the arguments on every call (the ``Tables``
-    namedtuple and the ``Stream`` take its slow, Python-level path): as long as a chunk of eight
-    cliff-walk episodes. So after a few calls this calls the compiled entry point directly.
-    Finding it means typing the arguments once in Python (about 0.2 ms, hence not on the first
-    calls: a slider's single short run should not pay it). Every run builds its arguments the same
-    way, so their types do not change; if the signature is not among the compiled ones, every call
-    goes through the dispatcher.
-    """
-
-    RESOLVE_AFTER = 16  # calls
-
-    def __init__(self, mdp, agent, max_steps):
-        module, name = agent.fast_run
-        self.dispatcher = getattr(import_module(f"rlbook.fast.{module}"), name)
-        self.call, self.calls = self.dispatcher, 0
-        self.tables = mdp.tables()._replace(max_steps=max_steps)
-        self.explore = (agent.explore.kind, agent.explore.params())
-        self.params = np.array(agent.kernel_params(), dtype=np.float64)
-
-    def __call__(self, memory, Q, stream, records):
-        args = (self.tables, self.explore, memory, self.params, Q, stream, records)
-        self.call(*args)
-        self.calls += 1
-        if self.calls == self.RESOLVE_AFTER:
-            compiled = self.dispatcher.overloads.get(tuple(self.dispatcher.typeof_pyval(a) for a in args))
-            if compiled is not None:
-                self.call = compiled.entry_point
-
-
-def _one_run(mdp, agent, episodes, seed_seq, backend, max_steps, tick, kernel=None, out=None):
-    """One run from its own seed: returns (Q, records), filling ``out = (Q, records)`` if given
-    (rows of the arrays of all runs). ``kernel``: the ``_FastKernel`` the runs share."""
-    rng = np.random.default_rng(seed_seq)
-    if out is None:
-        out = agent.initial_q(mdp.n_states, mdp.n_actions, mdp.terminal), EpisodeRecords(episodes)
-    Q, records = out
-    memory = agent.explore.new_memory(mdp.n_states, mdp.n_actions)
-    if backend == "reference":
-        tables = mdp.tables(as_lists=True)._replace(max_steps=max_steps)
-        params = agent.kernel_params()
-        Q_lists = Q.tolist()
-
-        def chunk_of(e0, e1):
-            chunk = EpisodeRecords(0)
-            for field in _FIELDS:
-                setattr(chunk, field, getattr(records, field)[e0:e1])
-            run_episodes(agent.reference_episode, tables, agent.explore, memory, params, Q_lists, rng, chunk)
+        max_steps = check_int("max_steps", max_steps, 1, MAX_STEPS)
+    if runs * episodes * 41 > MAX_RECORD_BYTES:
+        raise ValueError(f"runs x episodes = {runs * episodes:,} records would take over "
+                         f"{MAX_RECORD_BYTES // 2**30} GiB; run fewer runs or episodes per call")
+    if step_records is True:
+        step_records = DEFAULT_STEP_CAP
+    elif step_records is False or step_records is None:
+        step_records = 0
     else:
-        from .fast.core import Stream
+        step_records = check_int("step_records", step_records, 0)
+        if runs * step_records * 8 > MAX_RECORD_BYTES:
+            raise ValueError(f"step_records={step_records:,} per run x {runs} runs would take over "
+                             f"{MAX_RECORD_BYTES // 2**30} GiB")
+    return episodes, runs, seed, n_jobs, max_steps, step_records
 
-        kernel = kernel or _FastKernel(mdp, agent, max_steps)
-        # The kernels draw from a Stream (the Generator's state, advanced inline); the Generator
-        # is dropped with the run, so the state is not written back (Stream.restore()).
-        stream = Stream(rng)
-        mem = (memory.table, memory.count, memory.clock)
-        arrays = records.arrays()
 
-        def chunk_of(e0, e1):
-            kernel(mem, Q, stream, tuple(a[e0:e1] for a in arrays))
-    e0, size = 0, FIRST_CHUNK
-    while e0 < episodes:
-        e1 = min(e0 + size, episodes)
-        t0 = time.perf_counter()
-        chunk_of(e0, e1)
-        if time.perf_counter() - t0 < CHUNK_SECONDS:
-            size *= 2
-        tick(e1 - e0)
-        e0 = e1
-    if backend == "reference":
-        Q[:] = Q_lists
-    return Q, records
+def choose_backend(agent, backend: str) -> str:
+    """The backend a call runs on: ``"auto"`` takes numba when every part has a kernel."""
+    missing = kernel_missing(agent.parts())
+    if backend == "auto":
+        return "reference" if missing else "numba"
+    if backend == "numba" and missing:
+        raise ValueError(f"{', '.join(missing)} has no numba kernel; run it with backend='reference' "
+                         f"(or backend='auto', which picks the reference for it)")
+    return backend
+
+
+def seed_streams(seed: int, runs: int) -> np.ndarray:
+    """The PCG64 state of every run, ``(runs, 4)`` uint64: state low, high word; increment low, high."""
+    streams = np.empty((runs, 4), dtype=np.uint64)
+    mask = (1 << 64) - 1
+    for r, child in enumerate(np.random.SeedSequence(seed).spawn(runs)):
+        pcg = np.random.PCG64(child).state["state"]
+        streams[r] = (pcg["state"] & mask, pcg["state"] >> 64, pcg["inc"] & mask, pcg["inc"] >> 64)
+    return streams
+
+
+def new_records(runs, episodes, agent, step_cap) -> Records:
+    n_episode, n_step = len(agent.EPISODE_RECORDS), len(agent.STEP_RECORDS)
+    return Records(steps=np.zeros((runs, episodes), dtype=np.int64), reward=np.zeros((runs, episodes)),
+                   cpu_time=np.zeros((runs, episodes)), updates=np.zeros((runs, episodes), dtype=np.int64),
+                   truncated=np.zeros((runs, episodes), dtype=np.bool_),
+                   episode_extra=np.zeros((runs, episodes, n_episode)),
+                   step_extra=np.zeros((runs, step_cap if n_step else 0, n_step)),
+                   step_count=np.zeros((runs, n_step), dtype=np.int64),
+                   step_cut=np.zeros((runs, n_step), dtype=np.bool_))
+
+
+def _uses_outside_kernels(agent) -> bool:
+    """Whether a part's kernel lives outside the package (then the run loop is not cached)."""
+    for part in agent.parts():
+        for ref in entry(part).kernel.values():
+            module = ref[0] if isinstance(ref, tuple) else getattr(ref, "__module__", "")
+            if not module.startswith("rlbook."):
+                return True
+    return False
 
 
 # With progress=None a bar appears only once a call has taken this long: quick runs (sliders,
@@ -135,68 +120,93 @@ def _one_run(mdp, agent, episodes, seed_seq, backend, max_steps, tick, kernel=No
 PROGRESS_DELAY = 2.0
 
 
-def _progress(total, progress, desc):
-    if progress is not None and not isinstance(progress, bool):
-        raise TypeError(f"progress must be True, False or None (a bar for long runs only), got {progress!r}")
-    if progress is False:
+def _progress(total, progress_arg, desc):
+    if progress_arg is not None and not isinstance(progress_arg, bool):
+        raise TypeError(f"progress must be True, False or None (a bar for long runs only), got {progress_arg!r}")
+    if progress_arg is False:
         return None
     from tqdm import tqdm  # text bar on stderr: nbval ignores stderr, widgets would not be ignored
 
     return tqdm(total=total, desc=desc, unit="ep", file=sys.stderr, leave=False,
-                delay=0.0 if progress else PROGRESS_DELAY)
+                delay=0.0 if progress_arg else PROGRESS_DELAY)
 
 
-def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, bar):
-    seeds = np.random.SeedSequence(seed).spawn(runs)
-    steps = mdp.max_steps if max_steps is None else max_steps
-    tick = bar.update if bar is not None else (lambda n: None)
-    workers = (os.cpu_count() or 1) if n_jobs == -1 else n_jobs
-    kernel = _FastKernel(mdp, agent, steps) if backend == "numba" else None
-    # Every run writes into its rows of arrays shared by all runs (no stacking at the end), and
-    # starts from a copy of one initial Q table (initial_q draws nothing).
+def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step_cap, bar):
+    backend = choose_backend(agent, backend)
+    tables = mdp.tables(as_lists=backend == "reference")
+    world = tables._replace(max_steps=mdp.max_steps if max_steps is None else max_steps)
+    streams = seed_streams(seed, runs)
     Q = np.empty((runs, mdp.n_states, mdp.n_actions))
     Q[:] = agent.initial_q(mdp.n_states, mdp.n_actions, mdp.terminal)
-    empty = EpisodeRecords(0)
-    fields = {f: np.zeros((runs, episodes), dtype=getattr(empty, f).dtype) for f in _FIELDS}
+    records = new_records(runs, episodes, agent, step_cap)
+    learner0, explore0 = agent.workspace(mdp), agent.explore.workspace(mdp)
+    workers = 1 if backend == "reference" else min(runs, (os.cpu_count() or 1) if n_jobs == -1 else n_jobs)
+    control = new_control(workers)
 
-    def job(r):
-        rows = EpisodeRecords(0)
-        for f in _FIELDS:
-            setattr(rows, f, fields[f][r])
-        _one_run(mdp, agent, episodes, seeds[r], backend, steps, tick, kernel, out=(Q[r], rows))
+    def copy(ws):  # each worker its own workspace, restored from the pristine one at every run start
+        return type(ws)(*(a.copy() if isinstance(a, np.ndarray) else a for a in ws))
 
-    if workers == 1 or runs == 1:
-        for r in range(runs):
-            job(r)
+    if backend == "reference":
+        tick = bar.update if bar is not None else None
+        run_runs(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams,
+                 records, control, 0, tick)
     else:
-        # The kernels release the GIL (nogil=True), so threads run them on all cores at once.
-        with ThreadPoolExecutor(max_workers=min(workers, runs)) as pool:
-            list(pool.map(job, range(runs)))
-    return RunResult(**fields, Q=Q, agent=repr(agent), world=mdp.name, seed=seed, backend=backend)
+        from .fast import loop
+
+        kernel = loop.run_runs_uncached if _uses_outside_kernels(agent) else loop.run_runs
+        shown = [0]
+
+        def on_poll():
+            if bar is not None:
+                done = progress(control)
+                if done > shown[0]:
+                    bar.update(done - shown[0])
+                    shown[0] = done
+
+        jobs = [(lambda w=w: kernel(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records,
+                                    control, w)) for w in range(workers)]
+        run_workers(jobs, control, on_poll)
+
+    names = agent.EPISODE_RECORDS
+    episode_records = {n: records.episode_extra[:, :, k] for k, n in enumerate(names)}
+    step_records = {}
+    if step_cap:
+        for k, n in enumerate(agent.STEP_RECORDS):
+            step_records[n] = (records.step_extra[:, :, k], records.step_count[:, k], records.step_cut[:, k])
+    return RunResult(steps=records.steps, reward=records.reward, cpu_time=records.cpu_time,
+                     updates=records.updates, truncated=records.truncated, Q=Q, agent=repr(agent),
+                     world=mdp.name, seed=seed, backend=backend, episode_records=episode_records,
+                     step_records=step_records)
 
 
-def run(world, agent, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "numba",
-        n_jobs: int = 1, max_steps: int | None = None, progress: bool | None = None) -> RunResult:
+def run(world, agent, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "auto",
+        n_jobs: int = 1, max_steps: int | None = None, progress: bool | None = None,
+        step_records: bool | int = False) -> RunResult:
     """Run ``agent`` on ``world`` for ``episodes`` episodes, ``runs`` times from independent seeds.
 
-    ``backend="numba"`` runs the compiled kernels, ``"reference"`` the readable Python; both give
-    identical records and Q tables. ``n_jobs`` spreads runs over threads (-1: every core) with
-    identical results. ``max_steps`` overrides the world's episode bound. ``progress``: True shows
-    a progress bar (on stderr), False never, None (default) only once the call has run 2 s.
+    ``backend``: ``"numba"`` runs the compiled kernels, ``"reference"`` the readable Python, and
+    ``"auto"`` (default) numba whenever every part has a kernel; both give identical records and Q
+    tables. ``n_jobs`` spreads runs over threads (-1: every core) with identical results.
+    ``max_steps`` overrides the world's episode bound. ``progress``: True shows a progress bar (on
+    stderr), False never, None (default) only once the call has run 2 s. ``step_records``: keep the
+    learner's per-step series (``True``: up to 100,000 entries a run, or that many), flagged where
+    the cap cut them short. Jupyter's interrupt stops the call (``KeyboardInterrupt``).
     """
     mdp = _check_world(world)
     agent = _check_agent("agent", agent)
-    episodes, runs, seed, n_jobs, max_steps = _check_common(episodes, runs, seed, backend, n_jobs, max_steps)
+    episodes, runs, seed, n_jobs, max_steps, step_cap = _check_common(episodes, runs, seed, backend, n_jobs,
+                                                                      max_steps, step_records)
     bar = _progress(episodes * runs, progress, type(agent).__name__)
     try:
-        return _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, bar)
+        return _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step_cap, bar)
     finally:
         if bar is not None:
             bar.close()
 
 
-def compare(world, agents: dict, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "numba",
-            n_jobs: int = 1, max_steps: int | None = None, progress: bool | None = None) -> Comparison:
+def compare(world, agents: dict, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "auto",
+            n_jobs: int = 1, max_steps: int | None = None, progress: bool | None = None,
+            step_records: bool | int = False) -> Comparison:
     """Run several named agents on the same world with the same per-run seeds."""
     mdp = _check_world(world)
     if not isinstance(agents, dict) or not agents:
@@ -205,10 +215,13 @@ def compare(world, agents: dict, *, episodes: int, runs: int = 1, seed: int = 0,
         if not isinstance(name, str):
             raise TypeError(f"agent names must be strings, got {name!r}")
         _check_agent(f"agents[{name!r}]", agent)
-    episodes, runs, seed, n_jobs, max_steps = _check_common(episodes, runs, seed, backend, n_jobs, max_steps)
+    episodes, runs, seed, n_jobs, max_steps, step_cap = _check_common(episodes, runs, seed, backend, n_jobs,
+                                                                      max_steps, step_records)
+    for agent in agents.values():
+        choose_backend(agent, backend)  # refuse before any agent runs
     bar = _progress(episodes * runs * len(agents), progress, "compare")
     try:
-        results = {name: _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, bar)
+        results = {name: _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step_cap, bar)
                    for name, agent in agents.items()}
     finally:
         if bar is not None:

@@ -35,20 +35,6 @@ def test_threads_give_identical_results(cliff, backend):
         np.testing.assert_array_equal(getattr(serial, f), getattr(threaded, f))
 
 
-def test_long_runs_are_chunked_without_changing_results(cliff, monkeypatch):
-    import sys
-
-    run_module = sys.modules["rlbook.run"]  # the attribute rl.run is the function
-
-    agent = rl.QLearning(alpha=0.5)
-    whole = rl.run(cliff, agent, episodes=300, seed=1)
-    monkeypatch.setattr(run_module, "CHUNK_SECONDS", 0.0)  # the chunk never grows
-    monkeypatch.setattr(run_module, "FIRST_CHUNK", 3)
-    pieces = rl.run(cliff, agent, episodes=300, seed=1)
-    for f in FIELDS:
-        np.testing.assert_array_equal(getattr(whole, f), getattr(pieces, f))
-
-
 @pytest.mark.parametrize("backend", ["numba", "reference"])
 def test_episodes_stop_at_max_steps(backend):
     # A wall-hugging world where the goal can never be reached by a uniform agent in 50 steps.
@@ -123,7 +109,7 @@ def test_constructors_refuse_bad_values(make, kwargs, match):
     ({"episodes": 2.5}, r"episodes must be an integer"),
     ({"runs": 0}, r"runs must be an integer in \[1, inf\], got 0"),
     ({"seed": -1}, r"seed .*-1"),
-    ({"backend": "cuda"}, r"backend must be one of 'numba', 'reference', got 'cuda'"),
+    ({"backend": "cuda"}, r"backend must be one of 'auto', 'numba', 'reference', got 'cuda'"),
     ({"n_jobs": 0}, r"n_jobs"),
     ({"max_steps": 0}, r"max_steps .*0"),
 ])

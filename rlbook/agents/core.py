@@ -1,4 +1,4 @@
-"""What every learner shares: how an episode starts and how the world answers an action.
+"""What every learner shares: how an episode starts, how the world answers, and the run context.
 
 The reference learners read the MDP tables as nested lists (``Tables`` from
 ``rlbook/worlds/mdp.py``); ``rlbook/fast/core.py`` is the numba twin over numpy arrays.
@@ -10,9 +10,15 @@ Order of random draws within one time step (both backends, every learner):
    possible outcome.
 
 An episode begins with one draw for the start state, and only if more than one state can start.
+
+``ctx``, the run's context for one episode (a ``Context`` from ``rlbook/agents/loop.py``), carries
+the run's global episode index (``ctx.episode``), the extra-records channel and the stop flag.
 """
 
 from __future__ import annotations
+
+STOP, NEXT_RUN, PROGRESS = 0, 1, 2  # slots of the control array (see rlbook/agents/loop.py)
+POLL_MASK = 1023                    # an episode looks at the stop flag every 1024 steps
 
 
 def sample_start(tables, rng) -> int:
@@ -37,3 +43,20 @@ def sample_outcome(cum_prob, s, a, u) -> int:
     while u >= cum_prob[s][a][k]:
         k += 1
     return k
+
+
+def stop_requested(ctx, t) -> bool:
+    """Whether the run was asked to stop (looked at every 1024 steps, so a 10**9-step episode
+    still stops within milliseconds). The episode then returns at once; the run is abandoned."""
+    return (t & POLL_MASK) == POLL_MASK and ctx.control[STOP] != 0
+
+
+def record_step(ctx, k, value) -> None:
+    """Append ``value`` to the learner's ``k``-th per-step series (``STEP_RECORDS[k]``), if the run
+    asked for per-step records; past the buffer's capacity the series is flagged as cut."""
+    i = ctx.step_count[k]
+    if i < ctx.step_extra.shape[0]:
+        ctx.step_extra[i, k] = value
+        ctx.step_count[k] = i + 1
+    else:
+        ctx.step_cut[k] = True

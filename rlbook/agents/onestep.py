@@ -14,66 +14,71 @@ The numba twins in ``rlbook/fast/onestep.py`` say the same thing line for line.
 
 from __future__ import annotations
 
-from .base import Agent
-from .core import sample_outcome, sample_start
+from ..explore import observe, select
+from ..greedy import max_value
+from ..parts import register
+from .base import Learner
+from .core import sample_outcome, sample_start, stop_requested
 
 
-def sarsa_episode(tables, explore, memory, alpha, gamma, Q, rng):
+def sarsa_episode(world, learner, explore, Q, rng, ctx):
     """One SARSA episode; returns (steps, reward, updates, truncated)."""
-    next_state, cum_prob, reward, n_outcomes, terminal = tables[:5]
-    s = sample_start(tables, rng)
-    a = explore.select(Q, s, rng, memory)
+    next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
+    alpha, gamma = learner.alpha, learner.gamma
+    s = sample_start(world, rng)
+    a = select(explore, Q, s, rng, ctx)
     total, updates = 0.0, 0
-    for t in range(tables.max_steps):
+    for t in range(world.max_steps):
+        if stop_requested(ctx, t):
+            break
         k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
         s2, r = next_state[s][a][k], reward[s][a][k]
         total += r
         if terminal[s2]:
             delta = r - Q[s][a]
             Q[s][a] += alpha * delta
-            explore.observe(memory, s, a, r, s2, delta)
+            observe(explore, s, a, r, s2, alpha * delta, ctx)
             return t + 1, total, updates + 1, False
-        a2 = explore.select(Q, s2, rng, memory)
+        a2 = select(explore, Q, s2, rng, ctx)
         delta = r + gamma * Q[s2][a2] - Q[s][a]
         Q[s][a] += alpha * delta
         updates += 1
-        explore.observe(memory, s, a, r, s2, delta)
+        observe(explore, s, a, r, s2, alpha * delta, ctx)
         s, a = s2, a2
-    return tables.max_steps, total, updates, True
+    return world.max_steps, total, updates, True
 
 
-def qlearning_episode(tables, explore, memory, alpha, gamma, Q, rng):
+def qlearning_episode(world, learner, explore, Q, rng, ctx):
     """One Q-learning episode; returns (steps, reward, updates, truncated)."""
-    next_state, cum_prob, reward, n_outcomes, terminal = tables[:5]
-    s = sample_start(tables, rng)
+    next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
+    alpha, gamma = learner.alpha, learner.gamma
+    s = sample_start(world, rng)
     total, updates = 0.0, 0
-    for t in range(tables.max_steps):
-        a = explore.select(Q, s, rng, memory)
+    for t in range(world.max_steps):
+        if stop_requested(ctx, t):
+            break
+        a = select(explore, Q, s, rng, ctx)
         k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
         s2, r = next_state[s][a][k], reward[s][a][k]
         total += r
         if terminal[s2]:
             delta = r - Q[s][a]
             Q[s][a] += alpha * delta
-            explore.observe(memory, s, a, r, s2, delta)
+            observe(explore, s, a, r, s2, alpha * delta, ctx)
             return t + 1, total, updates + 1, False
-        delta = r + gamma * max(Q[s2]) - Q[s][a]
+        delta = r + gamma * max_value(Q[s2]) - Q[s][a]
         Q[s][a] += alpha * delta
         updates += 1
-        explore.observe(memory, s, a, r, s2, delta)
+        observe(explore, s, a, r, s2, alpha * delta, ctx)
         s = s2
-    return tables.max_steps, total, updates, True
+    return world.max_steps, total, updates, True
 
 
-class Sarsa(Agent):
+@register(episode=sarsa_episode)
+class Sarsa(Learner):
     """SARSA: on-policy one-step TD control. ``rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))``"""
 
-    reference_episode = staticmethod(sarsa_episode)
-    fast_run = ("onestep", "sarsa_run")
 
-
-class QLearning(Agent):
+@register(episode=qlearning_episode)
+class QLearning(Learner):
     """Q-learning: off-policy one-step TD control, bootstrapping from the greedy next value."""
-
-    reference_episode = staticmethod(qlearning_episode)
-    fast_run = ("onestep", "qlearning_run")

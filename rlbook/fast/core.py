@@ -18,6 +18,8 @@ from numba.core import cgutils
 from numba.extending import (NativeValue, intrinsic, make_attribute_wrapper, models, overload_method,
                              register_model, typeof_impl, unbox)
 
+from ..agents.core import POLL_MASK, STOP
+
 CLOCK_MONOTONIC = 1  # Linux <time.h>; the clock behind Python's time.perf_counter_ns()
 
 
@@ -153,6 +155,58 @@ def _stream_random(stream):
     return impl
 
 
+@intrinsic
+def stream_of(typingctx, state):
+    """A Stream over one row of a ``(runs, 4)`` array of PCG64 states, made inside compiled code
+    (the run loop takes run ``r``'s stream as ``stream_of(streams[r])``; nothing is allocated)."""
+    if state != _STATE_ARRAY:
+        return None
+
+    def codegen(context, builder, signature, args):
+        if context.enable_nrt:
+            context.nrt.incref(builder, signature.args[0], args[0])
+        stream = cgutils.create_struct_proxy(signature.return_type)(context, builder)
+        stream.state = args[0]
+        return stream._getvalue()
+
+    return stream_type(state), codegen
+
+
+# -- the control array: stop flag, work queue and progress, shared with Python threads -------------
+# Monotonic atomics: the Python thread that sets the stop flag, and the one that reads progress,
+# see the kernel's memory without the compiler caching a value in a register across the loop.
+def _element_pointer(context, builder, signature, args):
+    arrty = signature.args[0]
+    arr = context.make_array(arrty)(context, builder, args[0])
+    return cgutils.get_item_pointer(context, builder, arrty, arr, [args[1]])
+
+
+@intrinsic
+def atomic_load(typingctx, arr, i):
+    """``arr[i]`` (int64) read atomically."""
+    if not (isinstance(arr, types.Array) and arr.dtype == types.int64 and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.load_atomic(_element_pointer(context, builder, signature, args), "monotonic", 8)
+
+    return types.int64(arr, i), codegen
+
+
+@intrinsic
+def atomic_add(typingctx, arr, i, value):
+    """``arr[i] += value`` (int64) atomically; returns the value before."""
+    if not (isinstance(arr, types.Array) and arr.dtype == types.int64 and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        ptr = _element_pointer(context, builder, signature, args)
+        inc = context.cast(builder, args[2], signature.args[2], types.int64)
+        return builder.atomic_rmw("add", ptr, inc, "monotonic")
+
+    return types.int64(arr, i, value), codegen
+
+
 # -- episodes --------------------------------------------------------------------------------------
 
 
@@ -165,6 +219,21 @@ def sample_start(tables, rng):
     while u >= tables.start_cum[s]:
         s += 1
     return s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def stop_requested(ctx, t):
+    return (t & POLL_MASK) == POLL_MASK and atomic_load(ctx.control, STOP) != 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def record_step(ctx, k, value):
+    i = ctx.step_count[k]
+    if i < ctx.step_extra.shape[0]:
+        ctx.step_extra[i, k] = value
+        ctx.step_count[k] = i + 1
+    else:
+        ctx.step_cut[k] = True
 
 
 # The learners write the draw inline, ``k = 0 if n_outcomes[s, a] == 1 else sample_outcome(...)``:

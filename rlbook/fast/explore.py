@@ -1,65 +1,69 @@
-"""Numba twin of ``rlbook/explore.py``: the strategies dispatched on their kind code.
+"""Numba twin of ``rlbook/explore.py``: the strategies' ``select`` kernels, name for name, and the
+generic ``select`` / ``observe`` the learners call.
 
-A strategy reaches the kernels as ``(kind, params)`` plus its per-run memory arrays
-``(table, count, clock)``; the draws are the ones documented in ``rlbook/explore.py``.
-
-The per-step helpers are inlined into the learners (``inline="always"``) and the learners' run
-kernels are compiled without reference counting (see ``rlbook/fast/onestep.py``): a helper that
-takes arrays costs two atomic reference-count updates per array per call otherwise, even when
-inlined, which made the cliff-walk kernel about twice as slow.
+The generic calls are resolved at compile time: a strategy's workspace is a named tuple of its own
+class (``EpsilonGreedy.Workspace``), and the overloads below look that class up in the registry
+(``rlbook/parts.py``) and inline the strategy's kernel. A learner kernel therefore compiles once per
+strategy, with no run-time dispatch left in the step.
 """
 
 from __future__ import annotations
 
 from numba import njit
+from numba.extending import overload
 
-from ..explore import EPSILON_GREEDY, GREEDY, UNIFORM
-
-
-@njit(cache=True, nogil=True, inline="always")
-def greedy_action(Q_s, rng):
-    best, n_best, first = Q_s[0], 1, 0
-    for a in range(1, Q_s.shape[0]):
-        if Q_s[a] > best:
-            best, n_best, first = Q_s[a], 1, a
-        elif Q_s[a] == best:
-            n_best += 1
-    if n_best == 1:
-        return first  # the usual case: one best action, no draw, no second pass
-    pick = int(rng.random() * n_best)
-    for a in range(first, Q_s.shape[0]):  # the tied actions in index order, from the first of them
-        if Q_s[a] == best:
-            if pick == 0:
-                return a
-            pick -= 1
-    return -1  # unreachable
+from .greedy import greedy_action
+from .registry import kernel_of
 
 
 @njit(cache=True, nogil=True, inline="always")
-def select(explore, Q, s, rng, memory):
-    kind, params = explore
-    if kind == EPSILON_GREEDY:  # the common case first
-        if rng.random() < params[0]:
-            return int(rng.random() * Q.shape[1])
-        return greedy_action(Q[s], rng)
-    if kind == GREEDY:
-        return greedy_action(Q[s], rng)
-    if kind == UNIFORM:
+def greedy_select(explore, Q, s, rng, ctx):
+    return greedy_action(Q[s], rng)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def uniform_select(explore, Q, s, rng, ctx):
+    return int(rng.random() * Q.shape[1])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def epsilon_greedy_select(explore, Q, s, rng, ctx):
+    if rng.random() < explore.epsilon:
         return int(rng.random() * Q.shape[1])
-    return -1  # unknown kinds are refused before a kernel runs
+    return greedy_action(Q[s], rng)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def max_value(Q, s):
-    """max_b Q[s, b], without making a row view (which costs reference counting)."""
-    best = Q[s, 0]
-    for b in range(1, Q.shape[1]):
-        if Q[s, b] > best:
-            best = Q[s, b]
-    return best
+# -- the generic calls ------------------------------------------------------------------------------
+def select(explore, Q, s, rng, ctx):
+    """Compiled code only: the strategy's action (see rlbook.explore.select)."""
+    raise NotImplementedError("rlbook.fast.explore.select is called from compiled kernels only")
 
 
-@njit(cache=True, nogil=True, inline="always")
-def observe(explore, memory, s, a, r, s2, delta):
-    """Directed strategies learn their exploration table here; the undirected ones do nothing."""
-    return
+def observe(explore, s, a, r, s2, change, ctx):
+    """Compiled code only: let the strategy learn from one real step (see rlbook.explore.observe)."""
+    raise NotImplementedError("rlbook.fast.explore.observe is called from compiled kernels only")
+
+
+@overload(select, inline="never")
+def _select(explore, Q, s, rng, ctx):
+    fn = kernel_of(explore, "select")
+
+    def impl(explore, Q, s, rng, ctx):
+        return fn(explore, Q, s, rng, ctx)
+
+    return impl
+
+
+@overload(observe, inline="never")
+def _observe(explore, s, a, r, s2, change, ctx):
+    fn = kernel_of(explore, "observe", required=False)
+    if fn is None:
+        def nothing(explore, s, a, r, s2, change, ctx):  # undirected strategies learn nothing
+            return None
+
+        return nothing
+
+    def impl(explore, s, a, r, s2, change, ctx):
+        fn(explore, s, a, r, s2, change, ctx)
+
+    return impl
