@@ -1,22 +1,33 @@
 # Two commands do all set-up on a machine that has only Python 3.11+:
 #   make lab    start JupyterLab on the chapters
-#   make test   every unit test and every notebook (what CI runs)
+#   make test   every unit test and every notebook, then lint (what CI runs)
+#
+# Versions: the install uses constraints.txt, the exact versions of the packages the stored
+# notebook outputs and the kernels' results were produced and tested with. `make constraints`
+# rewrites it deliberately from a fresh resolve (the newest versions pyproject.toml allows); then
+# run `make test` (which re-installs) and, if notebook outputs changed, `make execute`.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# Compiled kernels are cached under .numba_cache/<hash of rlbook's sources> (rlbook/fast/__init__.py).
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
 export MPLBACKEND := Agg
 
-.PHONY: lab test unit notebooks bench execute clean
+# What lint and format look at (notebooks are excluded in pyproject.toml's [tool.ruff]).
+LINTED := rlbook tests benchmarks
+# The packages constraints.txt pins: everything that changes results, outputs or the tooling.
+PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest tqdm ruff
+
+.PHONY: lab test unit notebooks lint format bench execute constraints clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-# Re-install only when the project's metadata changes.
-$(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+# Re-install only when the project's metadata or the pinned versions change.
+$(STAMP): pyproject.toml constraints.txt | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test]'
 	touch $@
 
 # Jupyter refuses to run as root unless told; containers often are root.
@@ -25,7 +36,8 @@ ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 lab: $(STAMP)
 	env -u MPLBACKEND $(BIN)/jupyter lab $(ROOT_FLAG) chapters/
 
-test: unit notebooks
+# Lint runs last, so a style error never hides a test result.
+test: unit notebooks lint
 
 unit: $(STAMP)
 	$(BIN)/python -m pytest -q tests
@@ -35,6 +47,18 @@ notebooks: $(STAMP)
 	env -u MPLBACKEND $(BIN)/python -m pytest -q --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg \
 		-p no:cacheprovider chapters/
 
+# Both checks always run; the target fails if either finds something.
+lint: $(STAMP)
+	@status=0; \
+	$(BIN)/ruff check $(LINTED) || status=1; \
+	$(BIN)/ruff format --check $(LINTED) || status=1; \
+	exit $$status
+
+# Rewrites files: fixes what ruff can fix by itself, then formats.
+format: $(STAMP)
+	$(BIN)/ruff check --fix $(LINTED)
+	$(BIN)/ruff format $(LINTED)
+
 # Re-run every chapter from a fresh kernel and store its outputs (after a library change).
 execute: $(STAMP)
 	env -u MPLBACKEND $(BIN)/jupyter nbconvert --to notebook --execute --inplace \
@@ -43,5 +67,20 @@ execute: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 
+# Resolve '.[test]' afresh, as into an empty environment (nothing is installed), and pin $(PINNED).
+constraints: | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --dry-run --ignore-installed --report $(VENV)/resolve.json '.[test]'
+	$(BIN)/python -c 'import json, sys; \
+		got = {p["metadata"]["name"].lower().replace("_", "-"): p["metadata"]["version"] \
+		       for p in json.load(open(sys.argv[1]))["install"]}; \
+		print("# The exact versions the stored notebook outputs and kernel results are tested with."); \
+		print("# Used by the Makefile install (pip -c). Refresh deliberately: make constraints."); \
+		print("\n".join(f"{n}=={got[n]}" for n in sorted(sys.argv[2:])))' \
+		$(VENV)/resolve.json $(PINNED) > constraints.txt.new
+	mv constraints.txt.new constraints.txt
+	rm -f $(VENV)/resolve.json
+
+# Removes the venv and every compiled kernel: all hashed cache folders, the Makefile's
+# (.numba_cache/<hash>) and the per-user one that runs outside make use (~/.cache/rlbook-numba).
 clean:
-	rm -rf $(VENV) $(NUMBA_CACHE_DIR)
+	rm -rf $(VENV) $(NUMBA_CACHE_DIR) "$${XDG_CACHE_HOME:-$$HOME/.cache}/rlbook-numba"

@@ -58,19 +58,24 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ._validate import check_choice, check_int, check_real
+from .greedy import TIE_TOL, first_best
+from .workers import call_stoppable, new_control
 from .worlds.mdp import MDP
 
 __all__ = ["DPResult", "FiniteHorizonResult", "AverageRewardResult", "q_from_v", "policy_evaluation",
-           "policy_improvement", "policy_iteration", "value_iteration", "finite_horizon", "average_reward"]
+           "policy_improvement", "policy_iteration", "value_iteration", "finite_horizon", "average_reward",
+           "exact_values"]
 
-TIE_TOL = 1e-12        # relative tolerance under which two Q values count as tied
+# TIE_TOL (imported above from rlbook/greedy.py): the relative tolerance under which two Q values tie.
 DEFAULT_RESIDUAL = 1e-6
 DEFAULT_MAX_SWEEPS = 100_000
+MAX_SWEEPS = 2**62     # the bound on max_sweeps: safe from overflow; long solves are stopped by interrupt
 BACKENDS = ("numba", "reference")
 _LOG_CHUNK = 10_000     # value iteration logs its history in chunks of this many sweeps
 
@@ -189,7 +194,7 @@ def _check_values(name, V, n_states) -> np.ndarray:
 def _check_common(gamma, residual, max_sweeps, change_threshold, backend):
     gamma = check_real("gamma", gamma, 0.0, 1.0)
     residual = check_real("residual", residual, 0.0, None, low_open=True)   # inf allowed: one sweep
-    max_sweeps = check_int("max_sweeps", max_sweeps, 1)
+    max_sweeps = check_int("max_sweeps", max_sweeps, 1, MAX_SWEEPS)
     if change_threshold is None:
         change_threshold = residual
     change_threshold = check_real("change_threshold", change_threshold, 0.0, None)
@@ -221,14 +226,9 @@ def q_from_v(mdp, V, gamma) -> np.ndarray:
 
 def _greedy(Q, old_policy=None) -> np.ndarray:
     """Lowest-index action among those within TIE_TOL (relative) of the best; keep ``old_policy``'s
-    action where it is among them."""
-    best = Q.max(axis=1)
-    tied = Q >= (best - TIE_TOL * np.maximum(1.0, np.abs(best)))[:, None]
-    policy = np.argmax(tied, axis=1)          # argmax of booleans = first True = lowest index
-    if old_policy is not None:
-        keep = tied[np.arange(Q.shape[0]), old_policy]
-        policy = np.where(keep, old_policy, policy)
-    return policy.astype(np.int64)
+    action where it is among them. The rule lives in :func:`rlbook.greedy.first_best`; this short
+    name stays because the chapters print the functions that call it."""
+    return first_best(Q, tol=TIE_TOL, keep=old_policy)
 
 
 def policy_improvement(mdp, V, *, gamma, policy=None) -> np.ndarray:
@@ -283,8 +283,9 @@ def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, 
 
 
 def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, residual, max_sweeps,
-             in_place, threshold):
-    """Sweep until the Bellman residual is below ``residual`` or ``max_sweeps`` sweeps are done.
+             in_place, threshold, control):
+    """Sweep until the Bellman residual is below ``residual`` or ``max_sweeps`` sweeps are done
+    (or ``control[0]``, the stop flag, is set: the numba twin runs on a worker thread).
 
     Returns (sweeps, residual of the last sweep, number of updates that changed by > threshold).
     """
@@ -302,7 +303,7 @@ def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, resid
                                                  gamma, V, V_read, threshold)
         sweeps += 1
         value_changes += n_changed
-        if max_change < residual:
+        if max_change < residual or control[0] != 0:
             break
     return sweeps, max_change, value_changes
 
@@ -347,7 +348,7 @@ def optimal_sweep(next_state, prob, reward, n_outcomes, terminal, gamma, V, V_re
 
 
 def iterate_values(next_state, prob, reward, n_outcomes, terminal, gamma, V, greedy, residual, in_place,
-                   threshold, tie_tol, max_change_log, value_changes_log, policy_changes_log):
+                   threshold, tie_tol, max_change_log, value_changes_log, policy_changes_log, control):
     """Value-iteration sweeps until the residual is met or the logs (one slot per sweep) are full.
     Returns the number of sweeps done."""
     q = np.zeros(n_outcomes.shape[1])
@@ -365,16 +366,64 @@ def iterate_values(next_state, prob, reward, n_outcomes, terminal, gamma, V, gre
         value_changes_log[sweeps] = n_changed
         policy_changes_log[sweeps] = n_policy
         sweeps += 1
-        if max_change < residual:
+        if max_change < residual or control[0] != 0:
             break
     return sweeps
 
 
 def _kernels(backend):
-    if backend == "numba":
-        from .fast import dp as fast
-        return fast.evaluate, fast.iterate_values
-    return evaluate, iterate_values
+    """The two sweep loops of a backend, called with a fresh stop flag. The numba ones run on a
+    worker thread so that Jupyter's interrupt stops them (``rlbook/workers.py``); the reference
+    ones are plain Python, which the interrupt stops anyway."""
+    if backend == "reference":
+        return (lambda *args: evaluate(*args, new_control()),
+                lambda *args: iterate_values(*args, new_control()))
+    from .fast import dp as fast
+
+    def stoppable(kernel):
+        def call(*args):
+            control = new_control()
+            return call_stoppable(kernel, *args, control, control=control)
+
+        return call
+
+    return stoppable(fast.evaluate), stoppable(fast.iterate_values)
+
+
+class NonConvergenceWarning(RuntimeWarning):
+    """A solver stopped at its cap before its stopping rule was met; the message says why."""
+
+
+def _stuck_states(mdp, pi=None) -> int:
+    """How many non-terminal states can never reach a terminal one (under ``pi``, an (S, A) matrix
+    of probabilities, or under any actions when ``pi`` is None)."""
+    from .worlds.graph import _csr, bfs, reverse
+
+    K = mdp.next_state.shape[2]
+    valid = (np.arange(K)[None, None, :] < mdp.n_outcomes[:, :, None]) & (mdp.prob > 0)
+    if pi is not None:
+        valid &= pi[:, :, None] > 0
+    src = np.broadcast_to(np.arange(mdp.n_states)[:, None, None], valid.shape)[valid]
+    dist, _ = bfs(*reverse(*_csr(src, mdp.next_state[valid], mdp.n_states)), np.flatnonzero(mdp.terminal))
+    return int(np.count_nonzero((dist < 0) & ~mdp.terminal))
+
+
+def _warn_not_converged(what, mdp, pi, *, gamma, sweeps, last_change, residual, cap_name, cap):
+    """Say why a solver hit its cap: gamma = 1 with states that never terminate, or plain slowness."""
+    stuck = _stuck_states(mdp, pi) if gamma == 1.0 and mdp.terminal.any() else 0
+    if stuck:
+        whose = "the policy" if pi is not None else "any policy"
+        cause = (f"with gamma = 1, {whose} never reaches a terminal state from {stuck} state(s), so their "
+                 f"undiscounted values grow without bound (the last sweep changed a value by {last_change:.3g}). "
+                 f"Use gamma < 1, or a policy that terminates")
+    elif gamma == 1.0:
+        cause = (f"with gamma = 1 a sweep need not contract, so the residual ({last_change:.3g}) may fall below "
+                 f"{residual:g} only slowly; use gamma < 1, a larger residual, or a larger {cap_name}")
+    else:
+        cause = (f"the last sweep still changed a value by {last_change:.3g} (residual {residual:g}); "
+                 f"raise {cap_name} or the residual")
+    warnings.warn(f"{what} stopped after {sweeps} sweeps ({cap_name}={cap}) without converging: {cause}.",
+                  NonConvergenceWarning, stacklevel=3)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -407,9 +456,31 @@ def policy_evaluation(mdp, policy, *, gamma, residual=DEFAULT_RESIDUAL, max_swee
     n_live = int((~mdp.terminal).sum())
     history = {"sweeps": np.array([sweeps]), "max_change": np.array([max_change]),
                "value_changes": np.array([value_changes])}
+    if not max_change < residual:
+        _warn_not_converged("policy_evaluation", mdp, pi, gamma=gamma, sweeps=sweeps, last_change=max_change,
+                            residual=residual, cap_name="max_sweeps", cap=max_sweeps)
     shown = np.asarray(policy)
     return DPResult(V=V, policy=shown.copy(), Q=q_from_v(mdp, V, gamma), sweeps=int(sweeps), iterations=1,
                     converged=bool(max_change < residual), updates=int(sweeps) * n_live, history=history)
+
+
+def exact_values(mdp, policy, gamma) -> np.ndarray:
+    """V^pi by one linear solve, (I - gamma P_pi) V = r_pi on the non-terminal states.
+
+    The exact answer that iterative evaluation approaches (to check the bounds of eq. 2.6, or
+    that a policy is optimal). It builds the dense (S, A, S) table, so it is for small MDPs only
+    (a few thousand states). ``policy``: (S,) actions or (S, A) probabilities. With gamma = 1 the
+    solve needs every non-terminal state to reach a terminal one under pi.
+    """
+    mdp = as_mdp(mdp)
+    pi = policy_matrix(policy, mdp.n_states, mdp.n_actions)
+    P, _ = mdp.dense()
+    P_pi = np.einsum("sa,sat->st", pi, P)
+    r_pi = np.einsum("sa,sa->s", pi, mdp.expected_reward())
+    live = ~mdp.terminal
+    V = np.zeros(mdp.n_states)
+    V[live] = np.linalg.solve(np.eye(int(live.sum())) - gamma * P_pi[np.ix_(live, live)], r_pi[live])
+    return V
 
 
 def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10_000, policy0=None,
@@ -475,6 +546,13 @@ def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10
             converged = True
             break
     history = {key: np.array(values) for key, values in log.items()}
+    if not converged:
+        still = ("the policy still changed" if changes else
+                 f"the last evaluation did not meet the residual (change {max_change:.3g} >= {residual:g})")
+        warnings.warn(f"policy_iteration stopped after max_iterations={max_iterations} iterations without "
+                      f"converging: {still}. Raise max_iterations"
+                      + (", or use gamma < 1 (with gamma = 1 a policy that never terminates has unbounded value)"
+                         if gamma == 1.0 else ""), NonConvergenceWarning, stacklevel=2)
     return DPResult(V=V, policy=policy, Q=q_from_v(mdp, V, gamma), sweeps=int(history["sweeps"].sum()),
                     iterations=len(history["sweeps"]), converged=converged,
                     updates=int(history["updates"].sum()), history=history)
@@ -519,6 +597,9 @@ def value_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT
     if record_policies:
         history["policy"] = np.array(policies)
         history["cpu_time"] = np.array(cpu)
+    if not converged:
+        _warn_not_converged("value_iteration", mdp, None, gamma=gamma, sweeps=done, last_change=history["max_change"][-1],
+                            residual=residual, cap_name="max_sweeps", cap=max_sweeps)
     Q = q_from_v(mdp, V, gamma)
     n_live = int((~mdp.terminal).sum())
     return DPResult(V=V, policy=_greedy(Q), Q=Q, sweeps=done, iterations=done, converged=converged,
@@ -571,7 +652,7 @@ def average_reward(mdp, *, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT_MAX_SWE
     """
     mdp = as_mdp(mdp)
     residual = check_real("residual", residual, 0.0, None, low_open=True)
-    max_sweeps = check_int("max_sweeps", max_sweeps, 1)
+    max_sweeps = check_int("max_sweeps", max_sweeps, 1, MAX_SWEEPS)
     reference_state = check_int("reference_state", reference_state, 0, mdp.n_states - 1)
     tau = check_real("tau", tau, 0.0, 1.0, low_open=True)
     W = np.zeros(mdp.n_states)
@@ -592,6 +673,11 @@ def average_reward(mdp, *, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT_MAX_SWE
         if span < residual or (sweeps >= mdp.n_states and move < residual):
             converged = True
             break
+    if not converged:
+        warnings.warn(f"average_reward stopped after max_sweeps={max_sweeps} sweeps without converging: the gain "
+                      f"estimates still span {spans[-1]:.3g} and moved by {moves[-1]:.3g} in the last sweep "
+                      f"(residual {residual:g}). Raise max_sweeps, or lower tau if the chain is nearly periodic",
+                      NonConvergenceWarning, stacklevel=2)
     Q = q_from_v(mdp, W, 1.0)
     gain = g_old
     return AverageRewardResult(V=W, policy=_greedy(Q), Q=Q, sweeps=sweeps, iterations=sweeps, converged=converged,

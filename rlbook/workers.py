@@ -15,8 +15,8 @@ import threading
 
 import numpy as np
 
-from .agents.core import NEXT_RUN, PROGRESS, STOP
-
+# Slots of the control array every kernel shares with the calling thread.
+STOP, NEXT_RUN, PROGRESS = 0, 1, 2  # stop flag; next run to take; episodes done, one slot per worker
 POLL_SECONDS = 0.05
 
 

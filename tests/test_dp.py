@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from rlbook import MDP
+from rlbook import MDP, dp, greedy
 from rlbook.dp import (average_reward, finite_horizon, policy_evaluation, policy_improvement, policy_iteration,
                        q_from_v, value_iteration)
 from rlbook.worlds.examples import optimality_example
@@ -77,6 +77,47 @@ def test_policy_evaluation_matches_linear_solve(gamma, seed, in_place):
         assert res.converged
         assert res.history["max_change"][-1] < eps
         np.testing.assert_allclose(res.V, exact_values(mdp, policy, gamma), rtol=0, atol=bound(gamma, eps))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_exact_values_is_the_linear_solve_and_the_fixed_point_of_evaluation(seed):
+    mdp = random_mdp(seed, n_terminal=1, sparse=True)
+    rng = np.random.default_rng(200 + seed)
+    for policy in (rng.integers(mdp.n_actions, size=mdp.n_states),
+                   rng.dirichlet(np.ones(mdp.n_actions), size=mdp.n_states)):
+        V = dp.exact_values(mdp, policy, 0.9)
+        np.testing.assert_allclose(V, exact_values(mdp, policy, 0.9), atol=1e-12)   # the test's own solve
+        assert V[mdp.terminal].tolist() == [0.0]
+        # V is a fixed point of the Bellman equation for the policy
+        pi = dp.policy_matrix(policy, mdp.n_states, mdp.n_actions)
+        backed_up = np.einsum("sa,sa->s", pi, q_from_v(mdp, V, 0.9))
+        np.testing.assert_allclose(backed_up[~mdp.terminal], V[~mdp.terminal], atol=1e-12)
+
+
+def test_exact_values_checks_the_policy_and_takes_a_world():
+    mdp = random_mdp(0)
+    with pytest.raises(ValueError, match="policy actions must be integers in"):
+        dp.exact_values(mdp, np.full(mdp.n_states, 7), 0.9)
+
+    class World:
+        def to_mdp(self):
+            return mdp
+
+    policy = np.zeros(mdp.n_states, dtype=np.int64)
+    np.testing.assert_array_equal(dp.exact_values(World(), policy, 0.5), dp.exact_values(mdp, policy, 0.5))
+
+
+def test_dp_ties_use_the_shared_greedy_rule():
+    # One rule, kept in rlbook/greedy.py: DP's tolerance is that module's, and improvement agrees
+    # with greedy.first_best on a table full of exact and near ties.
+    assert dp.TIE_TOL is greedy.TIE_TOL
+    mdp = random_mdp(4, n_states=8, n_actions=4)
+    V = np.random.default_rng(4).integers(0, 2, size=8).astype(float)
+    Q = q_from_v(mdp, V, 0.9)
+    old = np.arange(8) % 4
+    np.testing.assert_array_equal(policy_improvement(mdp, V, gamma=0.9), greedy.first_best(Q, tol=dp.TIE_TOL))
+    np.testing.assert_array_equal(policy_improvement(mdp, V, gamma=0.9, policy=old),
+                                  greedy.first_best(Q, tol=dp.TIE_TOL, keep=old))
 
 
 def test_in_place_evaluation_needs_fewer_sweeps_than_two_arrays():
@@ -375,7 +416,7 @@ BAD = [
     (value_iteration, {"gamma": 0.9, "residual": 0.0}, ValueError, r"residual must be in \(0, inf\], got 0.0"),
     (value_iteration, {"gamma": 0.9, "residual": -1.0}, ValueError, r"residual.*-1"),
     (value_iteration, {"gamma": 0.9, "residual": math.nan}, ValueError, r"residual.*nan"),
-    (value_iteration, {"gamma": 0.9, "max_sweeps": 0}, ValueError, r"max_sweeps must be an integer in \[1, inf\], got 0"),
+    (value_iteration, {"gamma": 0.9, "max_sweeps": 0}, ValueError, r"max_sweeps must be an integer in \[1, 4611686018427387904\], got 0"),
     (value_iteration, {"gamma": 0.9, "backend": "c"}, ValueError, r"backend must be one of 'numba', 'reference', got 'c'"),
     (value_iteration, {"gamma": 0.9, "V0": np.zeros(3)}, ValueError, r"V0 must have shape \(4,\), got shape \(3,\)"),
     (value_iteration, {"gamma": 0.9, "V0": [0, 0, np.nan, 0]}, ValueError, r"V0 must contain only finite"),
@@ -389,7 +430,7 @@ BAD = [
     (average_reward, {"residual": 0.0}, ValueError, r"residual must be in \(0, inf\], got 0.0"),
     (average_reward, {"reference_state": 4}, ValueError, r"reference_state must be an integer in \[0, 3\], got 4"),
     (average_reward, {"tau": 0.0}, ValueError, r"tau must be in \(0, 1\], got 0.0"),
-    (average_reward, {"max_sweeps": 0}, ValueError, r"max_sweeps must be an integer in \[1, inf\], got 0"),
+    (average_reward, {"max_sweeps": 0}, ValueError, r"max_sweeps must be an integer in \[1, 4611686018427387904\], got 0"),
 ]
 
 

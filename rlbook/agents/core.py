@@ -17,8 +17,9 @@ the run's global episode index (``ctx.episode``), the extra-records channel and 
 
 from __future__ import annotations
 
-STOP, NEXT_RUN, PROGRESS = 0, 1, 2  # slots of the control array (see rlbook/agents/loop.py)
-POLL_MASK = 1023                    # an episode looks at the stop flag every 1024 steps
+from ..workers import NEXT_RUN, PROGRESS, STOP  # noqa: F401 - the control array's slots, re-exported
+
+POLL_MASK = 1023  # an episode looks at the stop flag every 1024 steps
 
 
 def sample_start(tables, rng) -> int:

@@ -11,4 +11,59 @@ Only ``random()`` exists in compiled code: every draw the learners make is one u
 The run kernels are compiled with ``_nrt=False`` (no reference counting): they allocate nothing,
 and numba's per-step reference counting of the arrays passed to inlined helpers otherwise
 doubled the cost of a step. A kernel that allocates arrays must not use it.
+
+The on-disk cache is keyed by the package's sources. numba checks only the file that defines a
+cached function, but the kernels inline helpers from other files (``core.py``, ``explore.py``),
+so after a pull an edited helper could still run from a stale cached kernel. Importing this
+package (which Python does before any ``rlbook.fast`` submodule) therefore hashes every
+``rlbook/**/*.py`` (path and bytes, sorted by path) with numba's version, and points numba at
+``<base>/<hash>``: ``base`` is ``$NUMBA_CACHE_DIR`` when set (the Makefile sets ``.numba_cache``),
+else ``$XDG_CACHE_HOME/rlbook-numba`` or ``~/.cache/rlbook-numba``. Any change to any source file
+is a new folder and a full recompile; old folders are not deleted (``make clean`` removes the
+Makefile's cache, the other one may be deleted by hand at any time). Both ``numba.config.CACHE_DIR``
+(read when a function is decorated) and the environment variable (numba's compiler reloads its
+config from the environment, and child processes inherit it) are set; functions decorated with
+``cache=True`` elsewhere after this import are cached in the same folder.
 """
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+from pathlib import Path
+
+import numba
+from numba.core import config as _numba_config
+
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent  # the rlbook/ folder
+_HASH_NAME = re.compile(r"[0-9a-f]{16}")
+
+
+def source_hash(root: str | os.PathLike = PACKAGE_ROOT) -> str:
+    """16 hex digits of sha256 over every ``*.py`` under ``root`` (relative path and bytes, sorted
+    by path) and numba's version: the name of this source tree's cache folder."""
+    root = Path(root)
+    digest = hashlib.sha256(f"numba {numba.__version__}\n".encode())
+    for path in sorted(root.rglob("*.py"), key=lambda p: p.relative_to(root).as_posix()):
+        data = path.read_bytes()
+        digest.update(f"{path.relative_to(root).as_posix()}\n{len(data)}\n".encode())
+        digest.update(data)
+    return digest.hexdigest()[:16]
+
+
+def cache_base() -> Path:
+    """Where the hashed folders live: ``$NUMBA_CACHE_DIR``, else a per-user cache directory."""
+    env = os.environ.get("NUMBA_CACHE_DIR", "")
+    if env:
+        base = Path(env)
+        # Already pointed at a hashed folder (a child process, or this module imported again).
+        return base.parent if _HASH_NAME.fullmatch(base.name) else base
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "rlbook-numba"
+
+
+SOURCE_HASH = source_hash()
+CACHE_DIR = str(cache_base() / SOURCE_HASH)
+os.environ["NUMBA_CACHE_DIR"] = CACHE_DIR
+_numba_config.CACHE_DIR = CACHE_DIR

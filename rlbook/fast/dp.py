@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .core import atomic_load
+
 
 @njit(cache=True, nogil=True)
 def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, V_read, threshold):
@@ -42,7 +44,7 @@ def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, 
 
 @njit(cache=True, nogil=True)
 def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, residual, max_sweeps,
-             in_place, threshold):
+             in_place, threshold, control):
     V_old = V.copy()
     sweeps = 0
     max_change = np.inf
@@ -57,7 +59,7 @@ def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, resid
                                                  gamma, V, V_read, threshold)
         sweeps += 1
         value_changes += n_changed
-        if max_change < residual:
+        if max_change < residual or atomic_load(control, 0) != 0:
             break
     return sweeps, max_change, value_changes
 
@@ -98,7 +100,7 @@ def optimal_sweep(next_state, prob, reward, n_outcomes, terminal, gamma, V, V_re
 
 @njit(cache=True, nogil=True)
 def iterate_values(next_state, prob, reward, n_outcomes, terminal, gamma, V, greedy, residual, in_place,
-                   threshold, tie_tol, max_change_log, value_changes_log, policy_changes_log):
+                   threshold, tie_tol, max_change_log, value_changes_log, policy_changes_log, control):
     q = np.zeros(n_outcomes.shape[1])
     V_old = V.copy()
     sweeps = 0
@@ -114,6 +116,6 @@ def iterate_values(next_state, prob, reward, n_outcomes, terminal, gamma, V, gre
         value_changes_log[sweeps] = n_changed
         policy_changes_log[sweeps] = n_policy
         sweeps += 1
-        if max_change < residual:
+        if max_change < residual or atomic_load(control, 0) != 0:
             break
     return sweeps
