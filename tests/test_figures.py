@@ -1,6 +1,7 @@
-"""The chapter-2 figure recipes (rlbook/figures.py): the numbers behind each figure, and that the
-recipes draw. Each test checks a behaviour the chapter reports, so a change that breaks the
-finding fails here before it reaches the notebook."""
+"""The figure recipes (rlbook/figures/: the registry, then chapter 2's recipes in ch2.py): the
+numbers behind each figure, and what the recipes draw. Each test checks a behaviour the chapter
+reports, so a change that breaks the finding fails here before it reaches the notebook. The
+primitives the recipes use are tested in their own layer (test_dp.py, test_worlds.py)."""
 
 import math
 
@@ -15,7 +16,6 @@ import pytest  # noqa: E402
 import rlbook as rl  # noqa: E402
 from rlbook import figures  # noqa: E402
 from rlbook.worlds import problems  # noqa: E402
-from rlbook.worlds.examples import batch_example  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -58,26 +58,25 @@ def test_a_large_discount_prefers_the_plus_11_loop():
     assert figures.optimality_choices(gamma=0.5)["discounted"][0] == 0
 
 
-# -- the policy runner and the sweep order ------------------------------------------------------
+# -- the policy runner ---------------------------------------------------------------------------
 def test_policy_runner_solves_and_truncates(maze):
     runner = figures.PolicyRunner(maze, max_steps=500)
     best = rl.value_iteration(maze, gamma=0.99, residual=1e-10).policy
     steps, reward, reached = runner(best)
     assert reached and steps == len(maze.shortest_path()) - 1 and reward == 1.0
+    path = runner.path(best)
+    assert path[-1] in maze.states_of("G") and len(path) - 1 == steps
     steps, reward, reached = runner(np.zeros(maze.n_states, dtype=np.int64))   # north into the wall
     assert (steps, reward, reached) == (500, 0.0, False)
-    assert runner.path(best)[-1] in maze.states_of("G")
 
 
-def test_reordering_states_changes_only_the_numbering(maze):
-    order = figures.goal_first_order(maze)
-    assert maze.terminal[order[0]]
-    reordered = figures.reorder_states(maze, order)
-    V = rl.value_iteration(maze, gamma=0.99, residual=1e-12).V
-    V_new = rl.value_iteration(reordered, gamma=0.99, residual=1e-12).V
-    np.testing.assert_allclose(V_new[np.argsort(order)], V, atol=1e-9)
-    with pytest.raises(ValueError, match="permutation"):
-        figures.reorder_states(maze, np.zeros(maze.n_states, dtype=np.int64))
+def test_goal_first_runs_sweep_the_renumbered_maze_and_map_back(maze):
+    run = figures.run_value_iteration(maze, episodes=5, order="goal-first")
+    plain = figures.run_value_iteration(maze, episodes=5)
+    # The final policy is optimal in both numberings; the goal-first sweep gets there sooner.
+    assert run.optimal and plain.optimal and run.iterations < plain.iterations
+    with pytest.raises(ValueError, match="order must be"):
+        figures.run_value_iteration(maze, order="backwards")
 
 
 # -- figs 2.5-2.6 ------------------------------------------------------------------------------
@@ -144,14 +143,6 @@ def test_in_place_evaluation_obeys_the_residual_bound():
         assert 0 <= loss <= bound
 
 
-def test_exact_values_solve_the_bellman_equation(maze):
-    policy = rl.value_iteration(maze, gamma=0.9, residual=1e-12).policy
-    V = figures.exact_values(maze, policy, 0.9)
-    Q = rl.q_from_v(maze, V, 0.9)
-    live = ~maze.terminal
-    np.testing.assert_allclose(V[live], Q[np.arange(maze.n_states), policy][live], atol=1e-12)
-
-
 # -- fig 2.8 -----------------------------------------------------------------------------------
 @pytest.mark.parametrize("gamma", [1.0, 0.9, 0.5])
 def test_batch_td_and_mc_disagree_on_s1_exactly_as_the_thesis_says(gamma):
@@ -169,12 +160,6 @@ def test_learning_rate_weights_and_the_initial_value_sum_to_one(alpha):
     w = figures.learning_rate_weights(alpha, 12)
     assert w.sum() + (1 - alpha) ** 12 == pytest.approx(1.0)
     assert np.all(np.diff(w) <= 0)
-
-
-def test_random_walk_true_values():
-    mdp = figures.random_walk(5)
-    V = figures.exact_values(mdp, np.zeros(mdp.n_states, dtype=np.int64), 1.0)
-    np.testing.assert_allclose(V[1:6], np.arange(1, 6) / 6)
 
 
 def test_online_td_beats_mc_early_on_the_random_walk():
@@ -203,8 +188,70 @@ def test_recipes_return_figures(experiment, comparison):
     assert len(figures.fig_learning_rate_weights().axes) == 1
 
 
+def test_fig_2_5_plots_each_runs_counts_per_iteration(experiment):
+    fig = figures.fig_2_5(experiment)
+    for ax, key in zip(fig.axes, ("updates", "value_changes", "policy_changes")):
+        lines = ax.lines[::2]                       # each run: its line, then the dot on its last iteration
+        assert [line.get_label() for line in lines] == list(experiment)
+        for line, run in zip(lines, experiment.values()):
+            np.testing.assert_array_equal(line.get_ydata(), getattr(run, key))
+
+
+def test_fig_2_6_draws_the_episode_records_with_the_learning_curve_panels(experiment):
+    fig = figures.fig_2_6(experiment)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles == [rl.plot.PANEL_TITLES[p] for p in figures.ch2.EPISODE_PANELS]
+    by_title = dict(zip(titles, fig.axes))
+    reward = by_title["Reward per episode"]
+    for line, run in zip(reward.lines, experiment.values()):
+        np.testing.assert_array_equal(line.get_ydata(), run.reward)
+    for line, run in zip(by_title["Accumulated value updates"].lines, experiment.values()):
+        np.testing.assert_array_equal(line.get_ydata(), np.cumsum(run.updates_per_episode))
+    assert {ax.get_title() for ax in fig.axes if ax.get_yscale() == "log"} == {
+        rl.plot.PANEL_TITLES[p] for p in figures.ch2.LOG_PANELS}
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()] == list(experiment)
+
+
+def test_fig_2_7_dashes_the_goal_first_sweeps_and_colours_by_method(comparison):
+    fig = figures.fig_2_7(comparison)
+    lines = fig.axes[0].lines
+    assert [line.get_label() for line in lines] == list(comparison)
+    for line, label in zip(lines, comparison):
+        assert line.get_linestyle() == ("--" if "goal-first" in label else "-")
+        assert line.get_color() == ("tab:red" if label.startswith("value") else "tab:blue")
+
+
+# -- the registry ------------------------------------------------------------------------------
 def test_figure_registry():
     assert set(figures.FIGURES) == {"2.3", "2.5", "2.6", "2.7", "2.8"}
+    assert figures.FIGURES["2.5"] is figures.fig_2_5
     assert len(figures.figure("2.8").axes) == 3                    # what `rlbook figure 2.8` draws
     with pytest.raises(ValueError, match="2.5"):
         figures.figure("9.9")
+
+
+def test_recipe_registers_and_refuses_a_second_recipe_for_a_number(monkeypatch):
+    monkeypatch.setattr(figures, "FIGURES", dict(figures.FIGURES))   # restored after the test
+
+    @figures.recipe("10.2")
+    def fig_10_2(scale=1):
+        """Fig 10.2: a test recipe
+        over two lines.
+
+        Details."""
+        return scale
+
+    assert figures.figure("10.2", scale=3) == 3
+    with pytest.raises(ValueError, match="already has a recipe"):
+        figures.recipe("10.2")(lambda: None)
+    listed = figures.listing()
+    assert list(listed)[-2:] == ["2.8", "10.2"]                      # thesis order, not string order
+    assert listed["10.2"] == "Fig 10.2: a test recipe over two lines."
+
+
+def test_moved_primitives_stay_importable_from_figures():
+    assert figures.exact_values is rl.dp.exact_values
+    assert figures.random_walk is rl.worlds.examples.random_walk
+    assert figures.reorder_states is rl.worlds.graph.reorder_states
+    assert figures.goal_first_order is rl.worlds.graph.goal_first_order

@@ -1,5 +1,6 @@
-"""One-step learners: both backends agree bit for bit, updates match hand-derived values, and the
-cliff walk shows the on-policy/off-policy difference the course teaches (thesis ch. 5)."""
+"""One-step learners: updates match hand-derived values, and the cliff walk shows the
+on-policy/off-policy difference the course teaches (thesis ch. 5). Backend equality for every
+registered learner and strategy is in ``test_conformance.py``."""
 
 import numpy as np
 import pytest
@@ -16,22 +17,6 @@ AGENTS = [rl.Sarsa, rl.QLearning]
 def assert_same(a, b):
     for field in RECORDS:
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
-
-
-@pytest.mark.parametrize("make", AGENTS, ids=lambda c: c.__name__)
-@pytest.mark.parametrize("explore", STRATEGIES, ids=repr)
-@pytest.mark.parametrize("world_name", ["sutton-cliff", "maze-15x15", "hidden-goal", "random-1", "random-2"])
-def test_backends_identical(make, explore, world_name):
-    if world_name.startswith("random"):
-        world = random_mdp(int(world_name[-1]))
-    else:
-        world = rl.problems.load(world_name, max_steps=400)
-    for seed, alpha, gamma, q0 in [(0, 0.5, 1.0, 0.0), (11, 0.2, 0.9, 1.0)]:
-        agent = make(alpha=alpha, gamma=gamma, explore=explore, q0=q0)
-        fast = rl.run(world, agent, episodes=12, runs=2, seed=seed, backend="numba")
-        ref = rl.run(world, agent, episodes=12, runs=2, seed=seed, backend="reference")
-        assert_same(fast, ref)
-        assert fast.steps.sum() > 0
 
 
 @pytest.mark.parametrize("backend", ["numba", "reference"])

@@ -158,6 +158,22 @@ def test_learning_curves_accept_result_objects_and_single_runs():
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [1, 3, 6])
 
 
+def test_learning_curves_log_panels_line_styles_and_layout():
+    curves = _curves()
+    fig = plot.learning_curves(curves, panels=("reward", "steps", "cum_steps"), log=("steps", "cum_steps"),
+                               styles={"SARSA": {"linestyle": "--", "linewidth": 3}}, colors=["k", "r"], ncols=3,
+                               figsize=(9, 3))
+    axes = fig.axes
+    assert len(axes) == 3 and tuple(fig.get_size_inches()) == (9, 3)
+    assert len({ax.get_position().y0 for ax in axes}) == 1               # one row of three
+    assert [ax.get_yscale() for ax in axes] == ["linear", "log", "log"]
+    q, sarsa = axes[0].lines
+    assert (q.get_linestyle(), q.get_linewidth(), q.get_color()) == ("-", 1.4, "k")
+    assert (sarsa.get_linestyle(), sarsa.get_linewidth(), sarsa.get_color()) == ("--", 3, "r")
+    with pytest.raises(ValueError, match="log must be one of"):
+        plot.learning_curves(curves, panels=("reward",), log=("steps",))
+
+
 def test_learning_curve_errors():
     with pytest.raises(ValueError, match="panels must be one of"):
         plot.learning_curves(_curves(), panels=("rewards",))

@@ -10,8 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from rlbook.worlds import GridWorld, MDP, Rewards, generators, problems
+from rlbook import dp
+from rlbook.worlds import MDP, GridWorld, Rewards, examples, generators, graph, problems
 from rlbook.worlds.grid import LEGEND
+from rlbook.worlds.mdp import greedy_path as library_greedy_path
+from rlbook.worlds.mdp import policy_path
 
 N4, E4, S4, W4 = range(4)
 N8, NE8, E8, SE8, S8, SW8, W8, NW8 = range(8)
@@ -451,7 +454,6 @@ def test_random_problems_are_fixed_but_reseedable():
 def test_non_grid_problems_come_from_examples():
     with pytest.raises(ValueError, match="not a grid problem"):
         problems.text("batch-td-mc")
-    pytest.importorskip("rlbook.worlds.examples")
     assert isinstance(problems.load("kaelbling-optimality"), MDP)
     assert problems.load("batch-td-mc") is not None
 
@@ -503,3 +505,85 @@ def test_random_heights_are_seeded_and_in_range():
 def test_generator_errors(kwargs, error, pattern):
     with pytest.raises(error, match=pattern):
         generators.random_maze(**kwargs)
+
+
+# -- graph searches (rlbook/worlds/graph.py) -----------------------------------------------------
+
+def test_bfs_distances_and_parents_on_a_small_graph():
+    # 0 -> 1 -> 2 -> 3, 0 -> 2, and 4 on its own
+    indptr, indices = graph._csr([0, 1, 2, 0, 0], [1, 2, 3, 2, 1], 5)   # a duplicate edge 0 -> 1
+    assert indices[indptr[0]:indptr[1]].tolist() == [1, 2]              # deduplicated and sorted
+    dist, parent = graph.bfs(indptr, indices, [0])
+    assert dist.tolist() == [0, 1, 1, 2, -1]
+    assert parent.tolist() == [-1, 0, 0, 2, -1]
+    back, _ = graph.bfs(*graph.reverse(indptr, indices), [3])
+    assert back.tolist() == [2, 2, 1, 0, -1]
+
+
+def test_distance_to_terminal_counts_the_fewest_moves():
+    w = GridWorld.from_text("""
+        S..#G
+        .#...
+        .....
+    """)
+    dist = graph.distance_to_terminal(w)
+    assert dist[w.terminal].tolist() == [0]
+    assert dist[int(w.start_states[0])] == len(w.shortest_path()) - 1
+    for s in range(w.n_states):                        # one BFS backwards, one forwards: the same count
+        assert dist[s] == len(w.shortest_path(source=s)) - 1
+
+
+def test_goal_first_order_and_reordering_change_only_the_numbering():
+    maze = problems.load("random-obstacles-20x20")
+    order = graph.goal_first_order(maze)
+    assert sorted(order.tolist()) == list(range(maze.n_states))
+    dist = graph.distance_to_terminal(maze)
+    assert np.all(np.diff(dist[order]) >= 0) and maze.terminal[order[0]]
+    reordered = graph.reorder_states(maze, order)
+    V = dp.value_iteration(maze, gamma=0.99, residual=1e-12).V
+    V_new = dp.value_iteration(reordered, gamma=0.99, residual=1e-12).V
+    np.testing.assert_allclose(V_new[np.argsort(order)], V, atol=1e-9)
+    assert reordered.state_names[0] == maze.to_mdp().state_names[order[0]]
+    with pytest.raises(ValueError, match="permutation"):
+        graph.reorder_states(maze, np.zeros(maze.n_states, dtype=np.int64))
+
+
+def test_cell_graph_connects_free_neighbours_only():
+    cells = np.array([list("S.#"), list("#.G")])
+    indptr, indices = graph.cell_graph(cells != "#")
+    assert indices[indptr[1]:indptr[2]].tolist() == [0, 4]            # (0,1): west and south
+    assert indptr[3] == indptr[2]                                        # (0,2) is a wall: no edges
+    assert generators.reachable(cells, (0, 0), (1, 2))
+    assert not generators.reachable(np.array([list("S#G")]), (0, 0), (0, 2))
+
+
+def test_policy_path_follows_the_policy_and_stops_on_a_loop():
+    w = problems.load("sutton-cliff")
+    east = np.full(w.n_states, 1, dtype=np.int64)                          # 0 N, 1 E, 2 S, 3 W
+    start = int(w.start_states[0])
+    assert policy_path(w, east) == [start, start]                         # into the cliff: back to S
+    north = np.zeros(w.n_states, dtype=np.int64)
+    path = policy_path(w, north, max_steps=2)
+    assert len(path) == 3                                                  # two steps up from S
+    path = policy_path(w, north)
+    assert path[-1] == path[-2]                                            # bumping the top wall: a loop
+    Q = np.zeros((w.n_states, w.n_actions))
+    Q[:, 2] = 1.0
+    assert library_greedy_path(w, Q) == policy_path(w, np.full(w.n_states, 2, dtype=np.int64))
+    with pytest.raises(ValueError, match="policy must hold one integer action per state"):
+        policy_path(w, np.zeros(3, dtype=np.int64))
+    with pytest.raises(ValueError, match=r"policy actions must be in \[0, 3\]"):
+        policy_path(w, np.full(w.n_states, 4))
+
+
+def test_greedy_path_takes_the_lowest_index_among_exact_ties():
+    w = problems.load("sutton-cliff")
+    Q = np.zeros((w.n_states, w.n_actions))          # all tied: action 0 (north) everywhere
+    assert library_greedy_path(w, Q) == policy_path(w, np.zeros(w.n_states, dtype=np.int64))
+
+
+def test_random_walk_true_values():
+    mdp = examples.random_walk(5)
+    assert mdp.state_names == ["left", "A", "B", "C", "D", "E", "right"] and mdp.start[3] == 1.0
+    V = dp.exact_values(mdp, np.zeros(mdp.n_states, dtype=np.int64), 1.0)
+    np.testing.assert_allclose(V[1:6], np.arange(1, 6) / 6)

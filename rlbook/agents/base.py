@@ -33,6 +33,13 @@ class Learner(Part):
     EPISODE_RECORDS: tuple = ()
     STEP_RECORDS: tuple = ()
 
+    @staticmethod
+    def expected_draws(steps, truncated, updates) -> int:
+        """The documented draws of one run on a deterministic world with one start state, given its
+        per-episode records, when every ``select`` draws once: one select per step.
+        Learners that draw more (planning) override it; the conformance suite counts."""
+        return int(np.sum(steps))
+
     def parts(self) -> tuple:
         """The learner and the parts it uses (its strategy): what must have a kernel on numba."""
         return (self, self.explore)

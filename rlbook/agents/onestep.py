@@ -14,6 +14,8 @@ The numba twins in ``rlbook/fast/onestep.py`` say the same thing line for line.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..explore import observe, select
 from ..greedy import max_value
 from ..parts import register
@@ -77,6 +79,12 @@ def qlearning_episode(world, learner, explore, Q, rng, ctx):
 @register(episode=sarsa_episode)
 class Sarsa(Learner):
     """SARSA: on-policy one-step TD control. ``rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))``"""
+
+    @staticmethod
+    def expected_draws(steps, truncated, updates) -> int:
+        # One select per step, plus the next action chosen after the last step of a truncated
+        # episode (SARSA picks a2 before it knows the episode is cut).
+        return int(np.sum(steps) + np.sum(truncated))
 
 
 @register(episode=qlearning_episode)

@@ -22,8 +22,11 @@ from typing import NamedTuple
 import numpy as np
 
 from .._validate import check_int, check_distribution
+from ..greedy import first_best
 
 DEFAULT_MAX_STEPS = 10_000
+MAX_STEPS = 2**62               # the bound on max_steps: far beyond any run, safe from overflow
+MAX_DENSE_BYTES = 2**30         # the most memory dense() may ask for
 
 
 class Tables(NamedTuple):
@@ -134,7 +137,7 @@ class MDP:
             raise ValueError("start must put probability on at least one non-terminal state")
         self.start_cum = np.cumsum(self.start)
         self.start_cum[np.flatnonzero(self.start)[-1]:] = 1.0
-        self.max_steps = check_int("max_steps", max_steps, 1)
+        self.max_steps = check_int("max_steps", max_steps, 1, MAX_STEPS)
         self.name = str(name)
         self.state_names = None if state_names is None else list(state_names)
         for arr in (self.next_state, self.prob, self.reward, self.n_outcomes, self.cum_prob,
@@ -168,9 +171,16 @@ class MDP:
     def dense(self):
         """Return dense ``(P, R)`` with ``P[s, a, s']`` and the expected reward ``R[s, a, s']``.
 
-        Only for small problems: the arrays take ``n_states**2 * n_actions`` floats each.
+        Only for small problems: the arrays take ``n_states**2 * n_actions`` floats each, and a
+        request above ``MAX_DENSE_BYTES`` (1 GiB for the pair) is refused rather than allowed to
+        exhaust the machine's memory (a 200x200 maze would need 27 GiB).
         """
         S, A = self.n_states, self.n_actions
+        need = 3 * 8 * S * S * A  # P, the reward-weighted sum and R
+        if need > MAX_DENSE_BYTES:
+            raise ValueError(f"dense tables of {self.name!r} ({S} states x {A} actions x {S} states) would need "
+                             f"{need / 2**30:.1f} GiB, over the {MAX_DENSE_BYTES / 2**30:.0f} GiB limit "
+                             f"(rlbook.worlds.mdp.MAX_DENSE_BYTES); use the outcome tables (mdp.tables()) instead")
         P = np.zeros((S, A, S))
         PR = np.zeros((S, A, S))
         s_idx, a_idx = np.meshgrid(np.arange(S), np.arange(A), indexing="ij")
@@ -227,25 +237,28 @@ def _start_distribution(start, n_states):
     return check_distribution("start", start, n_states).copy()
 
 
-def greedy_path(world, Q, *, start=None, max_steps=None) -> list:
-    """The states visited by following the greedy action of ``Q`` from the start state.
+def policy_path(world, policy, *, start=None, max_steps=None) -> list:
+    """The states visited by following a deterministic ``policy`` ((S,) actions) from the start.
 
-    Each step takes the greedy action (lowest index among ties, so the path is reproducible) and
-    its most likely outcome, and the walk stops at a terminal state, on revisiting a state (the
-    greedy policy loops) or after ``max_steps`` steps. This is the "converged path" the thesis
-    draws on the cliff (figs 5.1-5.2).
+    Each step takes the policy's action and that action's most likely outcome (the first on ties;
+    in a deterministic world, its only outcome), and the walk stops at a terminal state, on
+    revisiting a state (the policy loops) or after ``max_steps`` steps (default: the MDP's).
     """
     mdp = world.to_mdp()
-    Q = np.asarray(Q, dtype=np.float64)
-    if Q.shape != (mdp.n_states, mdp.n_actions):
-        raise ValueError(f"Q must have shape {(mdp.n_states, mdp.n_actions)}, got {Q.shape}")
+    policy = np.asarray(policy)
+    if policy.shape != (mdp.n_states,) or not np.issubdtype(policy.dtype, np.integer):
+        raise ValueError(f"policy must hold one integer action per state, shape ({mdp.n_states},), "
+                         f"got shape {policy.shape} and dtype {policy.dtype}")
+    if policy.min() < 0 or policy.max() >= mdp.n_actions:
+        raise ValueError(f"policy actions must be in [0, {mdp.n_actions - 1}], got values in "
+                         f"[{policy.min()}, {policy.max()}]")
     s = int(np.argmax(mdp.start)) if start is None else check_int("start", start, 0, mdp.n_states - 1)
     limit = mdp.max_steps if max_steps is None else check_int("max_steps", max_steps, 1)
     path, seen = [s], {s}
     for _ in range(limit):
         if mdp.terminal[s]:
             break
-        a = int(np.argmax(Q[s]))
+        a = int(policy[s])
         k = int(np.argmax(mdp.prob[s, a]))
         s = int(mdp.next_state[s, a, k])
         path.append(s)
@@ -253,3 +266,19 @@ def greedy_path(world, Q, *, start=None, max_steps=None) -> list:
             break
         seen.add(s)
     return path
+
+
+def greedy_path(world, Q, *, start=None, max_steps=None) -> list:
+    """The states visited by following the greedy action of ``Q`` from the start state.
+
+    Each step takes the greedy action (``rlbook.greedy.first_best``: the lowest index among exact
+    ties, so the path is reproducible) and its most likely outcome, and the walk stops at a
+    terminal state, on revisiting a state (the greedy policy loops) or after ``max_steps`` steps
+    (see :func:`policy_path`). This is the "converged path" the thesis draws on the cliff
+    (figs 5.1-5.2).
+    """
+    mdp = world.to_mdp()
+    Q = np.asarray(Q, dtype=np.float64)
+    if Q.shape != (mdp.n_states, mdp.n_actions):
+        raise ValueError(f"Q must have shape {(mdp.n_states, mdp.n_actions)}, got {Q.shape}")
+    return policy_path(mdp, first_best(Q), start=start, max_steps=max_steps)

@@ -1,0 +1,90 @@
+"""Registering a part is all it takes (DESIGN.md principle 8), and the registry refuses what it
+cannot run: a part without a kernel on numba, an unregistered part, a kernel name that does not
+exist. Also the extra-records channel end to end, with the toy learner of ``toy_parts.py``."""
+
+import numpy as np
+import pytest
+import toy_parts
+
+import rlbook as rl
+from rlbook.parts import registered
+
+
+def test_toy_parts_are_registered_and_run_on_numba_by_default():
+    names = [e.name for e in registered()]
+    assert {"VisitQ", "LeastTried", "Coin", "Sarsa", "QLearning", "EpsilonGreedy"} <= set(names)
+    world = rl.problems.load("sutton-cliff", max_steps=500)
+    agent = toy_parts.VisitQ(beta=0.7, gamma=1.0, explore=toy_parts.LeastTried())
+    res = rl.run(world, agent, episodes=10, runs=3, seed=4)
+    assert res.backend == "numba"
+    ref = rl.run(world, agent, episodes=10, runs=3, seed=4, backend="reference")
+    assert ref.backend == "reference"
+    np.testing.assert_array_equal(res.Q, ref.Q)
+    np.testing.assert_array_equal(res.episode_records["max_delta"], ref.episode_records["max_delta"])
+    # VisitQ updates once a step, terminal steps included.
+    np.testing.assert_array_equal(res.updates, res.steps)
+
+
+def test_a_part_without_kernel_runs_on_the_reference_only():
+    world = rl.problems.load("sutton-cliff", max_steps=200)
+    agent = rl.QLearning(explore=toy_parts.Coin(0.3))
+    res = rl.run(world, agent, episodes=3, seed=0)   # backend="auto"
+    assert res.backend == "reference" and res.steps.sum() > 0
+    with pytest.raises(ValueError, match=r"Coin has no numba kernel; run it with backend='reference'"):
+        rl.run(world, agent, episodes=3, backend="numba")
+    with pytest.raises(ValueError, match="Coin has no numba kernel"):
+        rl.compare(world, {"fine": rl.QLearning(), "coin": agent}, episodes=3, backend="numba")
+
+
+def test_unregistered_parts_and_bad_registrations_are_refused():
+    class Mine(rl.Strategy):
+        pass
+
+    with pytest.raises(TypeError, match=r"Mine is not registered: decorate the class with @rl.register"):
+        rl.run(rl.problems.load("sutton-cliff"), rl.QLearning(explore=Mine()), episodes=1)
+
+    def my_select(explore, Q, s, rng, ctx):
+        return 0
+
+    with pytest.raises(ImportError, match=r"rlbook.fast.explore defines no kernel named 'no_such_kernel'"):
+        rl.register(select=my_select, kernel="rlbook.fast.explore:no_such_kernel")(type("Typo", (rl.Strategy,), {}))
+    with pytest.raises(TypeError, match="lives outside rlbook"):
+        rl.register(select=my_select, kernel="my_select")(type("Outside", (rl.Strategy,), {}))
+    with pytest.raises(TypeError, match=r"needs select .*missing \['select'\]"):
+        rl.register(episode=my_select)(type("Wrong", (rl.Strategy,), {}))
+    with pytest.raises(TypeError, match="takes a Learner or Strategy subclass"):
+        rl.register(select=my_select)(int)
+
+
+def test_extra_records_per_episode_and_per_step():
+    world = rl.problems.load("sutton-cliff", max_steps=100)
+    agent = toy_parts.VisitQ(explore=rl.EpsilonGreedy(0.2))
+    plain = rl.run(world, agent, episodes=6, runs=2, seed=1)
+    assert plain.step_records == {} and plain.episode_records["max_delta"].shape == (2, 6)
+    assert np.all(plain.episode_records["max_delta"] > 0)
+    full = rl.run(world, agent, episodes=6, runs=2, seed=1, step_records=True)
+    for r in range(2):
+        states = full.step_series("state", r)
+        assert states.size == full.steps[r].sum()      # one entry per step
+        assert states[0] == world.to_mdp().start.argmax()
+    assert not full.step_series_cut("state").any()
+    capped = rl.run(world, agent, episodes=6, runs=2, seed=1, step_records=10)
+    assert capped.step_series("state", 0).size == 10 and capped.step_series_cut("state").all()
+    np.testing.assert_array_equal(capped.step_series("state", 1), full.step_series("state", 1)[:10])
+    # The channel changes no other number.
+    np.testing.assert_array_equal(full.Q, plain.Q)
+    with pytest.raises(ValueError, match="no per-step series 'queue'"):
+        full.step_series("queue")
+
+
+def test_extra_records_are_saved_plotted_and_compared(tmp_path):
+    world = rl.problems.load("sutton-cliff", max_steps=100)
+    res = rl.run(world, toy_parts.VisitQ(), episodes=5, runs=2, seed=0, step_records=True)
+    again = rl.RunResult.load(res.save(tmp_path / "r"))
+    assert again == res
+    np.testing.assert_array_equal(again.step_series("state", 1), res.step_series("state", 1))
+    changed = rl.RunResult.load(res.save(tmp_path / "r"))
+    changed.episode_records["max_delta"][0, 0] += 1.0
+    assert changed != res
+    assert res.mean("max_delta").shape == (5,)
+    assert "updates" in res.curves() and "max_delta" in res.curves()
