@@ -138,7 +138,12 @@ def section_learners():
 
 # -- (2) against the C reference -------------------------------------------------------------------
 
+C_EPISODES, C_RUNS = 500, 2000   # the one method from now on: this size, median of alternated pairs
+
+
 def section_c(repeats=5):
+    """Alternate the C program and ``rl.run`` (Q-learning, then SARSA) ``repeats`` times; report the
+    median over the pairs of ours / C, each pair measured back to back on the same machine load."""
     world = rl.problems.load("sutton-cliff")
     agents = {"Q-learning": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
               "SARSA": rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))}
@@ -150,26 +155,32 @@ def section_c(repeats=5):
         subprocess.run([gcc, "-O2", "-march=native", "-o", str(exe), str(C_SOURCE)], check=True)
         for agent in agents.values():
             rl.run(world, agent, episodes=10, runs=2)  # warm: compile or load the kernels
-        c_best, c_out = 0.0, None
-        ours = {name: {"wall": 0.0, "episodes_rate": 0.0} for name in agents}
-        # Alternate C and ours so that both see the same machine load; compare the best of each.
+        pairs = {name: [] for name in agents}
+        c_rates, ours = [], {name: {"wall": [], "episodes_rate": [], "outside": []} for name in agents}
+        c_out = None
         for i in range(repeats):
-            out = json.loads(subprocess.run([str(exe), "500", "200"], capture_output=True, text=True,
-                                            check=True).stdout)
-            if out["steps_per_s"] > c_best:
-                c_best, c_out = out["steps_per_s"], out
             for name, agent in agents.items():
+                out = json.loads(subprocess.run([str(exe), str(C_EPISODES), str(C_RUNS)], capture_output=True,
+                                                text=True, check=True).stdout)
+                c_out = out
+                c_rates.append(out["steps_per_s"])
                 t0 = time.perf_counter()
-                res = rl.run(world, agent, episodes=500, runs=200, seed=i)
+                res = rl.run(world, agent, episodes=C_EPISODES, runs=C_RUNS, seed=i)
                 seconds = time.perf_counter() - t0
                 steps = int(res.steps.sum())
                 o = ours[name]
-                if steps / seconds > o["wall"]:
-                    o.update(wall=steps / seconds, steps=steps, seconds=seconds,
-                             mean_reward=float(res.reward.mean()))
-                o["episodes_rate"] = max(o["episodes_rate"], steps / float(res.cpu_time.sum()))
-    return {"c": c_out, "ours": ours, "ratio": ours["Q-learning"]["wall"] / c_best,
-            "sarsa_ratio": ours["SARSA"]["wall"] / c_best, "repeats": repeats}
+                o["wall"].append(steps / seconds)
+                o["episodes_rate"].append(steps / float(res.cpu_time.sum()))
+                o["outside"].append(1.0 - float(res.cpu_time.sum()) / seconds)
+                o.update(steps=steps, mean_reward=float(res.reward.mean()))
+                pairs[name].append((steps / seconds) / out["steps_per_s"])
+    med = statistics.median
+    summary = {name: {"wall": med(o["wall"]), "episodes_rate": med(o["episodes_rate"]),
+                      "outside": med(o["outside"]), "steps": o["steps"], "mean_reward": o["mean_reward"]}
+               for name, o in ours.items()}
+    return {"c": c_out, "c_rate": med(c_rates), "ours": summary, "ratio": med(pairs["Q-learning"]),
+            "ratio_range": (min(pairs["Q-learning"]), max(pairs["Q-learning"])),
+            "sarsa_ratio": med(pairs["SARSA"]), "repeats": repeats}
 
 
 # -- (3) plain Python ------------------------------------------------------------------------------
@@ -289,12 +300,11 @@ def section_memory():
 
 def section_sliders(repeats=5):
     try:
-        import rlbook.widgets as widgets
+        # benchmarks/sliders.py, next to this file (found however the script is started)
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from sliders import BENCHMARK_DEMOS as demos
     except Exception as exc:  # noqa: BLE001 - any import failure means: not available here
-        return {"missing": f"rlbook.widgets cannot be imported ({type(exc).__name__}: {exc})"}
-    demos = getattr(widgets, "BENCHMARK_DEMOS", {})
-    if not demos:
-        return {"missing": "rlbook.widgets has no BENCHMARK_DEMOS"}
+        return {"missing": f"benchmarks/sliders.py cannot be imported ({type(exc).__name__}: {exc})"}
     rows = []
     for name, demo in demos.items():
         times = [demo() for _ in range(repeats)]
@@ -331,7 +341,8 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
         add(f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | not measured: {c['error']} | FAIL |")
     else:
         add(f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | {c['ratio']:.2f}x "
-            f"({fmt_rate(c['ours']['Q-learning']['wall'])} vs {fmt_rate(c['c']['steps_per_s'])} steps/s) "
+            f"median of {c['repeats']} alternated pairs, {C_EPISODES} episodes x {C_RUNS} runs "
+            f"({fmt_rate(c['ours']['Q-learning']['wall'])} vs {fmt_rate(c['c_rate'])} steps/s) "
             f"| {verdict(c['ratio'] >= C_RATIO_BUDGET)} |")
     slowest_ref = min((ref["wall"], f"{w}, {n}") for w, n, _, ref in learners_rows)
     add(f"| reference one-step learners | >= {REFERENCE_BUDGET // 1000}k steps/s | slowest "
@@ -385,27 +396,31 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
     else:
         q, s = c["ours"]["Q-learning"], c["ours"]["SARSA"]
         add(f"`../shared/bench/qlearning_cliff.c` compiled with `gcc -O2 -march=native` into a temporary "
-            f"directory and run as `qlearning_cliff 500 200`, alternating {c['repeats']} times with "
-            "`rl.run(sutton-cliff, QLearning(alpha=0.5, gamma=1, EpsilonGreedy(0.1)), episodes=500, runs=200)`; "
-            "best of each. C times its loop only; ours is the wall time of the whole public call.")
+            f"directory and run as `qlearning_cliff {C_EPISODES} {C_RUNS}`, each run followed at once by "
+            f"`rl.run(sutton-cliff, agent, episodes={C_EPISODES}, runs={C_RUNS})` (agent: QLearning or Sarsa, "
+            "alpha=0.5, gamma=1, EpsilonGreedy(0.1)); the ratio is taken pair by pair and the median of the "
+            f"{c['repeats']} pairs is reported (the one method used here from now on). C times its loop only; "
+            "ours is the wall time of the whole public call.")
         add("")
-        add("| | steps/s | steps | mean episode reward |")
+        add("| | steps/s (median) | steps | mean episode reward |")
         add("|---|---:|---:|---:|")
-        add(f"| C reference (specialised, xorshift128+) | {fmt_rate(c['c']['steps_per_s'])} | {c['c']['steps']:,} | "
+        add(f"| C reference (specialised, xorshift128+) | {fmt_rate(c['c_rate'])} | {c['c']['steps']:,} | "
             f"{c['c']['mean_episode_reward']:.2f} |")
         add(f"| rlbook numba Q-learning, wall | {fmt_rate(q['wall'])} | {q['steps']:,} | {q['mean_reward']:.2f} |")
         add(f"| rlbook numba Q-learning, in episodes | {fmt_rate(q['episodes_rate'])} | | |")
-        add(f"| rlbook numba SARSA, wall (not a budget) | {fmt_rate(s['wall'])} | {s['steps']:,} | {s['mean_reward']:.2f} |")
+        add(f"| rlbook numba SARSA, wall (not a budget) | {fmt_rate(s['wall'])} | {s['steps']:,} | "
+            f"{s['mean_reward']:.2f} |")
         add("")
-        add(f"**Ratio {c['ratio']:.2f}x (budget >= {C_RATIO_BUDGET}x): {verdict(c['ratio'] >= C_RATIO_BUDGET)}.** "
-            f"SARSA: {c['sarsa_ratio']:.2f}x.")
+        lo, hi = c["ratio_range"]
+        add(f"**Ratio {c['ratio']:.2f}x (pairs {lo:.2f}-{hi:.2f}; budget >= {C_RATIO_BUDGET}x): "
+            f"{verdict(c['ratio'] >= C_RATIO_BUDGET)}.** SARSA: {c['sarsa_ratio']:.2f}x. Time outside the "
+            f"episodes (seeding, set-up, threads): {q['outside'] * 100:.0f} % of the call.")
         add("")
         add("Where the rest goes: the C program hard-codes the 4x12 grid and uses xorshift128+; the kernel "
             "reads the general outcome tables (any world, slip, start distribution), draws NumPy's PCG64 "
             "stream (bit-identical to the reference backend), records five numbers and a clock reading per "
-            "episode, and `rl.run` seeds 200 Generators and calls the kernel in growing chunks (6 calls a run).")
-    add("")
-
+            "episode and polls the stop flag. `rl.run` derives one PCG64 state per run from the SeedSequence "
+            "and makes one kernel call per worker thread for all runs.")
     add("## 3. Plain Python, for context")
     add("")
     add(f"Q-learning on the cliff as one would first write it (`python_qlearning_cliff` in "
@@ -413,7 +428,7 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
         f"**{fmt_rate(python['rate'])} steps/s**.")
     if "error" not in c:
         add(f"The numba kernel is {c['ours']['Q-learning']['wall'] / python['rate']:.0f}x faster, "
-            f"the C reference {c['c']['steps_per_s'] / python['rate']:.0f}x.")
+            f"the C reference {c['c_rate'] / python['rate']:.0f}x.")
     add("")
 
     add("## 4. numba start-up")
@@ -450,8 +465,8 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
     if "missing" in sliders:
         add(f"not yet available ({sliders['missing']}).")
     else:
-        add(f"Each demo in `rlbook.widgets.BENCHMARK_DEMOS` returns (recompute, redraw) seconds for a series "
-            f"of slider moves; the median of {sliders['repeats']} calls is shown. Budgets: recompute "
+        add(f"Each demo in `BENCHMARK_DEMOS` of `benchmarks/sliders.py` returns (recompute, redraw) seconds "
+            f"for a series of slider moves; the median of {sliders['repeats']} calls is shown. Budgets: recompute "
             f"< {RECOMPUTE_BUDGET * 1e3:.0f} ms, redraw < {REDRAW_BUDGET * 1e3:.0f} ms.")
         add("")
         add("| demo | recompute | redraw | |")

@@ -71,6 +71,9 @@ def test_extra_records_per_episode_and_per_step():
     capped = rl.run(world, agent, episodes=6, runs=2, seed=1, step_records=10)
     assert capped.step_series("state", 0).size == 10 and capped.step_series_cut("state").all()
     np.testing.assert_array_equal(capped.step_series("state", 1), full.step_series("state", 1)[:10])
+    # Every episode sees the run's global episode index, however the runs are spread over threads.
+    spread = rl.run(world, agent, episodes=6, runs=3, seed=1, n_jobs=2)
+    assert np.all(spread.episode_records["episode_index"] == np.arange(6))
     # The channel changes no other number.
     np.testing.assert_array_equal(full.Q, plain.Q)
     with pytest.raises(ValueError, match="no per-step series 'queue'"):

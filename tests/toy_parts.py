@@ -6,7 +6,8 @@ conformance suite then tests them like every built-in part.
 * ``LeastTried``: take the action tried least often in this state (its own per-run count table),
   ties broken by one draw. It observes every real step (the sum of |change| per pair).
 * ``VisitQ``: Q-learning with the step size 1 / (visits of (s, a)) ** beta (its own per-run visit
-  table), recording per episode the largest |delta| and, per step, the state.
+  table), recording per episode the largest |delta| and the episode index it was given (the run's global
+  index, which schedules read) and, per step, the state.
 """
 
 import numpy as np
@@ -117,10 +118,10 @@ def visit_q_episode(world, learner, explore, Q, rng, ctx):
         biggest = max(biggest, abs(delta))
         observe(explore, s, a, r, s2, alpha * delta, ctx)
         if terminal[s2]:
-            ctx.episode_extra[0] = biggest
+            ctx.episode_extra[0], ctx.episode_extra[1] = biggest, ctx.episode
             return t + 1, total, updates, False
         s = s2
-    ctx.episode_extra[0] = biggest
+    ctx.episode_extra[0], ctx.episode_extra[1] = biggest, ctx.episode
     return world.max_steps, total, updates, True
 
 
@@ -148,10 +149,10 @@ def visit_q_kernel(world, learner, explore, Q, rng, ctx):
         biggest = max(biggest, abs(delta))
         fast_explore.observe(explore, s, a, r, s2, alpha * delta, ctx)
         if terminal[s2]:
-            ctx.episode_extra[0] = biggest
+            ctx.episode_extra[0], ctx.episode_extra[1] = biggest, ctx.episode
             return t + 1, total, updates, False
         s = s2
-    ctx.episode_extra[0] = biggest
+    ctx.episode_extra[0], ctx.episode_extra[1] = biggest, ctx.episode
     return world.max_steps, total, updates, True
 
 
@@ -161,7 +162,7 @@ class VisitQ(rl.Learner):
 
     beta = rl.Real(0.8, 0.5, 1.0, low_open=True, doc="decay of the step size with visits")
     ARRAYS = ("visits",)
-    EPISODE_RECORDS = ("max_delta",)
+    EPISODE_RECORDS = ("max_delta", "episode_index")
     STEP_RECORDS = ("state",)
 
     def arrays(self, mdp):

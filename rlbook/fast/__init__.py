@@ -3,14 +3,20 @@
 Every function here is ``@njit(cache=True, nogil=True)``; the cache directory is set by the
 Makefile (``NUMBA_CACHE_DIR``). The kernels trust their input: ``rl.run`` validates it first.
 
-Randomness: a kernel does not receive the run's ``numpy.random.Generator`` but a ``Stream``
-(``fast/core.py``) holding a copy of its PCG64 state; ``stream.random()`` is compiled inline and
-draws exactly what ``Generator.random()`` would, and ``Stream.restore()`` hands the state back.
-Only ``random()`` exists in compiled code: every draw the learners make is one uniform number.
+Layout: ``loop.py`` is the one run loop every learner shares (twin of ``rlbook/agents/loop.py``);
+``onestep.py`` holds the learners' episode kernels, ``explore.py`` the strategies' select kernels,
+``greedy.py`` the greedy choice, ``core.py`` the stream, the clock and the atomics, ``dp.py`` the
+DP sweeps, and ``registry.py`` the compile-time lookup that finds a part's kernel from the class
+of its workspace (``rlbook/parts.py``), so that adding a part touches no file here but its own.
 
-The run kernels are compiled with ``_nrt=False`` (no reference counting): they allocate nothing,
-and numba's per-step reference counting of the arrays passed to inlined helpers otherwise
-doubled the cost of a step. A kernel that allocates arrays must not use it.
+Randomness: a kernel does not receive the run's ``numpy.random.Generator`` but a ``Stream``
+(``fast/core.py``) over a row of PCG64 states; ``stream.random()`` is compiled inline and draws
+exactly what ``Generator.random()`` would. Only ``random()`` exists in compiled code: every draw
+the learners make is one uniform number.
+
+The run loop is compiled with ``_nrt=False`` (no reference counting): it allocates nothing, and
+numba's per-step reference counting of the arrays passed to inlined helpers otherwise doubled the
+cost of a step. A kernel inlined into it must not allocate.
 
 The on-disk cache is keyed by the package's sources. numba checks only the file that defines a
 cached function, but the kernels inline helpers from other files (``core.py``, ``explore.py``),
