@@ -123,12 +123,9 @@ PROGRESS_DELAY = 2.0
 def _progress(total, progress_arg, desc):
     if progress_arg is not None and not isinstance(progress_arg, bool):
         raise TypeError(f"progress must be True, False or None (a bar for long runs only), got {progress_arg!r}")
-    if progress_arg is False:
+    if progress_arg is False or (progress_arg is None and os.environ.get("RLBOOK_PROGRESS") == "0"):
         return None
-    from tqdm import tqdm  # text bar on stderr: nbval ignores stderr, widgets would not be ignored
-
-    return tqdm(total=total, desc=desc, unit="ep", file=sys.stderr, leave=False,
-                delay=0.0 if progress_arg else PROGRESS_DELAY)
+    return _Bar(total, desc, forced=bool(progress_arg))
 
 
 def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step_cap, bar):
@@ -147,25 +144,26 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
         return type(ws)(*(a.copy() if isinstance(a, np.ndarray) else a for a in ws))
 
     if backend == "reference":
-        tick = bar.update if bar is not None else None
-        run_runs(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams,
-                 records, control, 0, tick)
+        tick = bar.start().update if bar is not None else None
+        run_runs(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, 0, tick)
     else:
         from .fast import loop
 
         kernel = loop.run_runs_uncached if _uses_outside_kernels(agent) else loop.run_runs
+        args = [(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, w)
+                for w in range(workers)]
+        _compile(kernel, args[0])  # before the bar starts: compile time is not run time
+        live = bar.start() if bar is not None else None
         shown = [0]
 
         def on_poll():
-            if bar is not None:
+            if live is not None:
                 done = progress(control)
                 if done > shown[0]:
-                    bar.update(done - shown[0])
+                    live.update(done - shown[0])
                     shown[0] = done
 
-        jobs = [(lambda w=w: kernel(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records,
-                                    control, w)) for w in range(workers)]
-        run_workers(jobs, control, on_poll)
+        run_workers([lambda a=a: kernel(*a) for a in args], control, on_poll)
 
     names = agent.EPISODE_RECORDS
     episode_records = {n: records.episode_extra[:, :, k] for k, n in enumerate(names)}
@@ -177,6 +175,37 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
                      updates=records.updates, truncated=records.truncated, Q=Q, agent=repr(agent),
                      world=mdp.name, seed=seed, backend=backend, episode_records=episode_records,
                      step_records=step_records)
+
+
+def _compile(kernel, args):
+    """Compile (or load from the on-disk cache) the loop for these argument types, in this thread.
+    Compilation cannot be interrupted anyway; doing it here keeps it out of the progress bar."""
+    from numba import typeof
+
+    signature = tuple(typeof(a) for a in args)
+    if signature not in kernel.overloads:
+        kernel.compile(signature)
+
+
+class _Bar:
+    """A progress bar that appears only once ``start()`` is called (after compilation), only on
+    calls that run longer than ``PROGRESS_DELAY`` unless asked for, and never when the environment
+    says so (``RLBOOK_PROGRESS=0``: ``make execute`` sets it, so no bar lands in a stored notebook)."""
+
+    def __init__(self, total, desc, forced):
+        self.total, self.desc, self.forced, self.bar = total, desc, forced, None
+
+    def start(self):
+        if self.bar is None:
+            from tqdm import tqdm  # text bar on stderr: nbval ignores stderr, widgets would not be ignored
+
+            self.bar = tqdm(total=self.total, desc=self.desc, unit="ep", file=sys.stderr, leave=False,
+                            delay=0.0 if self.forced else PROGRESS_DELAY)
+        return self.bar
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def run(world, agent, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "auto",
