@@ -19,7 +19,7 @@ LINTED := rlbook tests benchmarks
 # The packages constraints.txt pins: everything that changes results, outputs or the tooling.
 PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest tqdm ruff
 
-.PHONY: lab test unit notebooks lint format bench execute constraints clean
+.PHONY: lab test unit notebooks lint format bench execute exercises constraints clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -45,7 +45,12 @@ unit: $(STAMP)
 # Strict nbval: every stored text output must be reproduced; see tests/nbval_sanitize.cfg.
 notebooks: $(STAMP)
 	env -u MPLBACKEND $(BIN)/python -m pytest -q --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg \
-		-p no:cacheprovider chapters/
+		-p no:cacheprovider chapters/ solutions/
+
+# The exercises are generated from the solutions (solution blocks become stubs), so they cannot
+# drift apart; tests/test_check.py fails if exercises/ is not what this writes.
+exercises: $(STAMP)
+	$(BIN)/python -m rlbook.check strip solutions exercises
 
 # Both checks always run; the target fails if either finds something.
 lint: $(STAMP)
@@ -59,10 +64,11 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix $(LINTED)
 	$(BIN)/ruff format $(LINTED)
 
-# Re-run every chapter from a fresh kernel and store its outputs (after a library change).
+# Re-run every chapter and solution from a fresh kernel and store its outputs (after a library
+# change). RLBOOK_PROGRESS=0: no progress bar lands in a stored notebook.
 execute: $(STAMP)
-	env -u MPLBACKEND $(BIN)/jupyter nbconvert --to notebook --execute --inplace \
-		--ExecutePreprocessor.timeout=1200 chapters/*.ipynb
+	env -u MPLBACKEND RLBOOK_PROGRESS=0 $(BIN)/jupyter nbconvert --to notebook --execute --inplace \
+		--ExecutePreprocessor.timeout=1200 chapters/*.ipynb solutions/*.ipynb
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

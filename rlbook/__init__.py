@@ -23,7 +23,7 @@ from .worlds.mdp import greedy_path
 __version__ = "0.1.0"
 
 # Modules that pull in matplotlib or numba load on first use, so `import rlbook` stays quick.
-_LAZY = ("plot", "widgets", "figures", "fast")
+_LAZY = ("plot", "widgets", "figures", "fast", "check")
 
 __all__ = [
     # worlds

@@ -26,6 +26,7 @@ from matplotlib.collections import PatchCollection
 from matplotlib.patches import Patch, Rectangle
 
 from ._validate import check_choice, check_int
+from .greedy import tied_best
 
 #: Colour and legend label of each cell type.
 CELL_STYLE = {
@@ -116,10 +117,8 @@ def greedy_arrows(world, policy):
         mask = np.zeros((world.n_states, world.n_actions), dtype=bool)
         mask[np.arange(world.n_states), pol] = True
     elif pol.shape == (world.n_states, world.n_actions):
-        Q = pol.astype(np.float64)
-        best = Q.max(axis=1, keepdims=True)
         # Ties within rounding error count as ties: a greedy agent would pick either.
-        mask = np.isclose(Q, best, rtol=1e-9, atol=1e-12)
+        mask = tied_best(pol)
     else:
         raise ValueError(f"policy must have shape ({world.n_states},) or ({world.n_states}, "
                          f"{world.n_actions}), got {pol.shape}")
@@ -260,18 +259,24 @@ def _moving_average(data, window):
     return out / counts
 
 
-def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, title=None, colors=None):
+def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, title=None, colors=None, *,
+                    log=(), styles=None, ncols=2, figsize=None):
     """The thesis's six result graphs: per-episode and accumulated reward, steps and CPU time.
 
     Parameters
     ----------
     curves : dict name -> dict (or result object) with arrays "reward", "steps", "cpu_time"
         (and any other per-episode record), each of shape (runs, episodes) or (episodes,).
-    axes : sequence of Axes (at least one per panel) or None (a new figure, two panels a row)
+    axes : sequence of Axes (at least one per panel) or None (a new figure, ``ncols`` panels a row)
     panels : which panels, in order: "reward", "steps", "cpu_time", "updates", each optionally
         prefixed "cum_" for the accumulated version
     spread : "std" (mean +- one standard deviation over runs), "sem" (standard error) or None
     smooth : trailing moving-average window over episodes for the per-episode panels
+    colors : one colour per curve (default: matplotlib's colour cycle)
+    log : the panels (of ``panels``) drawn with a logarithmic y axis
+    styles : dict name -> line properties for that curve (e.g. ``{"x": {"linestyle": "--"}}``),
+        applied on top of its colour
+    ncols, figsize : layout of a new figure (default size: 5.2 x 2.7 inches a panel)
 
     The line is the mean over runs in each episode; accumulated panels take the cumulative sum
     along the episodes of each run first and then average. Returns the Figure.
@@ -283,15 +288,21 @@ def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, ti
         raise ValueError("panels must name at least one panel")
     for p in panels:
         check_choice("panels", p, tuple(PANEL_TITLES))
+    log = (log,) if isinstance(log, str) else tuple(log)
+    for p in log:
+        check_choice("log", p, panels)
     if spread is not None:
         check_choice("spread", spread, ("std", "sem"))
     smooth = check_int("smooth", smooth, 1)
+    ncols = check_int("ncols", ncols, 1)
+    styles = {} if styles is None else dict(styles)
     if axes is None:
         import matplotlib.pyplot as plt
-        ncols = 2 if len(panels) > 1 else 1
+        ncols = min(ncols, len(panels))
         nrows = -(-len(panels) // ncols)
-        fig, grid = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 2.7 * nrows + 0.6), squeeze=False,
-                                 layout="constrained")
+        if figsize is None:
+            figsize = (5.2 * ncols, 2.7 * nrows + 0.6)
+        fig, grid = plt.subplots(nrows, ncols, figsize=figsize, squeeze=False, layout="constrained")
         axes = list(grid.ravel())
         for extra in axes[len(panels):]:
             extra.set_visible(False)
@@ -318,7 +329,8 @@ def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, ti
                 data = _moving_average(data, smooth)
             x = np.arange(1, data.shape[1] + 1)
             mean = data.mean(axis=0)
-            (line,) = ax.plot(x, mean, color=color, linewidth=1.4, label=str(name))
+            (line,) = ax.plot(x, mean, **({"color": color, "linewidth": 1.4} | styles.get(name, {})),
+                              label=str(name))
             if spread is not None and data.shape[0] > 1:
                 band = data.std(axis=0)
                 if spread == "sem":
@@ -329,11 +341,14 @@ def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, ti
         ax.set_title(PANEL_TITLES[panel], fontsize="medium")
         ax.set_xlabel("Episode")
         ax.grid(True, alpha=0.3)
+        if panel in log:
+            ax.set_yscale("log")
     labels = [h.get_label() for h in handles]
+    ncol = min(len(handles), max(5, 2 * ncols))   # one legend row under a wide figure
     if own_figure:
-        fig.legend(handles, labels, loc="outside lower center", ncol=min(len(handles), 5), frameon=False)
+        fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False)
     else:
-        fig.legend(handles, labels, loc="lower center", ncol=min(len(handles), 5), frameon=False)
+        fig.legend(handles, labels, loc="lower center", ncol=ncol, frameon=False)
     if title is not None:
         fig.suptitle(title)
     return fig

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from rlbook import MDP, dp, greedy
+from rlbook.dp import NonConvergenceWarning
 from rlbook.dp import (average_reward, finite_horizon, policy_evaluation, policy_improvement, policy_iteration,
                        q_from_v, value_iteration)
 from rlbook.worlds.examples import optimality_example
@@ -141,7 +142,8 @@ def test_gamma_one_episodic_evaluation_converges_and_improper_policy_is_capped()
     proper = policy_evaluation(mdp, np.zeros(S, dtype=np.int64), gamma=1.0, residual=1e-10)
     assert proper.converged
     np.testing.assert_allclose(proper.V, [-3, -2, -1, 0])
-    improper = policy_evaluation(mdp, np.ones(S, dtype=np.int64), gamma=1.0, residual=1e-10, max_sweeps=50)
+    with pytest.warns(NonConvergenceWarning):
+        improper = policy_evaluation(mdp, np.ones(S, dtype=np.int64), gamma=1.0, residual=1e-10, max_sweeps=50)
     assert not improper.converged
     assert improper.sweeps == 50
     np.testing.assert_allclose(improper.V, [-50, -50, -50, 0])
@@ -275,7 +277,8 @@ def test_value_iteration_history_format():
     np.testing.assert_array_equal(recorded.V, res.V)
     assert recorded.history["policy"].shape == (res.sweeps, 9) and len(recorded.history["cpu_time"]) == res.sweeps
     np.testing.assert_array_equal(recorded.history["policy_changes"], h["policy_changes"])
-    capped = value_iteration(mdp, gamma=0.9, residual=1e-12, max_sweeps=5)
+    with pytest.warns(NonConvergenceWarning):
+        capped = value_iteration(mdp, gamma=0.9, residual=1e-12, max_sweeps=5)
     assert not capped.converged and capped.sweeps == 5
 
 
@@ -361,7 +364,8 @@ def test_average_reward_converges_on_a_periodic_chain():
     assert res.converged
     assert abs(res.rho - 0.5) < 1e-9
     np.testing.assert_allclose(res.h, [0.0, -0.5], atol=1e-9)
-    with_tau_one = average_reward(MDP(P, R), residual=1e-10, tau=1.0, max_sweeps=200)
+    with pytest.warns(NonConvergenceWarning):
+        with_tau_one = average_reward(MDP(P, R), residual=1e-10, tau=1.0, max_sweeps=200)
     assert not with_tau_one.converged      # without the aperiodicity transform RVI oscillates
 
 

@@ -73,3 +73,12 @@ SOURCE_HASH = source_hash()
 CACHE_DIR = str(cache_base() / SOURCE_HASH)
 os.environ["NUMBA_CACHE_DIR"] = CACHE_DIR
 _numba_config.CACHE_DIR = CACHE_DIR
+
+
+def __getattr__(name):
+    # rl.fast.onestep and the like load on first use, like rl.fast itself.
+    import importlib
+
+    if name in {"core", "dp", "explore", "greedy", "loop", "onestep", "registry"}:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -2,11 +2,13 @@
 
 ``MDP`` (mdp.py) is the one table representation; ``GridWorld`` (grid.py) compiles a text map into
 it; ``Rewards`` (rewards.py) is the reward per kind of transition; ``problems`` is the library of
-named problems and ``generators`` makes new, always solvable mazes.
+named problems and ``generators`` makes new, always solvable mazes; ``examples`` holds the small
+hand-made MDPs of chapter 2 and ``graph`` the searches over the tables (the one breadth-first
+search, the goal-first state order).
 """
 from .mdp import MDP
 from .rewards import Rewards
 from .grid import GridWorld, LEGEND
-from . import examples, generators, problems
+from . import examples, generators, graph, problems
 
-__all__ = ["MDP", "GridWorld", "Rewards", "LEGEND", "examples", "generators", "problems"]
+__all__ = ["MDP", "GridWorld", "Rewards", "LEGEND", "examples", "generators", "graph", "problems"]

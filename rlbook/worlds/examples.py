@@ -1,5 +1,6 @@
-"""The small hand-made examples of chapter 2: fig. 2.3 (three optimality models) and fig. 2.8
-(batch TD against batch Monte Carlo).
+"""The small hand-made examples of chapter 2: fig. 2.3 (three optimality models), fig. 2.8
+(batch TD against batch Monte Carlo) and Sutton & Barto's random walk (online TD against Monte
+Carlo).
 
 ``optimality_example()`` rebuilds the MDP of Kaelbling, Littman & Moore (1996, fig. 3), which the
 thesis shows as fig. 2.3. From the start state three actions lead into three chains; each chain
@@ -22,6 +23,10 @@ quote: with gamma = 0.9 the three actions are worth 2*0.9^2/0.1 = 16.2, 10*0.9^5
 s1 -> s2 -> s5 with rewards 0, 0, then three times s2 -> s3 -> s4 with rewards 1, 1. Batch Monte
 Carlo gives V(s1) = 0 (the one return seen from s1); batch TD(0) gives the value of the
 maximum-likelihood Markov model, V(s1) = gamma * V(s2) = 0.75 * (gamma + gamma^2).
+
+``random_walk(n)`` is Sutton & Barto's example 6.2: states A, B, ... between two terminals, each
+step left or right with probability 1/2, reward 1 only on leaving at the right end, so that
+V(k-th state) = k / (n + 1).
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ import numpy as np
 
 from .mdp import MDP
 
-__all__ = ["optimality_example", "batch_example", "BatchExample", "OPTIMALITY_BRANCHES"]
+__all__ = ["optimality_example", "batch_example", "BatchExample", "OPTIMALITY_BRANCHES", "random_walk"]
 
 # (name prefix, number of chain states before the looping state, loop reward)
 OPTIMALITY_BRANCHES = (("a", 2, 2.0), ("b", 5, 10.0), ("c", 6, 11.0))
@@ -115,3 +120,20 @@ def batch_example() -> BatchExample:
     episodes += [[(s2, 1.0, s3), (s3, 1.0, s4)] for _ in range(3)]
     terminal = np.array([False, False, False, True, True])
     return BatchExample(episodes=episodes, state_names=["s1", "s2", "s3", "s4", "s5"], terminal=terminal)
+
+
+def random_walk(n=5) -> MDP:
+    """Sutton & Barto's random walk: states A..E between two terminals, start in the middle; each
+    step goes left or right with probability 1/2, only the right end pays 1. V(k) = k/(n+1)."""
+    S = n + 2
+    P = np.zeros((S, 1, S))
+    R = np.zeros((S, 1, S))
+    for s in range(1, n + 1):
+        P[s, 0, s - 1] = P[s, 0, s + 1] = 0.5
+    R[n, 0, n + 1] = 1.0
+    P[0, 0, 0] = P[n + 1, 0, n + 1] = 1.0
+    terminal = np.zeros(S, dtype=bool)
+    terminal[[0, n + 1]] = True
+    names = ["left"] + [chr(ord("A") + i) for i in range(n)] + ["right"]
+    return MDP(P, R, terminal=terminal, start=(n + 1) // 2, max_steps=10_000, name=f"random-walk-{n}",
+               state_names=names)

@@ -13,19 +13,18 @@ All of them return **map text** (see :mod:`rlbook.worlds.grid` for the legend), 
 can be printed, edited and stored like a hand-drawn one.
 
 Solvability is guaranteed, not hoped for: after drawing the obstacles :func:`random_maze` checks by
-breadth-first search that the goal can be reached from the start (through every cell that is not a
-wall ``#``; penetrative obstacles ``o`` can be crossed). If it cannot, it draws again (up to
-``tries`` times, each from the same generator, so still deterministic) and finally carves a random
-staircase path from start to goal.
+breadth-first search (the package's one, :func:`rlbook.worlds.graph.bfs`) that the goal can be
+reached from the start (through every cell that is not a wall ``#``; penetrative obstacles ``o``
+can be crossed). If it cannot, it draws again (up to ``tries`` times, each from the same
+generator, so still deterministic) and finally carves a random staircase path from start to goal.
 """
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 from .._validate import check_int, check_real
+from . import graph
 
 
 def _rng(seed):
@@ -49,20 +48,9 @@ def _cell(name, value, rows, cols):
 def reachable(cells, start, goal) -> bool:
     """True if ``goal`` can be reached from ``start`` by 4-connected moves through non-wall cells."""
     cells = np.asarray(cells)
-    rows, cols = cells.shape
-    seen = np.zeros(cells.shape, dtype=bool)
-    seen[start] = True
-    queue = deque([tuple(start)])
-    while queue:
-        r, c = queue.popleft()
-        if (r, c) == tuple(goal):
-            return True
-        for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1)):
-            rr, cc = r + dr, c + dc
-            if 0 <= rr < rows and 0 <= cc < cols and not seen[rr, cc] and cells[rr, cc] != "#":
-                seen[rr, cc] = True
-                queue.append((rr, cc))
-    return False
+    cols = cells.shape[1]
+    dist, _ = graph.bfs(*graph.cell_graph(cells != "#"), [start[0] * cols + start[1]])
+    return bool(dist[goal[0] * cols + goal[1]] >= 0)
 
 
 def _to_text(cells) -> str:

@@ -81,11 +81,11 @@ from __future__ import annotations
 import math
 import numbers
 import textwrap
-from collections import deque
 
 import numpy as np
 
 from .._validate import check_choice, check_distribution, check_int, check_real
+from . import graph
 from .mdp import DEFAULT_MAX_STEPS, MDP
 from .rewards import Rewards
 
@@ -251,7 +251,7 @@ class GridWorld:
                              max_gradient=max_gradient, max_steps=max_steps, name=name)
         self.slip = slip_probabilities(slip)
         self.rewards = Rewards.of(rewards)
-        self.max_steps = check_int("max_steps", max_steps, 1)
+        self.max_steps = check_int("max_steps", max_steps, 1, 2**62)
         if name is not None and not isinstance(name, str):
             raise TypeError(f"name must be a string or None, got {name!r}")
         self.name = "gridworld" if name is None else name
@@ -459,50 +459,12 @@ class GridWorld:
         return MDP.from_outcomes(nxt, prob, rew, n_out, self.terminal.copy(), start=self.start.copy(),
                                  max_steps=self.max_steps, name=self.name, state_names=names)
 
-    # -- graph search over the compiled transitions --------------------------------------------
+    # -- graph search over the compiled transitions (rlbook/worlds/graph.py) ------------------
     def _successors(self):
-        """Forward graph of possible transitions (prob > 0) as CSR arrays (indptr, indices)."""
+        """Forward graph of the possible transitions, CSR arrays (indptr, indices), built once."""
         if getattr(self, "_csr", None) is None:
-            mdp = self._mdp
-            valid = np.arange(mdp.next_state.shape[2])[None, None, :] < mdp.n_outcomes[:, :, None]
-            src = np.broadcast_to(np.arange(self.n_states)[:, None, None], valid.shape)[valid]
-            dst = mdp.next_state[valid]
-            order = np.lexsort((dst, src))
-            src, dst = src[order], dst[order]
-            keep = np.ones(src.size, dtype=bool)
-            keep[1:] = (src[1:] != src[:-1]) | (dst[1:] != dst[:-1])
-            src, dst = src[keep], dst[keep]
-            indptr = np.zeros(self.n_states + 1, dtype=np.int64)
-            np.cumsum(np.bincount(src, minlength=self.n_states), out=indptr[1:])
-            self._csr = (indptr, dst)
+            self._csr = graph.successors(self._mdp)
         return self._csr
-
-    def _bfs(self, sources, reverse=False):
-        """Breadth-first search; returns (distance, parent) arrays, -1 where unreached."""
-        indptr, indices = self._successors()
-        if reverse:
-            src = np.repeat(np.arange(self.n_states), np.diff(indptr))
-            order = np.argsort(indices, kind="stable")
-            rev_indptr = np.zeros(self.n_states + 1, dtype=np.int64)
-            np.cumsum(np.bincount(indices, minlength=self.n_states), out=rev_indptr[1:])
-            indptr, indices = rev_indptr, src[order]
-        # Plain Python lists: indexing them one element at a time is much faster than numpy.
-        dist = [-1] * self.n_states
-        parent = [-1] * self.n_states
-        queue = deque()
-        for s in np.atleast_1d(sources).tolist():
-            if dist[s] < 0:
-                dist[s] = 0
-                queue.append(s)
-        indptr_l, indices_l = indptr.tolist(), indices.tolist()
-        while queue:
-            s = queue.popleft()
-            for t in indices_l[indptr_l[s]:indptr_l[s + 1]]:
-                if dist[t] < 0:
-                    dist[t] = dist[s] + 1
-                    parent[t] = s
-                    queue.append(t)
-        return np.array(dist, dtype=np.int64), np.array(parent, dtype=np.int64)
 
     def _check_reachable(self):
         # Search backwards from all terminal states: every start must reach one of them.
@@ -510,7 +472,7 @@ class GridWorld:
         if terminals.size == 0:
             raise ValueError("text must contain a terminal cell (one of 'G', 'g', 'A') reachable from the "
                              "start, got none at all")
-        dist, _ = self._bfs(terminals, reverse=True)
+        dist, _ = graph.bfs(*graph.reverse(*self._successors()), terminals)
         stuck = self.start_states[dist[self.start_states] < 0]
         if stuck.size:
             raise ValueError(f"text must let the agent reach a terminal cell ('G', 'g' or 'A') from every "
@@ -532,7 +494,7 @@ class GridWorld:
             if targets.size == 0:
                 targets = np.flatnonzero(self.terminal)
         targets = np.atleast_1d(np.asarray(targets, dtype=np.int64))
-        dist, parent = self._bfs([source])
+        dist, parent = graph.bfs(*self._successors(), [source])
         reached = targets[dist[targets] >= 0]
         if reached.size == 0:
             return []

@@ -1,16 +1,4 @@
-r"""One recipe per thesis figure: compute the data with the library, then draw it.
-
-A recipe is a plain function named after the figure (``fig_2_3``, ``fig_2_5``, ...). It returns a
-matplotlib Figure; the data behind it comes from a companion function (``optimality_choices``,
-``residual_experiment``, ...) that returns plain numbers and arrays, so that a chapter can print the
-deterministic numbers and tests can check them. Pass the data to the recipe to draw it without
-computing it twice::
-
-    exp = rl.figures.residual_experiment()        # figs 2.5-2.6: seconds at most
-    rl.figures.fig_2_5(exp); rl.figures.fig_2_6(exp)
-    rl.figures.figure("2.5")                      # what a ``rlbook figure 2.5`` command draws
-
-``FIGURES`` maps a thesis figure number to its recipe. Chapter 2 (thesis pp.7-21):
+r"""Chapter 2 (thesis pp.7-21): the recipes of its figures and the experiments behind them.
 
 ========  =========================================================================================
 2.3       three optimality models on Kaelbling, Littman & Moore's MDP (``optimality_choices``)
@@ -25,6 +13,13 @@ and the chapter's other pictures: the learning rate as a weighted average (eq. 2
 (``td_mc_online``, ``fig_td_mc_online``) and SARSA against Q-learning on Sutton & Barto's cliff
 (``cliff_comparison``, ``fig_cliff_paths``).
 
+Figs 2.5-2.7 run dynamic programming *as the thesis's experiment does*: after every DP iteration
+the maze is solved once with the current greedy policy, one "episode" per iteration, and the
+episodes are plotted like a learner's. That protocol (``PolicyRunner``, ``DPRun``,
+``run_policy_iteration``, ``run_value_iteration``) is experiment machinery of these figures, so it
+lives here; the algorithms it times are ``rlbook.dp``'s, the exact solve is ``dp.exact_values``
+and the goal-first sweep order is ``rlbook.worlds.graph``'s.
+
 CPU times are measured (``time.thread_time``) and only ever *plotted*: they differ from run to run.
 Everything else these functions return is deterministic.
 """
@@ -33,31 +28,27 @@ from __future__ import annotations
 
 import math
 import time
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dp
-from .agents import prediction
-from .worlds import problems
-from .worlds.examples import OPTIMALITY_BRANCHES, batch_example, optimality_example
-from .worlds.mdp import MDP, greedy_path
+from .. import dp, plot
+from ..agents import prediction
+from ..dp import exact_values
+from ..worlds import problems
+from ..worlds.examples import OPTIMALITY_BRANCHES, batch_example, optimality_example, random_walk
+from ..worlds.graph import goal_first_order, reorder_states
+from ..worlds.mdp import MDP, greedy_path, policy_path
+from . import colours, new_figure, recipe
 
-__all__ = ["FIGURES", "figure", "optimality_choices", "fig_2_3", "PolicyRunner", "DPRun", "reorder_states",
-           "goal_first_order", "residual_experiment", "dp_comparison", "fig_2_5", "fig_2_6", "fig_2_5_2_6",
-           "fig_2_7", "exact_values", "evaluation_bound", "greedy_loss", "batch_td_mc", "fig_2_8",
-           "learning_rate_weights", "fig_learning_rate_weights", "random_walk", "td_mc_online",
-           "fig_td_mc_online", "cliff_comparison", "fig_cliff_paths", "describe_steps", "residual_label",
-           "residual_robustness", "run_policy_iteration", "run_value_iteration"]
+__all__ = ["BRANCH_LABELS", "optimality_choices", "fig_2_3", "PolicyRunner", "DPRun", "RESIDUALS",
+           "residual_experiment", "dp_comparison", "fig_2_5", "fig_2_6", "fig_2_5_2_6", "fig_2_7",
+           "evaluation_bound", "greedy_loss", "batch_td_mc", "fig_2_8", "learning_rate_weights",
+           "fig_learning_rate_weights", "td_mc_online", "fig_td_mc_online", "cliff_comparison",
+           "fig_cliff_paths", "describe_steps", "residual_label", "residual_robustness", "run_policy_iteration",
+           "run_value_iteration"]
 
 BRANCH_LABELS = tuple(f"+{r:g} branch" for _, _, r in OPTIMALITY_BRANCHES)
-
-
-def _subplots(nrows=1, ncols=1, figsize=None, **kwargs):
-    import matplotlib.pyplot as plt   # a new figure, shown by the notebook's inline backend
-
-    return plt.subplots(nrows, ncols, figsize=figsize, layout="constrained", **kwargs)
 
 
 # =============================================================================================
@@ -87,7 +78,7 @@ def _draw_optimality_mdp(ax, choices):
     """The fig 2.3 MDP as three chains leaving the start, each ending in a rewarding loop."""
     from matplotlib.patches import Arc
 
-    colours = {"finite horizon": "tab:blue", "discounted": "tab:orange", "average reward": "tab:green"}
+    model_colour = {"finite horizon": "tab:blue", "discounted": "tab:orange", "average reward": "tab:green"}
     ax.plot(0, 1, "o", ms=22, color="#8fc1e8", mec="black", zorder=3)
     ax.text(0, 1, "start", ha="center", va="center", fontsize=7, fontweight="bold", zorder=4)
     for row, (prefix, length, loop) in enumerate(OPTIMALITY_BRANCHES):
@@ -106,19 +97,20 @@ def _draw_optimality_mdp(ax, choices):
         pickers = [m for m, (a, _) in choices.items() if a == row]
         if pickers:
             ax.text(length + 0.45, y - 0.1, "chosen by: " + ", ".join(pickers), va="center", fontsize=9,
-                    color=colours[pickers[0]])
+                    color=model_colour[pickers[0]])
     ax.set_xlim(-0.5, 10.5)
     ax.set_ylim(-0.45, 2.75)
     ax.axis("off")
     ax.set_title("Fig 2.3: three first actions into three chains; unlabelled moves pay 0")
 
 
+@recipe("2.3")
 def fig_2_3(*, horizon=4, gamma=0.9, horizons=range(1, 31), gammas=None):
     """Fig 2.3: the MDP, what each model is worth for each first action, and how the choice moves
     with the horizon h and the discount gamma."""
     choices = optimality_choices(horizon=horizon, gamma=gamma)
     gammas = np.round(np.arange(0.5, 0.995, 0.01), 2) if gammas is None else np.asarray(gammas)
-    fig = _subplots(figsize=(11, 7.2))[0]
+    fig = new_figure(figsize=(11, 7.2))[0]
     fig.clear()
     grid = fig.add_gridspec(3, 3, height_ratios=(1.25, 1, 0.9))
     _draw_optimality_mdp(fig.add_subplot(grid[0, :]), choices)
@@ -127,8 +119,8 @@ def fig_2_3(*, horizon=4, gamma=0.9, horizons=range(1, 31), gammas=None):
               "average reward": "average reward\n(reward per step in the long run)"}
     for col, (model, (choice, values)) in enumerate(choices.items()):
         ax = fig.add_subplot(grid[1, col])
-        colours = ["tab:green" if a == choice else "tab:gray" for a in range(len(values))]
-        ax.bar(BRANCH_LABELS, values, color=colours)
+        bar_colours = ["tab:green" if a == choice else "tab:gray" for a in range(len(values))]
+        ax.bar(BRANCH_LABELS, values, color=bar_colours)
         for a, v in enumerate(values):
             ax.text(a, v, f"{v:.1f}", ha="center", va="bottom", fontsize=8)
         ax.set_title(titles[model], fontsize="medium")
@@ -168,7 +160,7 @@ class PolicyRunner:
     """
 
     def __init__(self, world, *, max_steps=None):
-        mdp = world.to_mdp()
+        mdp = self._mdp = world.to_mdp()
         k = np.argmax(mdp.prob, axis=2)                     # the most likely outcome (first on ties)
         s_idx, a_idx = np.meshgrid(np.arange(mdp.n_states), np.arange(mdp.n_actions), indexing="ij")
         self.next = mdp.next_state[s_idx, a_idx, k].tolist()
@@ -191,16 +183,7 @@ class PolicyRunner:
 
     def path(self, policy):
         """The states the run visits (at most ``max_steps + 1``; stops when a state repeats)."""
-        s, states, seen = self.start, [self.start], {self.start}
-        for _ in range(self.max_steps):
-            if self.terminal[s]:
-                break
-            s = self.next[s][int(policy[s])]
-            states.append(s)
-            if s in seen:
-                break
-            seen.add(s)
-        return states
+        return policy_path(self._mdp, np.asarray(policy, dtype=np.int64), max_steps=self.max_steps)
 
 
 @dataclass
@@ -249,6 +232,11 @@ class DPRun:
         hits = np.flatnonzero(self.reached)
         return int(hits[0]) + 1 if hits.size else None
 
+    def curves(self) -> dict:
+        """The per-episode records under the names ``rlbook.plot.learning_curves`` reads."""
+        return {"reward": self.reward, "steps": self.steps, "cpu_time": self.cpu_time,
+                "updates": self.updates_per_episode}
+
     def summary(self) -> dict:
         """Deterministic totals (no CPU time): what the chapter prints."""
         return {"iterations": self.iterations, "sweeps": int(self.sweeps.sum()),
@@ -260,64 +248,6 @@ class DPRun:
 
 def residual_label(residual) -> str:
     return "one sweep (res=inf)" if math.isinf(residual) else f"res={residual:g}"
-
-
-def exact_values(mdp, policy, gamma) -> np.ndarray:
-    """V^pi by a linear solve, (I - gamma P_pi) V = r_pi on the non-terminal states (small MDPs)."""
-    mdp = mdp.to_mdp()
-    pi = dp.policy_matrix(policy, mdp.n_states, mdp.n_actions)
-    P, _ = mdp.dense()
-    P_pi = np.einsum("sa,sat->st", pi, P)
-    r_pi = np.einsum("sa,sa->s", pi, mdp.expected_reward())
-    live = ~mdp.terminal
-    V = np.zeros(mdp.n_states)
-    V[live] = np.linalg.solve(np.eye(int(live.sum())) - gamma * P_pi[np.ix_(live, live)], r_pi[live])
-    return V
-
-
-def _reverse_bfs_distance(mdp) -> np.ndarray:
-    """Fewest possible transitions from each state to a terminal state (-1 if none)."""
-    S = mdp.n_states
-    predecessors = [set() for _ in range(S)]
-    for s in range(S):
-        for a in range(mdp.n_actions):
-            for k in range(mdp.n_outcomes[s, a]):
-                predecessors[int(mdp.next_state[s, a, k])].add(s)
-    dist = np.full(S, -1)
-    queue = deque(np.flatnonzero(mdp.terminal).tolist())
-    dist[mdp.terminal] = 0
-    while queue:
-        s = queue.popleft()
-        for p in sorted(predecessors[s]):
-            if dist[p] < 0:
-                dist[p] = dist[s] + 1
-                queue.append(p)
-    return dist
-
-
-def goal_first_order(world) -> np.ndarray:
-    """The states sorted by their distance to the nearest terminal state (ties by state number)."""
-    mdp = world.to_mdp()
-    dist = _reverse_bfs_distance(mdp)
-    dist = np.where(dist < 0, dist.max() + 1, dist)
-    return np.lexsort((np.arange(mdp.n_states), dist))
-
-
-def reorder_states(world, order) -> MDP:
-    """The same MDP with its states renumbered: new state ``i`` is old state ``order[i]``.
-
-    The in-place sweeps of ``rlbook.dp`` visit states by number, so renumbering changes only the
-    order of the sweep. A policy of the new MDP maps back to the world as ``policy[np.argsort(order)]``.
-    """
-    mdp = world.to_mdp()
-    order = np.asarray(order, dtype=np.int64)
-    if sorted(order.tolist()) != list(range(mdp.n_states)):
-        raise ValueError(f"order must be a permutation of the {mdp.n_states} states")
-    inverse = np.argsort(order)
-    names = None if mdp.state_names is None else [mdp.state_names[s] for s in order]
-    return MDP.from_outcomes(inverse[mdp.next_state[order]], mdp.prob[order], mdp.reward[order],
-                             mdp.n_outcomes[order], mdp.terminal[order], start=mdp.start[order],
-                             max_steps=mdp.max_steps, name=f"{mdp.name} (reordered)", state_names=names)
 
 
 def _warm_up():
@@ -464,23 +394,18 @@ def describe_steps(run: DPRun) -> str:
     return ", ".join(parts)
 
 
-def _colours(n):
-    import matplotlib as mpl
-
-    return [mpl.colormaps["viridis"](x) for x in np.linspace(0.0, 0.9, n)]
-
-
+@recipe("2.5")
 def fig_2_5(experiment=None, **kwargs):
     """Fig 2.5: per policy-iteration iteration, the value updates, the updates that moved a value by
     more than 0.1, and the policy changes, one line per residual (a dot marks the last iteration)."""
     experiment = residual_experiment(**kwargs) if experiment is None else experiment
-    fig, axes = _subplots(1, 3, figsize=(13, 3.8))
-    colours = _colours(len(experiment))
+    fig, axes = new_figure(1, 3, figsize=(13, 3.8))
+    palette = colours(len(experiment))
     panels = (("updates", "value updates per iteration"),
               ("value_changes", "updates that moved a value by > 0.1"),
               ("policy_changes", "policy changes per iteration"))
     for ax, (key, title) in zip(axes, panels):
-        for colour, (label, run) in zip(colours, experiment.items()):
+        for colour, (label, run) in zip(palette, experiment.items()):
             y = getattr(run, key).astype(float)
             x = np.arange(1, len(y) + 1)
             ax.plot(x, y, "-", color=colour, lw=1.4, label=label)
@@ -495,38 +420,25 @@ def fig_2_5(experiment=None, **kwargs):
     return fig
 
 
-def _episode_panels(runs, title, styles=None):
-    """Reward, accumulated reward and steps per episode; CPU time per episode and accumulated; the
-    accumulated value updates. One line per DP agent."""
-    fig, axes = _subplots(2, 3, figsize=(13, 6.4))
-    styles = styles or {label: dict(color=c) for label, c in zip(runs, _colours(len(runs)))}
-    panels = ((lambda r: r.reward, "Reward per episode", "reward", False),
-              (lambda r: np.cumsum(r.reward), "Accumulated reward", "reward", False),
-              (lambda r: r.steps, "Steps per episode (maze run)", "steps", True),
-              (lambda r: 1e3 * r.cpu_time, "CPU time per episode", "ms", True),
-              (lambda r: 1e3 * np.cumsum(r.cpu_time), "Accumulated CPU time", "ms", False),
-              (lambda r: np.cumsum(r.updates_per_episode), "Accumulated value updates", "updates", True))
-    for ax, (get, name, unit, log) in zip(axes.ravel(), panels):
-        for label, run in runs.items():
-            y = get(run)
-            ax.plot(np.arange(1, len(y) + 1), y, lw=1.4, label=label, **styles[label])
-        if log:
-            ax.set_yscale("log")
-        ax.set_title(name, fontsize="medium")
-        ax.set_ylabel(unit)
-        ax.set_xlabel("episode")
-        ax.grid(True, alpha=0.3)
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 6), frameon=False)
-    fig.suptitle(title)
-    return fig
+# The six panels of figs 2.6 and 2.7, after the thesis's simulator (log scales where the counts
+# span decades).
+EPISODE_PANELS = ("reward", "cum_reward", "steps", "cpu_time", "cum_cpu_time", "cum_updates")
+LOG_PANELS = ("steps", "cpu_time", "cum_updates")
 
 
+def _episode_panels(runs, title, colors, styles=None):
+    return plot.learning_curves({label: run.curves() for label, run in runs.items()}, panels=EPISODE_PANELS,
+                                spread=None, title=title, colors=colors, styles=styles, log=LOG_PANELS, ncols=3,
+                                figsize=(13, 6.4))
+
+
+@recipe("2.6")
 def fig_2_6(experiment=None, **kwargs):
     """Fig 2.6: reward and CPU time per episode and accumulated, for each Bellman residual."""
     experiment = residual_experiment(**kwargs) if experiment is None else experiment
     return _episode_panels(experiment, "Fig 2.6: what the residual costs and earns, episode by episode "
-                                       "(CPU times are measured: they vary from run to run)")
+                                       "(CPU times are measured: they vary from run to run)",
+                           colours(len(experiment)))
 
 
 def fig_2_5_2_6(experiment=None, **kwargs):
@@ -535,16 +447,16 @@ def fig_2_5_2_6(experiment=None, **kwargs):
     return fig_2_5(experiment), fig_2_6(experiment)
 
 
+@recipe("2.7")
 def fig_2_7(comparison=None, **kwargs):
     """Fig 2.7: value iteration against policy iteration (same residual), in both sweep orders."""
     comparison = dp_comparison(**kwargs) if comparison is None else comparison
-    styles = {}
-    for label in comparison:
-        colour = "tab:red" if label.startswith("value") else "tab:blue"
-        styles[label] = dict(color=colour, ls="--" if "goal-first" in label else "-")
+    colors = ["tab:red" if label.startswith("value") else "tab:blue" for label in comparison]
+    styles = {label: {"linestyle": "--"} for label in comparison if "goal-first" in label}
     residual = next(iter(comparison.values())).residual
     return _episode_panels(comparison, f"Fig 2.7: value iteration against policy iteration (both stopped at "
-                                       f"residual {residual:g}); dashed: sweeps that start at the goal", styles)
+                                       f"residual {residual:g}); dashed: sweeps that start at the goal",
+                           colors, styles)
 
 
 # =============================================================================================
@@ -619,12 +531,13 @@ def _draw_batch_episodes(ax):
     ax.set_title("4 recorded episodes (blue: start states, yellow: terminal)", fontsize="medium")
 
 
+@recipe("2.8")
 def fig_2_8(data=None, *, gamma=1.0):
     """Fig 2.8: the recorded episodes, the batch estimates of TD(0) and Monte Carlo, and how the
     estimate of V(s1) moves pass after pass."""
     data = batch_td_mc(gamma=gamma) if data is None else data
     names = data["names"]
-    fig, (left, mid, right) = _subplots(1, 3, figsize=(13, 3.6), width_ratios=(1.2, 1, 1))
+    fig, (left, mid, right) = new_figure(1, 3, figsize=(13, 3.6), width_ratios=(1.2, 1, 1))
     _draw_batch_episodes(left)
     x = np.arange(len(names))
     for i, (label, colour) in enumerate((("TD(0)", "tab:blue"), ("Monte Carlo", "tab:orange"))):
@@ -661,7 +574,7 @@ def learning_rate_weights(alpha, n) -> np.ndarray:
 
 def fig_learning_rate_weights(alphas=(0.1, 0.3, 0.5), n=20):
     """The weights alpha(1-alpha)^k of the samples k steps back, against the sample average's 1/n."""
-    fig, ax = _subplots(figsize=(7, 3.4))
+    fig, ax = new_figure(figsize=(7, 3.4))
     k = np.arange(n)
     for alpha in alphas:
         ax.plot(k, learning_rate_weights(alpha, n), "o-", ms=3, label=f"alpha={alpha:g}")
@@ -677,23 +590,6 @@ def fig_learning_rate_weights(alphas=(0.1, 0.3, 0.5), n=20):
 # =============================================================================================
 # Online TD(0) against Monte Carlo (Sutton & Barto example 6.2)
 # =============================================================================================
-def random_walk(n=5) -> MDP:
-    """Sutton & Barto's random walk: states A..E between two terminals, start in the middle; each
-    step goes left or right with probability 1/2, only the right end pays 1. V(k) = k/(n+1)."""
-    S = n + 2
-    P = np.zeros((S, 1, S))
-    R = np.zeros((S, 1, S))
-    for s in range(1, n + 1):
-        P[s, 0, s - 1] = P[s, 0, s + 1] = 0.5
-    R[n, 0, n + 1] = 1.0
-    P[0, 0, 0] = P[n + 1, 0, n + 1] = 1.0
-    terminal = np.zeros(S, dtype=bool)
-    terminal[[0, n + 1]] = True
-    names = ["left"] + [chr(ord("A") + i) for i in range(n)] + ["right"]
-    return MDP(P, R, terminal=terminal, start=(n + 1) // 2, max_steps=10_000, name=f"random-walk-{n}",
-               state_names=names)
-
-
 def td_mc_online(*, td_alphas=(0.05, 0.1, 0.15), mc_alphas=(0.01, 0.02, 0.04), episodes=100, runs=50, seed=0,
                  n=5) -> dict:
     """Online TD(0) and constant-alpha Monte Carlo on the random walk, V0 = 0.5: the root mean
@@ -724,7 +620,7 @@ def td_mc_online(*, td_alphas=(0.05, 0.1, 0.15), mc_alphas=(0.01, 0.02, 0.04), e
 def fig_td_mc_online(errors=None, **kwargs):
     """RMS error of online TD(0) and Monte Carlo on the random walk, episode by episode."""
     errors = td_mc_online(**kwargs) if errors is None else errors
-    fig, ax = _subplots(figsize=(7, 3.6))
+    fig, ax = new_figure(figsize=(7, 3.6))
     blues, oranges = iter(["#9ecae1", "#4292c6", "#08519c"]), iter(["#fdae6b", "#f16913", "#a63603"])
     for label, err in errors.items():
         colour = next(blues if label.startswith("TD") else oranges, "gray")
@@ -742,9 +638,9 @@ def fig_td_mc_online(errors=None, **kwargs):
 # =============================================================================================
 def cliff_comparison(*, alpha=0.5, gamma=1.0, epsilon=0.1, episodes=500, runs=20, seed=0, world=None):
     """SARSA and Q-learning with epsilon-greedy exploration on ``sutton-cliff`` (a Comparison)."""
-    from .agents.onestep import QLearning, Sarsa
-    from .explore import EpsilonGreedy
-    from .run import compare
+    from ..agents.onestep import QLearning, Sarsa
+    from ..explore import EpsilonGreedy
+    from ..run import compare
 
     world = problems.load("sutton-cliff") if world is None else world
     agents = {"SARSA": Sarsa(alpha=alpha, gamma=gamma, explore=EpsilonGreedy(epsilon)),
@@ -756,11 +652,9 @@ def fig_cliff_paths(cmp=None, world=None, run=0):
     """The greedy actions (all tied best ones) and the greedy path of one run of each agent on the
     cliff. The cliff cells get no arrows: the agent never stays in one (it is sent back to S).
     ``cmp`` defaults to ``cliff_comparison()``."""
-    from . import plot
-
     world = problems.load("sutton-cliff") if world is None else world
     cmp = cliff_comparison(world=world) if cmp is None else cmp
-    fig, axes = _subplots(len(cmp), 1, figsize=(8, 2.3 * len(cmp)), squeeze=False)
+    fig, axes = new_figure(len(cmp), 1, figsize=(8, 2.3 * len(cmp)), squeeze=False)
     rows, cols = world.shape
     for ax, (name, res) in zip(axes[:, 0], cmp.items()):
         path = greedy_path(world, res.Q[run])
@@ -772,17 +666,3 @@ def fig_cliff_paths(cmp=None, world=None, run=0):
                   width=0.004 * 10 / max(10, min(rows, cols)) ** 0.5, headwidth=4, headlength=4,
                   headaxislength=3.5, zorder=3)
     return fig
-
-
-# =============================================================================================
-# Registry for the chapters and the command line
-# =============================================================================================
-FIGURES = {"2.3": fig_2_3, "2.5": fig_2_5, "2.6": fig_2_6, "2.7": fig_2_7, "2.8": fig_2_8}
-
-
-def figure(number, **kwargs):
-    """Draw a thesis figure by its number, e.g. ``figure("2.5")``."""
-    key = str(number)
-    if key not in FIGURES:
-        raise ValueError(f"number must be one of the figures {', '.join(FIGURES)}, got {number!r}")
-    return FIGURES[key](**kwargs)

@@ -1,4 +1,5 @@
-"""nbval settings for the chapters (strict mode: every stored text output is compared).
+"""nbval settings for the notebooks: chapters/ and solutions/ (strict mode: every stored text
+output is compared).
 
 stderr is left out of the comparison: warnings and progress bars carry temporary paths and
 timings. Widget views carry random model ids. PNG images are skipped by nbval already.

@@ -1,0 +1,23 @@
+"""Live slider panels for the chapters: move gamma, alpha, epsilon or the residual and the plot follows.
+
+What lives where:
+
+* ``panel.py``: the framework, ``LivePanel`` (sliders + figure + status line, recompute then
+  redraw in place), the figure view (an ipympl canvas, or inline PNGs without ipympl) and the
+  slider factory;
+* ``ch1.py``, ``ch2.py``, ...: one module of panels per chapter, each a ``*_compute`` that asks the
+  library (or the chapter's figure recipes) for the numbers, a ``*_draw`` and a ``*_panel``.
+
+Every public name of those modules is a name of this package (``rl.widgets.dp_panel``). The
+latency benchmarks of the panels live outside the package, in ``benchmarks/sliders.py``.
+
+Chapters display panels in cells tagged ``nbval-ignore-output``: widget views are not
+reproducible, while the numbers a chapter teaches are printed by ordinary cells.
+"""
+
+from . import ch1, ch2
+from .ch1 import *  # noqa: F403
+from .ch2 import *  # noqa: F403
+from .panel import LivePanel, _figure_view, _slider
+
+__all__ = ["LivePanel", *ch1.__all__, *ch2.__all__]

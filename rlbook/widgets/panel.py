@@ -1,0 +1,130 @@
+"""The panel framework: a row of sliders, a figure that follows them, and a status line.
+
+A ``LivePanel`` is a row of ipywidgets sliders, a figure and a status line. On every slider change
+it calls ``compute(**values)`` (the library does the work) and then redraws, and it keeps the time
+each took in ``panel.timings``. ``draw(fig, data)`` builds the figure once and may return a
+``refresh(data)`` function that updates its artists in place (new image data, arrow directions,
+line data); the layout is computed on the first draw only, since matplotlib's constrained layout
+alone costs more than the 150 ms a redraw may take. The figure lives in an ipympl canvas when
+ipympl is installed; otherwise an Output widget shows a fresh inline PNG each time.
+
+The chapters' panels are built from these pieces in ``ch1.py``, ``ch2.py``, ...
+"""
+
+from __future__ import annotations
+
+import time
+
+from matplotlib.figure import Figure
+
+__all__ = ["LivePanel"]
+
+
+class LivePanel:
+    """Sliders + figure + status line; ``update()`` recomputes and redraws with the current values."""
+
+    def __init__(self, controls: dict, compute, draw, *, figsize=(8.6, 3.6), status=None, title=None):
+        import ipywidgets as w
+
+        self.controls = dict(controls)
+        self.compute, self.draw, self.status_of = compute, draw, status
+        self.figure = Figure(figsize=figsize, layout="constrained")
+        self.view, self._show = _figure_view(self.figure)
+        self.status = w.HTML()
+        self.timings = {"compute": float("nan"), "draw": float("nan")}
+        self.data = None
+        self._refresh = None
+        self._quiet = False  # set while update() moves sliders itself, so each move redraws once
+        for control in self.controls.values():
+            control.observe(lambda change: None if self._quiet else self.update(), names="value")
+        header = [w.HTML(f"<b>{title}</b>")] if title else []
+        self.widget = w.VBox(header + [w.HBox(list(self.controls.values())), self.view, self.status])
+        self.update()
+
+    def values(self) -> dict:
+        return {name: control.value for name, control in self.controls.items()}
+
+    def update(self, **values):
+        """Set any given slider values, then recompute and redraw once."""
+        self._quiet = True
+        try:
+            for name, value in values.items():
+                self.controls[name].value = value
+        finally:
+            self._quiet = False
+        t0 = time.perf_counter()
+        self.data = self.compute(**self.values())
+        t1 = time.perf_counter()
+        if self._refresh is not None:
+            self._refresh(self.data)
+        else:
+            self.figure.clear()
+            self.figure.set_layout_engine("constrained")
+            self._refresh = self.draw(self.figure, self.data)
+            if self._refresh is not None:
+                self.figure.canvas.draw()  # lay out once, then freeze the layout for in-place updates
+                self.figure.set_layout_engine("none")
+        self._show()
+        t2 = time.perf_counter()
+        self.timings = {"compute": t1 - t0, "draw": t2 - t1}
+        if self.status_of is not None:
+            self.status.value = self.status_of(self.data)
+        return self.data
+
+    def _ipython_display_(self):
+        from IPython.display import display
+
+        display(self.widget)
+
+
+def _figure_view(figure):
+    """A widget showing ``figure`` and a function that pushes a fresh rendering of it."""
+    import matplotlib
+
+    backend = matplotlib.get_backend()
+    try:
+        from ipympl.backend_nbagg import Canvas, FigureManager
+    except ImportError:  # fall back to an inline PNG re-rendered into an Output widget
+        import ipywidgets as w
+        from IPython.display import display
+
+        out = w.Output()
+
+        def show():
+            out.clear_output(wait=True)
+            with out:
+                display(figure)
+
+        return out, show
+    if matplotlib.get_backend() != backend:
+        # Importing ipympl switches pyplot's backend to ipympl when matplotlib is already loaded;
+        # switch it back, or every later plt figure of an inline notebook becomes a widget.
+        matplotlib.use(backend)
+    canvas = Canvas(figure)
+    # ipympl keeps an embedded PNG (_data_url) in sync until a front end says it is ready, but the
+    # one it writes when the figure is drawn before being displayed lacks its "data:" prefix: a
+    # browser then fails to load it and leaves the canvas at 0x0 pixels (found in a headless
+    # Chromium check of JupyterLab 4 with ipympl 0.10). The panels draw before they are shown, so
+    # turn the embedding off: the front end asks for a fresh image when it starts.
+    canvas.syncing_data_url = False
+    FigureManager(canvas, 0)
+    canvas.header_visible = False
+    canvas.toolbar_visible = False
+    canvas.resizable = False
+
+    def show():
+        canvas.draw()  # render now (Agg) so the timing covers the whole redraw
+
+    return canvas, show
+
+
+def _slider(kind, value, lo, hi, step, description, **extra):
+    import ipywidgets as w
+
+    cls = {"float": w.FloatSlider, "int": w.IntSlider, "log": w.FloatLogSlider}[kind]
+    style = {"description_width": "initial"}
+    if kind == "log":
+        return cls(value=value, base=10, min=lo, max=hi, step=step, description=description,
+                   continuous_update=True, style=style, readout_format=".0e", **extra)
+    return cls(value=value, min=lo, max=hi, step=step, description=description,
+               continuous_update=True, style=style, **extra)
