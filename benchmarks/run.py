@@ -33,11 +33,11 @@ ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "BENCHMARKS.md"
 C_SOURCE = ROOT.parent / "shared" / "bench" / "qlearning_cliff.c"
 
-C_RATIO_BUDGET = 0.5            # fast Q-learning / C, steps per second
-REFERENCE_BUDGET = 100_000      # reference one-step learners, steps per second
-COLD_BUDGET, CACHED_BUDGET = 20.0, 2.0   # seconds
-MEMORY_BUDGET = 200.0           # MB
-RECOMPUTE_BUDGET, REDRAW_BUDGET = 0.050, 0.150   # seconds
+C_RATIO_BUDGET = 0.5  # fast Q-learning / C, steps per second
+REFERENCE_BUDGET = 100_000  # reference one-step learners, steps per second
+COLD_BUDGET, CACHED_BUDGET = 20.0, 2.0  # seconds
+MEMORY_BUDGET = 200.0  # MB
+RECOMPUTE_BUDGET, REDRAW_BUDGET = 0.050, 0.150  # seconds
 
 WORLDS = ("sutton-cliff", "maze-15x15")
 
@@ -66,6 +66,7 @@ def log(message: str) -> None:
 
 # -- machine ---------------------------------------------------------------------------------------
 
+
 def machine() -> dict:
     cpu = "unknown"
     try:
@@ -78,17 +79,23 @@ def machine() -> dict:
     import numba
 
     gcc = shutil.which("gcc")
-    gcc_version = subprocess.run([gcc, "-dumpfullversion"], capture_output=True, text=True).stdout.strip() if gcc else "none"
+    gcc_version = (
+        subprocess.run([gcc, "-dumpfullversion"], capture_output=True, text=True).stdout.strip() if gcc else "none"
+    )
     try:
-        commit = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True,
-                                text=True, timeout=10).stdout.strip() or "unknown"
+        commit = (
+            subprocess.run(
+                ["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True, text=True, timeout=10
+            ).stdout.strip()
+            or "unknown"
+        )
     except (OSError, subprocess.SubprocessError):
         commit = "unknown"
     return {
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "cpu": cpu,
         "cores": f"{os.cpu_count()} logical, {len(os.sched_getaffinity(0))} usable",
-        "load": "%.2f %.2f %.2f" % os.getloadavg(),
+        "load": " ".join(f"{x:.2f}" for x in os.getloadavg()),
         "python": platform.python_version(),
         "numpy": np.__version__,
         "numba": numba.__version__,
@@ -99,6 +106,7 @@ def machine() -> dict:
 
 
 # -- (1) steps per second --------------------------------------------------------------------------
+
 
 def steps_per_second(world, agent, backend, min_seconds, repeats, episodes=200):
     """Best-of-``repeats`` steps per second of ``rl.run`` (wall clock, everything included), with
@@ -120,8 +128,14 @@ def steps_per_second(world, agent, backend, min_seconds, repeats, episodes=200):
         best = min(best, time.perf_counter() - t0)
         episodes_rate = max(episodes_rate, res.steps.sum() / float(res.cpu_time.sum()))
     steps = int(res.steps.sum())
-    return {"runs": runs, "episodes": episodes, "steps": steps, "wall": steps / best,
-            "episodes_rate": float(episodes_rate), "truncated": float(res.truncated.mean())}
+    return {
+        "runs": runs,
+        "episodes": episodes,
+        "steps": steps,
+        "wall": steps / best,
+        "episodes_rate": float(episodes_rate),
+        "truncated": float(res.truncated.mean()),
+    }
 
 
 def section_learners():
@@ -138,15 +152,17 @@ def section_learners():
 
 # -- (2) against the C reference -------------------------------------------------------------------
 
-C_EPISODES, C_RUNS = 500, 2000   # the one method from now on: this size, median of alternated pairs
+C_EPISODES, C_RUNS = 500, 2000  # the one method from now on: this size, median of alternated pairs
 
 
 def section_c(repeats=5):
     """Alternate the C program and ``rl.run`` (Q-learning, then SARSA) ``repeats`` times; report the
     median over the pairs of ours / C, each pair measured back to back on the same machine load."""
     world = rl.problems.load("sutton-cliff")
-    agents = {"Q-learning": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
-              "SARSA": rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))}
+    agents = {
+        "Q-learning": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
+        "SARSA": rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
+    }
     gcc = shutil.which("gcc")
     if gcc is None or not C_SOURCE.exists():
         return {"error": "gcc not found" if gcc is None else f"{C_SOURCE} not found"}
@@ -160,8 +176,11 @@ def section_c(repeats=5):
         c_out = None
         for i in range(repeats):
             for name, agent in agents.items():
-                out = json.loads(subprocess.run([str(exe), str(C_EPISODES), str(C_RUNS)], capture_output=True,
-                                                text=True, check=True).stdout)
+                out = json.loads(
+                    subprocess.run(
+                        [str(exe), str(C_EPISODES), str(C_RUNS)], capture_output=True, text=True, check=True
+                    ).stdout
+                )
                 c_out = out
                 c_rates.append(out["steps_per_s"])
                 t0 = time.perf_counter()
@@ -175,15 +194,29 @@ def section_c(repeats=5):
                 o.update(steps=steps, mean_reward=float(res.reward.mean()))
                 pairs[name].append((steps / seconds) / out["steps_per_s"])
     med = statistics.median
-    summary = {name: {"wall": med(o["wall"]), "episodes_rate": med(o["episodes_rate"]),
-                      "outside": med(o["outside"]), "steps": o["steps"], "mean_reward": o["mean_reward"]}
-               for name, o in ours.items()}
-    return {"c": c_out, "c_rate": med(c_rates), "ours": summary, "ratio": med(pairs["Q-learning"]),
-            "ratio_range": (min(pairs["Q-learning"]), max(pairs["Q-learning"])),
-            "sarsa_ratio": med(pairs["SARSA"]), "repeats": repeats}
+    summary = {
+        name: {
+            "wall": med(o["wall"]),
+            "episodes_rate": med(o["episodes_rate"]),
+            "outside": med(o["outside"]),
+            "steps": o["steps"],
+            "mean_reward": o["mean_reward"],
+        }
+        for name, o in ours.items()
+    }
+    return {
+        "c": c_out,
+        "c_rate": med(c_rates),
+        "ours": summary,
+        "ratio": med(pairs["Q-learning"]),
+        "ratio_range": (min(pairs["Q-learning"]), max(pairs["Q-learning"])),
+        "sarsa_ratio": med(pairs["SARSA"]),
+        "repeats": repeats,
+    }
 
 
 # -- (3) plain Python ------------------------------------------------------------------------------
+
 
 def python_qlearning_cliff(episodes, runs, seed=0, alpha=0.5, gamma=1.0, epsilon=0.1, max_steps=10_000):
     """Q-learning on the 4x12 cliff the way one would first write it: a dict of lists, no numpy."""
@@ -287,8 +320,12 @@ LAUNCHER = "import subprocess, sys; sys.exit(subprocess.run(sys.argv[1:]).return
 def section_memory():
     def child(arg):
         t0 = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-c", LAUNCHER, sys.executable, "-c", MEMORY, arg],
-                              capture_output=True, text=True, cwd=ROOT)
+        proc = subprocess.run(
+            [sys.executable, "-c", LAUNCHER, sys.executable, "-c", MEMORY, arg],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+        )
         if proc.returncode != 0:
             raise RuntimeError(f"memory subprocess failed:\n{proc.stderr[-2000:]}")
         return json.loads(proc.stdout.strip().splitlines()[-1]) | {"process": time.perf_counter() - t0}
@@ -297,6 +334,7 @@ def section_memory():
 
 
 # -- (6) slider latency ----------------------------------------------------------------------------
+
 
 def section_sliders(repeats=5):
     try:
@@ -315,14 +353,17 @@ def section_sliders(repeats=5):
 
 # -- report ----------------------------------------------------------------------------------------
 
+
 def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -> str:
     lines = []
     add = lines.append
     add("# Benchmarks")
     add("")
-    add(f"Written by `make bench` (`benchmarks/run.py`) on {info['date']}, in {seconds:.0f} s. "
+    add(
+        f"Written by `make bench` (`benchmarks/run.py`) on {info['date']}, in {seconds:.0f} s. "
         "The machine may be shared and loaded: absolute rates move between runs; the ratios measured "
-        "within this run (C against ours, alternating) are what to compare.")
+        "within this run (C against ours, alternating) are what to compare."
+    )
     add("")
     add("## Machine")
     add("")
@@ -340,53 +381,78 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
     if "error" in c:
         add(f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | not measured: {c['error']} | FAIL |")
     else:
-        add(f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | {c['ratio']:.2f}x "
+        add(
+            f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | {c['ratio']:.2f}x "
             f"median of {c['repeats']} alternated pairs, {C_EPISODES} episodes x {C_RUNS} runs "
             f"({fmt_rate(c['ours']['Q-learning']['wall'])} vs {fmt_rate(c['c_rate'])} steps/s) "
-            f"| {verdict(c['ratio'] >= C_RATIO_BUDGET)} |")
+            f"| {verdict(c['ratio'] >= C_RATIO_BUDGET)} |"
+        )
     slowest_ref = min((ref["wall"], f"{w}, {n}") for w, n, _, ref in learners_rows)
-    add(f"| reference one-step learners | >= {REFERENCE_BUDGET // 1000}k steps/s | slowest "
-        f"{fmt_rate(slowest_ref[0])} ({slowest_ref[1]}) | {verdict(slowest_ref[0] >= REFERENCE_BUDGET)} |")
+    add(
+        f"| reference one-step learners | >= {REFERENCE_BUDGET // 1000}k steps/s | slowest "
+        f"{fmt_rate(slowest_ref[0])} ({slowest_ref[1]}) | {verdict(slowest_ref[0] >= REFERENCE_BUDGET)} |"
+    )
     cold, cached = compile_["cold"]["total"], compile_["cached"]["total"]
-    add(f"| cold numba compilation (chapter 2 kernels) | < {COLD_BUDGET:.0f} s | {cold:.1f} s | "
-        f"{verdict(cold < COLD_BUDGET)} |")
-    add(f"| start-up from the on-disk cache | < {CACHED_BUDGET:.0f} s | {cached:.2f} s | "
-        f"{verdict(cached < CACHED_BUDGET)} |")
+    add(
+        f"| cold numba compilation (chapter 2 kernels) | < {COLD_BUDGET:.0f} s | {cold:.1f} s | "
+        f"{verdict(cold < COLD_BUDGET)} |"
+    )
+    add(
+        f"| start-up from the on-disk cache | < {CACHED_BUDGET:.0f} s | {cached:.2f} s | "
+        f"{verdict(cached < CACHED_BUDGET)} |"
+    )
     run_mb, base_mb = memory["run"]["maxrss_MB"], memory["baseline"]["maxrss_MB"]
-    add(f"| peak memory, random-100x100, 100 runs x 100 episodes | < {MEMORY_BUDGET:.0f} MB | "
+    add(
+        f"| peak memory, random-100x100, 100 runs x 100 episodes | < {MEMORY_BUDGET:.0f} MB | "
         f"{run_mb - base_mb:.0f} MB above `import rlbook` ({run_mb:.0f} MB for the whole process) | "
         # Strict reading: the whole process, numba's compiler (about 120 MB) included.
         f"{verdict(run_mb < MEMORY_BUDGET)}"
-        f"{'' if run_mb < MEMORY_BUDGET else ' (the run alone passes)' if run_mb - base_mb < MEMORY_BUDGET else ''} |")
+        f"{'' if run_mb < MEMORY_BUDGET else ' (the run alone passes)' if run_mb - base_mb < MEMORY_BUDGET else ''} |"
+    )
     if "missing" in sliders:
-        add(f"| slider recompute / redraw | < {RECOMPUTE_BUDGET * 1e3:.0f} / {REDRAW_BUDGET * 1e3:.0f} ms | "
-            "not yet available | - |")
+        add(
+            f"| slider recompute / redraw | < {RECOMPUTE_BUDGET * 1e3:.0f} / {REDRAW_BUDGET * 1e3:.0f} ms | "
+            "not yet available | - |"
+        )
     else:
         worst_c = max(sliders["rows"], key=lambda r: r[1])
         worst_d = max(sliders["rows"], key=lambda r: r[2])
-        add(f"| slider recompute | < {RECOMPUTE_BUDGET * 1e3:.0f} ms | slowest {worst_c[1] * 1e3:.1f} ms "
-            f"({worst_c[0]}) | {verdict(worst_c[1] < RECOMPUTE_BUDGET)} |")
-        add(f"| slider redraw | < {REDRAW_BUDGET * 1e3:.0f} ms | slowest {worst_d[2] * 1e3:.1f} ms "
-            f"({worst_d[0]}) | {verdict(worst_d[2] < REDRAW_BUDGET)} |")
+        add(
+            f"| slider recompute | < {RECOMPUTE_BUDGET * 1e3:.0f} ms | slowest {worst_c[1] * 1e3:.1f} ms "
+            f"({worst_c[0]}) | {verdict(worst_c[1] < RECOMPUTE_BUDGET)} |"
+        )
+        add(
+            f"| slider redraw | < {REDRAW_BUDGET * 1e3:.0f} ms | slowest {worst_d[2] * 1e3:.1f} ms "
+            f"({worst_d[0]}) | {verdict(worst_d[2] < REDRAW_BUDGET)} |"
+        )
     add("")
 
     add("## 1. Steps per second, both backends")
     add("")
-    add("`rl.run(world, agent, episodes=200, runs=R, seed=0)` with R grown until a call takes 0.3 s "
+    add(
+        "`rl.run(world, agent, episodes=200, runs=R, seed=0)` with R grown until a call takes 0.3 s "
         "(numba) or 0.4 s (reference); best of 3 (numba) or 2 (reference). *wall* counts everything "
         "`rl.run` does (seeding, set-up, Python between chunks); *in episodes* divides by the episode "
-        "times recorded inside the loop. Learners use alpha 0.5, gamma 1.")
+        "times recorded inside the loop. Learners use alpha 0.5, gamma 1."
+    )
     add("")
-    add("| world | learner | numba, wall | numba, in episodes | reference, wall | numba / reference | steps (numba, runs) | truncated |")
+    add(
+        "| world | learner | numba, wall | numba, in episodes | reference, wall | numba / reference "
+        "| steps (numba, runs) | truncated |"
+    )
     add("|---|---|---:|---:|---:|---:|---:|---:|")
     for world, name, fast, ref in learners_rows:
-        add(f"| {world} | {name} | {fmt_rate(fast['wall'])} | {fmt_rate(fast['episodes_rate'])} | "
+        add(
+            f"| {world} | {name} | {fmt_rate(fast['wall'])} | {fmt_rate(fast['episodes_rate'])} | "
             f"{fmt_rate(ref['wall'])} | {fast['wall'] / ref['wall']:.0f}x | {fast['steps']:,} ({fast['runs']}) | "
-            f"{fast['truncated']:.0%} |")
+            f"{fast['truncated']:.0%} |"
+        )
     add("")
-    add("maze-15x15: 167 states, 8 actions, slip [2, 5, 86, 5, 2] %. *truncated*: episodes stopped at "
+    add(
+        "maze-15x15: 167 states, 8 actions, slip [2, 5, 86, 5, 2] %. *truncated*: episodes stopped at "
         "max_steps (10,000). The uniform learner scans no Q row and its episodes are thousands of steps "
-        "long (so the per-episode and per-call costs vanish), hence its higher rate.")
+        "long (so the per-episode and per-call costs vanish), hence its higher rate."
+    )
     add("")
 
     add("## 2. Fast Q-learning against the C reference")
@@ -395,67 +461,90 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
         add(f"Not measured: {c['error']}.")
     else:
         q, s = c["ours"]["Q-learning"], c["ours"]["SARSA"]
-        add(f"`../shared/bench/qlearning_cliff.c` compiled with `gcc -O2 -march=native` into a temporary "
+        add(
+            f"`../shared/bench/qlearning_cliff.c` compiled with `gcc -O2 -march=native` into a temporary "
             f"directory and run as `qlearning_cliff {C_EPISODES} {C_RUNS}`, each run followed at once by "
             f"`rl.run(sutton-cliff, agent, episodes={C_EPISODES}, runs={C_RUNS})` (agent: QLearning or Sarsa, "
             "alpha=0.5, gamma=1, EpsilonGreedy(0.1)); the ratio is taken pair by pair and the median of the "
             f"{c['repeats']} pairs is reported (the one method used here from now on). C times its loop only; "
-            "ours is the wall time of the whole public call.")
+            "ours is the wall time of the whole public call."
+        )
         add("")
         add("| | steps/s (median) | steps | mean episode reward |")
         add("|---|---:|---:|---:|")
-        add(f"| C reference (specialised, xorshift128+) | {fmt_rate(c['c_rate'])} | {c['c']['steps']:,} | "
-            f"{c['c']['mean_episode_reward']:.2f} |")
+        add(
+            f"| C reference (specialised, xorshift128+) | {fmt_rate(c['c_rate'])} | {c['c']['steps']:,} | "
+            f"{c['c']['mean_episode_reward']:.2f} |"
+        )
         add(f"| rlbook numba Q-learning, wall | {fmt_rate(q['wall'])} | {q['steps']:,} | {q['mean_reward']:.2f} |")
         add(f"| rlbook numba Q-learning, in episodes | {fmt_rate(q['episodes_rate'])} | | |")
-        add(f"| rlbook numba SARSA, wall (not a budget) | {fmt_rate(s['wall'])} | {s['steps']:,} | "
-            f"{s['mean_reward']:.2f} |")
+        add(
+            f"| rlbook numba SARSA, wall (not a budget) | {fmt_rate(s['wall'])} | {s['steps']:,} | "
+            f"{s['mean_reward']:.2f} |"
+        )
         add("")
         lo, hi = c["ratio_range"]
-        add(f"**Ratio {c['ratio']:.2f}x (pairs {lo:.2f}-{hi:.2f}; budget >= {C_RATIO_BUDGET}x): "
+        add(
+            f"**Ratio {c['ratio']:.2f}x (pairs {lo:.2f}-{hi:.2f}; budget >= {C_RATIO_BUDGET}x): "
             f"{verdict(c['ratio'] >= C_RATIO_BUDGET)}.** SARSA: {c['sarsa_ratio']:.2f}x. Time outside the "
-            f"episodes (seeding, set-up, threads): {q['outside'] * 100:.0f} % of the call.")
+            f"episodes (seeding, set-up, threads): {q['outside'] * 100:.0f} % of the call."
+        )
         add("")
-        add("Where the rest goes: the C program hard-codes the 4x12 grid and uses xorshift128+; the kernel "
+        add(
+            "Where the rest goes: the C program hard-codes the 4x12 grid and uses xorshift128+; the kernel "
             "reads the general outcome tables (any world, slip, start distribution), draws NumPy's PCG64 "
             "stream (bit-identical to the reference backend), records five numbers and a clock reading per "
             "episode and polls the stop flag. `rl.run` derives one PCG64 state per run from the SeedSequence "
-            "and makes one kernel call per worker thread for all runs.")
+            "and makes one kernel call per worker thread for all runs."
+        )
     add("## 3. Plain Python, for context")
     add("")
-    add(f"Q-learning on the cliff as one would first write it (`python_qlearning_cliff` in "
+    add(
+        f"Q-learning on the cliff as one would first write it (`python_qlearning_cliff` in "
         f"`benchmarks/run.py`: a dict of lists, `random.Random`, no numpy), 500 episodes x 5 runs: "
-        f"**{fmt_rate(python['rate'])} steps/s**.")
+        f"**{fmt_rate(python['rate'])} steps/s**."
+    )
     if "error" not in c:
-        add(f"The numba kernel is {c['ours']['Q-learning']['wall'] / python['rate']:.0f}x faster, "
-            f"the C reference {c['c_rate'] / python['rate']:.0f}x.")
+        add(
+            f"The numba kernel is {c['ours']['Q-learning']['wall'] / python['rate']:.0f}x faster, "
+            f"the C reference {c['c_rate'] / python['rate']:.0f}x."
+        )
     add("")
 
     add("## 4. numba start-up")
     add("")
-    add("A subprocess imports rlbook and runs one tiny `rl.run` per learner (SARSA, Q-learning) and one "
+    add(
+        "A subprocess imports rlbook and runs one tiny `rl.run` per learner (SARSA, Q-learning) and one "
         "`value_iteration` and `policy_iteration` (chapter 2's kernels), first with an empty temporary "
-        "`NUMBA_CACHE_DIR` (cold: everything compiles), then again with that cache filled.")
+        "`NUMBA_CACHE_DIR` (cold: everything compiles), then again with that cache filled."
+    )
     add("")
     add("| | import rlbook | learner kernels | DP kernels | total | process wall |")
     add("|---|---:|---:|---:|---:|---:|")
     for label, key in (("cold", "cold"), ("cached", "cached")):
         t = compile_[key]
-        add(f"| {label} | {t['import']:.2f} s | {t['learners']:.2f} s | {t['dp']:.2f} s | {t['total']:.2f} s | "
-            f"{t['process']:.2f} s |")
+        add(
+            f"| {label} | {t['import']:.2f} s | {t['learners']:.2f} s | {t['dp']:.2f} s | {t['total']:.2f} s | "
+            f"{t['process']:.2f} s |"
+        )
     add("")
 
     add("## 5. Peak memory")
     add("")
     r = memory["run"]
-    add(f"`ru_maxrss` of subprocesses. The run: Q-learning (alpha 0.2, gamma 0.99, epsilon-greedy 0.1) "
+    add(
+        f"`ru_maxrss` of subprocesses. The run: Q-learning (alpha 0.2, gamma 0.99, epsilon-greedy 0.1) "
         f"on random-100x100 ({r['n_states']:,} states, 8 actions, slip), 100 runs x 100 episodes, "
-        f"{r['steps']:,} steps in {r['process']:.1f} s; the Q tables it returns take {r['Q_MB']:.0f} MB.")
+        f"{r['steps']:,} steps in {r['process']:.1f} s; the Q tables it returns take {r['Q_MB']:.0f} MB."
+    )
     add("")
     add("| process | peak RSS |")
     add("|---|---:|")
     add(f"| `import rlbook` only (baseline) | {memory['baseline']['maxrss_MB']:.0f} MB |")
-    add(f"| `import rlbook` + one tiny run (numba and its compiler loaded; context) | {memory['numba']['maxrss_MB']:.0f} MB |")
+    add(
+        "| `import rlbook` + one tiny run (numba and its compiler loaded; context) "
+        f"| {memory['numba']['maxrss_MB']:.0f} MB |"
+    )
     add(f"| the run | {r['maxrss_MB']:.0f} MB |")
     add(f"| the run minus the baseline | {r['maxrss_MB'] - memory['baseline']['maxrss_MB']:.0f} MB |")
     add("")
@@ -465,15 +554,19 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
     if "missing" in sliders:
         add(f"not yet available ({sliders['missing']}).")
     else:
-        add(f"Each demo in `BENCHMARK_DEMOS` of `benchmarks/sliders.py` returns (recompute, redraw) seconds "
+        add(
+            f"Each demo in `BENCHMARK_DEMOS` of `benchmarks/sliders.py` returns (recompute, redraw) seconds "
             f"for a series of slider moves; the median of {sliders['repeats']} calls is shown. Budgets: recompute "
-            f"< {RECOMPUTE_BUDGET * 1e3:.0f} ms, redraw < {REDRAW_BUDGET * 1e3:.0f} ms.")
+            f"< {RECOMPUTE_BUDGET * 1e3:.0f} ms, redraw < {REDRAW_BUDGET * 1e3:.0f} ms."
+        )
         add("")
         add("| demo | recompute | redraw | |")
         add("|---|---:|---:|---|")
         for name, comp, draw in sliders["rows"]:
-            add(f"| {name} | {comp * 1e3:.1f} ms | {draw * 1e3:.1f} ms | "
-                f"{verdict(comp < RECOMPUTE_BUDGET and draw < REDRAW_BUDGET)} |")
+            add(
+                f"| {name} | {comp * 1e3:.1f} ms | {draw * 1e3:.1f} ms | "
+                f"{verdict(comp < RECOMPUTE_BUDGET and draw < REDRAW_BUDGET)} |"
+            )
     add("")
     return "\n".join(lines)
 

@@ -28,31 +28,32 @@ def time_panel(make_panel, changes):
 
 def bench_value_iteration():
     world = problems.load("random-obstacles-20x20")
-    return time_panel(lambda: widgets.dp_panel(world, gamma=0.9),
-                      [{"gamma": g} for g in (0.8, 0.85, 0.9, 0.95, 0.99)])
+    return time_panel(lambda: widgets.dp_panel(world, gamma=0.9), [{"gamma": g} for g in (0.8, 0.85, 0.9, 0.95, 0.99)])
 
 
 def bench_policy_iteration():
     world = problems.load("random-obstacles-20x20")
-    return time_panel(lambda: widgets.dp_panel(world, method="policy", gamma=0.99),
-                      [{"residual": r} for r in (1e-4, 1e-3, 1e-2, 1e-1, 1.0)])
+    return time_panel(
+        lambda: widgets.dp_panel(world, method="policy", gamma=0.99),
+        [{"residual": r} for r in (1e-4, 1e-3, 1e-2, 1e-1, 1.0)],
+    )
 
 
 def bench_control():
     world = problems.load("sutton-cliff")
-    return time_panel(lambda: widgets.control_panel(world),
-                      [{"alpha": a} for a in (0.1, 0.3, 0.5, 0.7, 0.9)])
+    return time_panel(lambda: widgets.control_panel(world), [{"alpha": a} for a in (0.1, 0.3, 0.5, 0.7, 0.9)])
 
 
 def bench_td_mc():
-    return time_panel(lambda: widgets.td_mc_panel(batch_example()),
-                      [{"gamma": g} for g in (0.5, 0.7, 0.9, 0.95, 1.0)])
+    return time_panel(lambda: widgets.td_mc_panel(batch_example()), [{"gamma": g} for g in (0.5, 0.7, 0.9, 0.95, 1.0)])
 
 
 def bench_first_agent():
     world = problems.load("sutton-dyna-maze")
-    return time_panel(lambda: widgets.first_agent_panel(world),
-                      [{"epsilon": e} for e in (0.0, 0.05, 0.2, 0.5, 1.0)] + [{"alpha": 0.5}, {"gamma": 1.0}])
+    return time_panel(
+        lambda: widgets.first_agent_panel(world),
+        [{"epsilon": e} for e in (0.0, 0.05, 0.2, 0.5, 1.0)] + [{"alpha": 0.5}, {"gamma": 1.0}],
+    )
 
 
 BENCHMARK_DEMOS = {

@@ -1,9 +1,9 @@
 """rlbook: the library behind a Jupyter course on tabular reinforcement learning.
 
-    import rlbook as rl
-    world = rl.problems.load("sutton-cliff")
-    agent = rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))
-    res = rl.run(world, agent, episodes=500, runs=10, seed=0)
+import rlbook as rl
+world = rl.problems.load("sutton-cliff")
+agent = rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))
+res = rl.run(world, agent, episodes=500, runs=10, seed=0)
 """
 
 from importlib import import_module
@@ -11,8 +11,15 @@ from importlib import import_module
 from .agents.base import Learner
 from .agents.onestep import QLearning, Sarsa
 from .agents.prediction import mc_batch, monte_carlo, td0, td0_batch
-from .dp import (average_reward, finite_horizon, policy_evaluation, policy_improvement, policy_iteration,
-                 q_from_v, value_iteration)
+from .dp import (
+    average_reward,
+    finite_horizon,
+    policy_evaluation,
+    policy_improvement,
+    policy_iteration,
+    q_from_v,
+    value_iteration,
+)
 from .explore import EpsilonGreedy, Greedy, Strategy, Uniform
 from .parts import Choice, Int, Real, register, registered
 from .results import Comparison, RunResult
@@ -27,17 +34,44 @@ _LAZY = ("plot", "widgets", "figures", "fast", "check")
 
 __all__ = [
     # worlds
-    "GridWorld", "MDP", "Rewards", "LEGEND", "problems", "generators", "greedy_path",
+    "GridWorld",
+    "MDP",
+    "Rewards",
+    "LEGEND",
+    "problems",
+    "generators",
+    "greedy_path",
     # dynamic programming
-    "policy_evaluation", "policy_improvement", "policy_iteration", "value_iteration", "q_from_v",
-    "finite_horizon", "average_reward",
+    "policy_evaluation",
+    "policy_improvement",
+    "policy_iteration",
+    "value_iteration",
+    "q_from_v",
+    "finite_horizon",
+    "average_reward",
     # prediction
-    "td0", "monte_carlo", "td0_batch", "mc_batch",
+    "td0",
+    "monte_carlo",
+    "td0_batch",
+    "mc_batch",
     # learners and strategies, and how to declare new ones
-    "Learner", "Sarsa", "QLearning", "Strategy", "Greedy", "Uniform", "EpsilonGreedy",
-    "register", "registered", "Real", "Int", "Choice",
+    "Learner",
+    "Sarsa",
+    "QLearning",
+    "Strategy",
+    "Greedy",
+    "Uniform",
+    "EpsilonGreedy",
+    "register",
+    "registered",
+    "Real",
+    "Int",
+    "Choice",
     # running and results
-    "run", "compare", "RunResult", "Comparison",
+    "run",
+    "compare",
+    "RunResult",
+    "Comparison",
     *_LAZY,
 ]
 

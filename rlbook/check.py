@@ -65,11 +65,13 @@ class Report:
         lines = [f"{self.title}: {self.score}/{self.total} points"]
         for c in self.criteria:
             mark = "PASS" if c.passed else "FAIL"
-            lines.append(f"  {mark}  {c.name} ({c.points if c.passed else 0}/{c.points})"
-                         + ("" if c.passed else f": {c.reason}"))
+            lines.append(
+                f"  {mark}  {c.name} ({c.points if c.passed else 0}/{c.points})" + ("" if c.passed else f": {c.reason}")
+            )
         if self.hidden:
-            lines.append(f"  {self.hidden} more check{'s are' if self.hidden > 1 else ' is'} hidden "
-                         f"(your instructor runs them).")
+            lines.append(
+                f"  {self.hidden} more check{'s are' if self.hidden > 1 else ' is'} hidden (your instructor runs them)."
+            )
         elif self.passed:
             lines.append("  All checks passed.")
         return "\n".join(lines)
@@ -98,6 +100,7 @@ def _time_limit(seconds):
     """Stop the block after ``seconds``: a SIGALRM timer in the main thread (a Jupyter cell runs
     there), a trace function elsewhere. Either raises _TimeLimit inside the running Python code."""
     if threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer"):
+
         def on_alarm(signum, frame):
             raise _TimeLimit
 
@@ -200,8 +203,16 @@ def q_update(fn, *, quiet=False) -> Report:
     def case(seed, done):
         g = np.random.default_rng(seed)
         Q = g.integers(-4, 5, size=(4, 3)).astype(float) / 2
-        return Q, int(g.integers(4)), int(g.integers(3)), float(g.integers(-2, 3)), int(g.integers(4)), done, \
-            float(g.choice([0.1, 0.5, 1.0])), float(g.choice([0.0, 0.9, 1.0]))
+        return (
+            Q,
+            int(g.integers(4)),
+            int(g.integers(3)),
+            float(g.integers(-2, 3)),
+            int(g.integers(4)),
+            done,
+            float(g.choice([0.1, 0.5, 1.0])),
+            float(g.choice([0.0, 0.9, 1.0])),
+        )
 
     def expect(Q, s, a, r, s2, done, alpha, gamma):
         target = r if done else r + gamma * max(Q[s2])
@@ -219,8 +230,10 @@ def q_update(fn, *, quiet=False) -> Report:
                 hint = " (at a terminal step the target is r, but Q still moves only alpha of the way)"
             elif not done and math.isclose(got, Q[s, a] + alpha * (r + gamma * Q[s2, a] - Q[s, a]), abs_tol=1e-12):
                 hint = " (the target uses max over the actions in s2, not the same action)"
-            raise _Fail(f"case {i}: Q={Q.tolist()}, s={s}, a={a}, r={r:g}, s2={s2}, done={done}, alpha={alpha:g}, "
-                        f"gamma={gamma:g}: you returned {got!r}, expected {_num(want)}{hint}")
+            raise _Fail(
+                f"case {i}: Q={Q.tolist()}, s={s}, a={a}, r={r:g}, s2={s2}, done={done}, alpha={alpha:g}, "
+                f"gamma={gamma:g}: you returned {got!r}, expected {_num(want)}{hint}"
+            )
 
     # Visible cases by hand, so that each plausible mistake shows: a discount below 1, a best next
     # action other than a, a terminal step with alpha < 1 and Q(s, a) != r. Hidden ones at random.
@@ -251,14 +264,13 @@ def q_learning_episode(episode, *, quiet=False) -> Report:
     """Check an episode function ``episode(world, learner, explore, Q, rng, ctx)`` (the signature
     every registered learner has) against ``rl.QLearning``'s, from the same seeds: the same steps,
     rewards, updates and Q table after every run, to the last bit."""
-    from .explore import EpsilonGreedy, Greedy, Uniform
     from .agents.onestep import QLearning
+    from .explore import EpsilonGreedy, Greedy, Uniform
     from .run import run
 
     report = Report("Exercise 1.2 - a Q-learning episode")
     learner = _student_learner(episode)
-    cases_visible = [("sutton-cliff", 0.5, 1.0, EpsilonGreedy(0.1), 3, 0),
-                     ("random MDP", 0.3, 0.9, Uniform(), 5, 1)]
+    cases_visible = [("sutton-cliff", 0.5, 1.0, EpsilonGreedy(0.1), 3, 0), ("random MDP", 0.3, 0.9, Uniform(), 5, 1)]
     cases_hidden = [("maze-15x15", 0.5, 0.95, EpsilonGreedy(0.2), 3, 2), ("random MDP", 1.0, 1.0, Greedy(), 5, 3)]
 
     def world_of(name, seed):
@@ -267,10 +279,27 @@ def q_learning_episode(episode, *, quiet=False) -> Report:
     def run_case(i, c):
         name, alpha, gamma, explore, episodes, seed = c
         world = world_of(name, seed)
-        mine = _call(lambda: run(world, learner(alpha=alpha, gamma=gamma, explore=explore), episodes=episodes,
-                                 seed=seed, backend="reference", progress=False), (), i, limit=5 * TIME_LIMIT)
-        ref = run(world, QLearning(alpha=alpha, gamma=gamma, explore=explore), episodes=episodes, seed=seed,
-                  backend="reference", progress=False)
+        mine = _call(
+            lambda: run(
+                world,
+                learner(alpha=alpha, gamma=gamma, explore=explore),
+                episodes=episodes,
+                seed=seed,
+                backend="reference",
+                progress=False,
+            ),
+            (),
+            i,
+            limit=5 * TIME_LIMIT,
+        )
+        ref = run(
+            world,
+            QLearning(alpha=alpha, gamma=gamma, explore=explore),
+            episodes=episodes,
+            seed=seed,
+            backend="reference",
+            progress=False,
+        )
         where = f"case {i} ({name}, alpha={alpha:g}, gamma={gamma:g}, {explore!r}, seed {seed})"
         for e in range(episodes):
             for field_name, unit in (("steps", "steps"), ("reward", "total reward"), ("updates", "updates")):
@@ -283,11 +312,18 @@ def q_learning_episode(episode, *, quiet=False) -> Report:
         diff = np.argwhere(mine.Q[0] != ref.Q[0])
         if diff.size:
             s, a = diff[0]
-            raise _Fail(f"{where}: after {episodes} episodes Q[{s}, {a}] = {_num(mine.Q[0, s, a])}, "
-                        f"expected {_num(ref.Q[0, s, a])}")
+            raise _Fail(
+                f"{where}: after {episodes} episodes Q[{s}, {a}] = {_num(mine.Q[0, s, a])}, "
+                f"expected {_num(ref.Q[0, s, a])}"
+            )
 
-    _criterion(report, "the same episodes and Q table as rl.QLearning, seed for seed", 2,
-               (cases_visible, cases_hidden), run_case)
+    _criterion(
+        report,
+        "the same episodes and Q table as rl.QLearning, seed for seed",
+        2,
+        (cases_visible, cases_hidden),
+        run_case,
+    )
     return _show(report, quiet)
 
 
@@ -307,13 +343,12 @@ def evaluation_sweep(fn, *, quiet=False) -> Report:
         g = np.random.default_rng(seed)
         pi = g.dirichlet(np.ones(mdp.n_actions), size=mdp.n_states)
         deterministic = policy_matrix(g.integers(mdp.n_actions, size=mdp.n_states), mdp.n_states, mdp.n_actions)
-        rows = g.random(mdp.n_states) < 0.4   # some states follow one action only
+        rows = g.random(mdp.n_states) < 0.4  # some states follow one action only
         pi[rows] = deterministic[rows]
         V0 = np.round(g.normal(size=mdp.n_states), 2)
         V0[mdp.terminal] = 0.0
         want = V0.copy()
-        reference_sweep(mdp.next_state, mdp.prob, mdp.reward, mdp.n_outcomes, mdp.terminal, pi, gamma, want, want,
-                        0.0)
+        reference_sweep(mdp.next_state, mdp.prob, mdp.reward, mdp.n_outcomes, mdp.terminal, pi, gamma, want, want, 0.0)
         mine = V0.copy()
         out = _call(fn, (mdp, pi.copy(), mine, gamma), i)
         if out is not None and np.shape(out) == mine.shape and not np.array_equal(np.asarray(out), V0):
@@ -323,15 +358,20 @@ def evaluation_sweep(fn, *, quiet=False) -> Report:
             s = int(bad[0])
             hint = ""
             jacobi = V0.copy()
-            reference_sweep(mdp.next_state, mdp.prob, mdp.reward, mdp.n_outcomes, mdp.terminal, pi, gamma, jacobi,
-                            V0.copy(), 0.0)
+            reference_sweep(
+                mdp.next_state, mdp.prob, mdp.reward, mdp.n_outcomes, mdp.terminal, pi, gamma, jacobi, V0.copy(), 0.0
+            )
             if np.allclose(mine, jacobi, atol=1e-12):
-                hint = (" (your sweep reads the old values everywhere; in place, states later in the sweep use "
-                        "the values already updated)")
+                hint = (
+                    " (your sweep reads the old values everywhere; in place, states later in the sweep use "
+                    "the values already updated)"
+                )
             elif mdp.terminal[s]:
                 hint = " (a terminal state keeps the value 0)"
-            raise _Fail(f"case {i} ({mdp.name}, gamma={gamma:g}): state {s}: your value is {_num(mine[s])}, "
-                        f"expected {_num(want[s])} after one sweep{hint}")
+            raise _Fail(
+                f"case {i} ({mdp.name}, gamma={gamma:g}): state {s}: your value is {_num(mine[s])}, "
+                f"expected {_num(want[s])} after one sweep{hint}"
+            )
 
     mdps = [(_random_mdp(1), 0.9, 1), (_random_mdp(2), 1.0, 2), (_problem("sutton-cliff").to_mdp(), 0.9, 3)]
     hidden = [(_random_mdp(5), 0.5, 4), (_problem("maze-15x15").to_mdp(), 0.99, 5)]
@@ -362,16 +402,16 @@ def greedy_policy(fn, *, quiet=False) -> Report:
                 hint = " (among tied best actions take the lowest index)"
             elif Q[s, got[s]] < Q[s].max() - 1e-9:
                 hint = " (that action is not among the best)"
-            raise _Fail(f"case {i}: state {s} with Q = [{row}]: you chose action {int(got[s])}, expected "
-                        f"{int(want[s])}{hint}")
+            raise _Fail(
+                f"case {i}: state {s} with Q = [{row}]: you chose action {int(got[s])}, expected {int(want[s])}{hint}"
+            )
 
     g = np.random.default_rng(7)
     untied = [g.normal(size=(6, 4)) for _ in range(2)]
     ties = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 2.0, 2.0, -1.0], [-3.0, -3.0, -5.0, -3.0], [5.0, 1.0, 5.0, 5.0]])
     near = np.array([[1.0, 1.0 + 1e-15, 0.0], [0.3, 0.1 + 0.2, 0.2], [-1e6, -1e6 * (1 + 1e-13), 0.0 - 2e6]])
     _criterion(report, "the best action where it is unique", 1, (untied, [g.normal(size=(9, 8))]), run_case)
-    _criterion(report, "ties go to the lowest index, within the tolerance", 2, ([ties, near], [ties[::-1]]),
-               run_case)
+    _criterion(report, "ties go to the lowest index, within the tolerance", 2, ([ties, near], [ties[::-1]]), run_case)
     return _show(report, quiet)
 
 
@@ -405,22 +445,30 @@ def batch_td_pass(fn, *, quiet=False) -> Report:
         want = reference(V, episodes, alpha, gamma)
         got = np.asarray(got, dtype=float) if got is not None else None
         if got is None or got.shape != want.shape:
-            raise _Fail(f"case {i}: return the new values as an array of {want.size} numbers, got "
-                        f"{None if got is None else got.shape}")
+            raise _Fail(
+                f"case {i}: return the new values as an array of {want.size} numbers, got "
+                f"{None if got is None else got.shape}"
+            )
         bad = np.flatnonzero(~np.isclose(got, want, rtol=1e-12, atol=1e-12))
         if bad.size:
             s = int(bad[0])
             hint = ""
             if np.allclose(got, online(V, episodes, alpha, gamma), atol=1e-12):
-                hint = " (you changed V during the pass; batch updating sums the increments and applies them at the end)"
-            raise _Fail(f"case {i} (alpha={alpha:g}, gamma={gamma:g}): state {s}: your value is {_num(got[s])}, "
-                        f"expected {_num(want[s])} after one pass{hint}")
+                hint = (
+                    " (you changed V during the pass; batch updating sums the increments and applies them at the end)"
+                )
+            raise _Fail(
+                f"case {i} (alpha={alpha:g}, gamma={gamma:g}): state {s}: your value is {_num(got[s])}, "
+                f"expected {_num(want[s])} after one pass{hint}"
+            )
 
     # Fig 2.8's episodes: s1 -> s2 -> s5 (end) with rewards 0, 0; three times s2 -> s3 -> s4 (end), rewards 1, 1.
     fig = [[(0, 0.0, 1), (1, 0.0, 4)]] + [[(1, 1.0, 2), (2, 1.0, 3)]] * 3
     g = np.random.default_rng(3)
-    rand = [[(int(g.integers(5)), float(g.integers(-2, 3)), int(g.integers(5))) for _ in range(int(g.integers(1, 6)))]
-            for _ in range(6)]
+    rand = [
+        [(int(g.integers(5)), float(g.integers(-2, 3)), int(g.integers(5))) for _ in range(int(g.integers(1, 6)))]
+        for _ in range(6)
+    ]
     visible = [([0.0] * 5, fig, 0.1, 1.0), ([0.5, 0.2, -0.1, 0.3, 0.0], fig, 0.5, 0.9)]
     hidden = [([0.1 * k for k in range(5)], rand, 0.2, 0.8)]
     _criterion(report, "one batch pass over the recorded episodes", 2, (visible, hidden), run_case)
@@ -475,8 +523,9 @@ def _main(argv=None):
     import argparse
     from pathlib import Path
 
-    parser = argparse.ArgumentParser(prog="python -m rlbook.check",
-                                     description="Write exercise notebooks from solution notebooks.")
+    parser = argparse.ArgumentParser(
+        prog="python -m rlbook.check", description="Write exercise notebooks from solution notebooks."
+    )
     parser.add_argument("command", choices=["strip"])
     parser.add_argument("solutions", type=Path)
     parser.add_argument("exercises", type=Path)

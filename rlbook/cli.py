@@ -1,8 +1,8 @@
 """The ``rlbook`` command: list and show problems, draw a thesis figure.
 
-    rlbook problems            the problem library, one line each
-    rlbook show sutton-cliff   a problem's map, ready to copy into GridWorld.from_text
-    rlbook figure 2.8          draw a thesis figure (the same recipe the chapter uses) to a PNG
+rlbook problems            the problem library, one line each
+rlbook show sutton-cliff   a problem's map, ready to copy into GridWorld.from_text
+rlbook figure 2.8          draw a thesis figure (the same recipe the chapter uses) to a PNG
 """
 
 from __future__ import annotations

@@ -68,16 +68,26 @@ from .greedy import TIE_TOL, first_best
 from .workers import call_stoppable, new_control
 from .worlds.mdp import MDP
 
-__all__ = ["DPResult", "FiniteHorizonResult", "AverageRewardResult", "q_from_v", "policy_evaluation",
-           "policy_improvement", "policy_iteration", "value_iteration", "finite_horizon", "average_reward",
-           "exact_values"]
+__all__ = [
+    "DPResult",
+    "FiniteHorizonResult",
+    "AverageRewardResult",
+    "q_from_v",
+    "policy_evaluation",
+    "policy_improvement",
+    "policy_iteration",
+    "value_iteration",
+    "finite_horizon",
+    "average_reward",
+    "exact_values",
+]
 
 # TIE_TOL (imported above from rlbook/greedy.py): the relative tolerance under which two Q values tie.
 DEFAULT_RESIDUAL = 1e-6
 DEFAULT_MAX_SWEEPS = 100_000
-MAX_SWEEPS = 2**62     # the bound on max_sweeps: safe from overflow; long solves are stopped by interrupt
+MAX_SWEEPS = 2**62  # the bound on max_sweeps: safe from overflow; long solves are stopped by interrupt
 BACKENDS = ("numba", "reference")
-_LOG_CHUNK = 10_000     # value iteration logs its history in chunks of this many sweeps
+_LOG_CHUNK = 10_000  # value iteration logs its history in chunks of this many sweeps
 
 
 # ---------------------------------------------------------------------------------------------
@@ -150,8 +160,10 @@ def policy_matrix(policy, n_states: int, n_actions: int) -> np.ndarray:
         raise TypeError(f"policy must be an array, got {type(policy).__name__}") from None
     if arr.ndim == 1:
         if arr.shape != (n_states,):
-            raise ValueError(f"policy must have shape ({n_states},) (one action per state) or "
-                             f"({n_states}, {n_actions}) (action probabilities), got shape {arr.shape}")
+            raise ValueError(
+                f"policy must have shape ({n_states},) (one action per state) or "
+                f"({n_states}, {n_actions}) (action probabilities), got shape {arr.shape}"
+            )
         if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
             raise TypeError(f"policy of shape ({n_states},) must hold integer actions, got dtype {arr.dtype}")
         if arr.min() < 0 or arr.max() >= n_actions:
@@ -162,8 +174,9 @@ def policy_matrix(policy, n_states: int, n_actions: int) -> np.ndarray:
         return pi
     if arr.ndim == 2:
         if arr.shape != (n_states, n_actions):
-            raise ValueError(f"policy must have shape ({n_states},) or ({n_states}, {n_actions}), "
-                             f"got shape {arr.shape}")
+            raise ValueError(
+                f"policy must have shape ({n_states},) or ({n_states}, {n_actions}), got shape {arr.shape}"
+            )
         try:
             pi = np.array(arr, dtype=np.float64)
         except (TypeError, ValueError):
@@ -173,8 +186,7 @@ def policy_matrix(policy, n_states: int, n_actions: int) -> np.ndarray:
         sums = pi.sum(axis=1)
         bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-9)
         if bad.size:
-            raise ValueError(f"policy[{bad[0]}, :] must sum to 1 (a distribution over actions), "
-                             f"got {sums[bad[0]]!r}")
+            raise ValueError(f"policy[{bad[0]}, :] must sum to 1 (a distribution over actions), got {sums[bad[0]]!r}")
         return pi
     raise ValueError(f"policy must have shape ({n_states},) or ({n_states}, {n_actions}), got shape {arr.shape}")
 
@@ -193,7 +205,7 @@ def _check_values(name, V, n_states) -> np.ndarray:
 
 def _check_common(gamma, residual, max_sweeps, change_threshold, backend):
     gamma = check_real("gamma", gamma, 0.0, 1.0)
-    residual = check_real("residual", residual, 0.0, None, low_open=True)   # inf allowed: one sweep
+    residual = check_real("residual", residual, 0.0, None, low_open=True)  # inf allowed: one sweep
     max_sweeps = check_int("max_sweeps", max_sweeps, 1, MAX_SWEEPS)
     if change_threshold is None:
         change_threshold = residual
@@ -244,7 +256,7 @@ def policy_improvement(mdp, V, *, gamma, policy=None) -> np.ndarray:
         pi = np.asarray(policy)
         if pi.ndim != 1:
             raise ValueError(f"policy must be a deterministic policy of shape ({mdp.n_states},), got shape {pi.shape}")
-        policy_matrix(pi, mdp.n_states, mdp.n_actions)   # checks shape, dtype and range
+        policy_matrix(pi, mdp.n_states, mdp.n_actions)  # checks shape, dtype and range
         old = pi.astype(np.int64)
     return _greedy(Q, old)
 
@@ -263,12 +275,12 @@ def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, 
     n_states, n_actions = pi.shape
     for s in range(n_states):
         if terminal[s]:
-            continue                      # absorbing, value 0 by definition
+            continue  # absorbing, value 0 by definition
         v = 0.0
         for a in range(n_actions):
             w = pi[s, a]
             if w == 0.0:
-                continue                  # a deterministic policy backs up one action only
+                continue  # a deterministic policy backs up one action only
             q = 0.0
             for k in range(n_outcomes[s, a]):
                 q += prob[s, a, k] * (reward[s, a, k] + gamma * V_read[next_state[s, a, k]])
@@ -282,8 +294,9 @@ def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, 
     return max_change, n_changed
 
 
-def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, residual, max_sweeps,
-             in_place, threshold, control):
+def evaluate(
+    next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, residual, max_sweeps, in_place, threshold, control
+):
     """Sweep until the Bellman residual is below ``residual`` or ``max_sweeps`` sweeps are done
     (or ``control[0]``, the stop flag, is set: the numba twin runs on a worker thread).
 
@@ -297,10 +310,11 @@ def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, resid
         if in_place:
             V_read = V
         else:
-            V_old[:] = V                  # Jacobi: every backup reads the previous sweep's values
+            V_old[:] = V  # Jacobi: every backup reads the previous sweep's values
             V_read = V_old
-        max_change, n_changed = evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi,
-                                                 gamma, V, V_read, threshold)
+        max_change, n_changed = evaluation_sweep(
+            next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, V_read, threshold
+        )
         sweeps += 1
         value_changes += n_changed
         if max_change < residual or control[0] != 0:
@@ -308,8 +322,7 @@ def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, resid
     return sweeps, max_change, value_changes
 
 
-def optimal_sweep(next_state, prob, reward, n_outcomes, terminal, gamma, V, V_read, greedy, threshold,
-                  tie_tol, q):
+def optimal_sweep(next_state, prob, reward, n_outcomes, terminal, gamma, V, V_read, greedy, threshold, tie_tol, q):
     """One value-iteration sweep: V(s) <- max_a Q(s, a), recording the greedy action in ``greedy``.
 
     ``q`` is scratch space of length A. Returns the largest change, how many states changed by
@@ -347,8 +360,24 @@ def optimal_sweep(next_state, prob, reward, n_outcomes, terminal, gamma, V, V_re
     return max_change, n_changed, policy_changes
 
 
-def iterate_values(next_state, prob, reward, n_outcomes, terminal, gamma, V, greedy, residual, in_place,
-                   threshold, tie_tol, max_change_log, value_changes_log, policy_changes_log, control):
+def iterate_values(
+    next_state,
+    prob,
+    reward,
+    n_outcomes,
+    terminal,
+    gamma,
+    V,
+    greedy,
+    residual,
+    in_place,
+    threshold,
+    tie_tol,
+    max_change_log,
+    value_changes_log,
+    policy_changes_log,
+    control,
+):
     """Value-iteration sweeps until the residual is met or the logs (one slot per sweep) are full.
     Returns the number of sweeps done."""
     q = np.zeros(n_outcomes.shape[1])
@@ -360,8 +389,9 @@ def iterate_values(next_state, prob, reward, n_outcomes, terminal, gamma, V, gre
         else:
             V_old[:] = V
             V_read = V_old
-        max_change, n_changed, n_policy = optimal_sweep(next_state, prob, reward, n_outcomes, terminal,
-                                                        gamma, V, V_read, greedy, threshold, tie_tol, q)
+        max_change, n_changed, n_policy = optimal_sweep(
+            next_state, prob, reward, n_outcomes, terminal, gamma, V, V_read, greedy, threshold, tie_tol, q
+        )
         max_change_log[sweeps] = max_change
         value_changes_log[sweeps] = n_changed
         policy_changes_log[sweeps] = n_policy
@@ -376,8 +406,7 @@ def _kernels(backend):
     worker thread so that Jupyter's interrupt stops them (``rlbook/workers.py``); the reference
     ones are plain Python, which the interrupt stops anyway."""
     if backend == "reference":
-        return (lambda *args: evaluate(*args, new_control()),
-                lambda *args: iterate_values(*args, new_control()))
+        return (lambda *args: evaluate(*args, new_control()), lambda *args: iterate_values(*args, new_control()))
     from .fast import dp as fast
 
     def stoppable(kernel):
@@ -413,17 +442,26 @@ def _warn_not_converged(what, mdp, pi, *, gamma, sweeps, last_change, residual, 
     stuck = _stuck_states(mdp, pi) if gamma == 1.0 and mdp.terminal.any() else 0
     if stuck:
         whose = "the policy" if pi is not None else "any policy"
-        cause = (f"with gamma = 1, {whose} never reaches a terminal state from {stuck} state(s), so their "
-                 f"undiscounted values grow without bound (the last sweep changed a value by {last_change:.3g}). "
-                 f"Use gamma < 1, or a policy that terminates")
+        cause = (
+            f"with gamma = 1, {whose} never reaches a terminal state from {stuck} state(s), so their "
+            f"undiscounted values grow without bound (the last sweep changed a value by {last_change:.3g}). "
+            f"Use gamma < 1, or a policy that terminates"
+        )
     elif gamma == 1.0:
-        cause = (f"with gamma = 1 a sweep need not contract, so the residual ({last_change:.3g}) may fall below "
-                 f"{residual:g} only slowly; use gamma < 1, a larger residual, or a larger {cap_name}")
+        cause = (
+            f"with gamma = 1 a sweep need not contract, so the residual ({last_change:.3g}) may fall below "
+            f"{residual:g} only slowly; use gamma < 1, a larger residual, or a larger {cap_name}"
+        )
     else:
-        cause = (f"the last sweep still changed a value by {last_change:.3g} (residual {residual:g}); "
-                 f"raise {cap_name} or the residual")
-    warnings.warn(f"{what} stopped after {sweeps} sweeps ({cap_name}={cap}) without converging: {cause}.",
-                  NonConvergenceWarning, stacklevel=3)
+        cause = (
+            f"the last sweep still changed a value by {last_change:.3g} (residual {residual:g}); "
+            f"raise {cap_name} or the residual"
+        )
+    warnings.warn(
+        f"{what} stopped after {sweeps} sweeps ({cap_name}={cap}) without converging: {cause}.",
+        NonConvergenceWarning,
+        stacklevel=3,
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -435,8 +473,18 @@ def _start_values(mdp, V0):
     return V
 
 
-def policy_evaluation(mdp, policy, *, gamma, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT_MAX_SWEEPS,
-                      V0=None, in_place=True, change_threshold=None, backend="numba") -> DPResult:
+def policy_evaluation(
+    mdp,
+    policy,
+    *,
+    gamma,
+    residual=DEFAULT_RESIDUAL,
+    max_sweeps=DEFAULT_MAX_SWEEPS,
+    V0=None,
+    in_place=True,
+    change_threshold=None,
+    backend="numba",
+) -> DPResult:
     """Iterative policy evaluation (eq. 2.5), in place, stopped by the Bellman residual.
 
     ``policy``: (S,) actions or (S, A) probabilities. Sweeps until the largest change in a sweep
@@ -451,17 +499,38 @@ def policy_evaluation(mdp, policy, *, gamma, residual=DEFAULT_RESIDUAL, max_swee
     pi = policy_matrix(policy, mdp.n_states, mdp.n_actions)
     V = _start_values(mdp, V0)
     evaluate_kernel, _ = _kernels(backend)
-    sweeps, max_change, value_changes = evaluate_kernel(*_tables(mdp), pi, gamma, V, residual, max_sweeps,
-                                                        bool(in_place), threshold)
+    sweeps, max_change, value_changes = evaluate_kernel(
+        *_tables(mdp), pi, gamma, V, residual, max_sweeps, bool(in_place), threshold
+    )
     n_live = int((~mdp.terminal).sum())
-    history = {"sweeps": np.array([sweeps]), "max_change": np.array([max_change]),
-               "value_changes": np.array([value_changes])}
+    history = {
+        "sweeps": np.array([sweeps]),
+        "max_change": np.array([max_change]),
+        "value_changes": np.array([value_changes]),
+    }
     if not max_change < residual:
-        _warn_not_converged("policy_evaluation", mdp, pi, gamma=gamma, sweeps=sweeps, last_change=max_change,
-                            residual=residual, cap_name="max_sweeps", cap=max_sweeps)
+        _warn_not_converged(
+            "policy_evaluation",
+            mdp,
+            pi,
+            gamma=gamma,
+            sweeps=sweeps,
+            last_change=max_change,
+            residual=residual,
+            cap_name="max_sweeps",
+            cap=max_sweeps,
+        )
     shown = np.asarray(policy)
-    return DPResult(V=V, policy=shown.copy(), Q=q_from_v(mdp, V, gamma), sweeps=int(sweeps), iterations=1,
-                    converged=bool(max_change < residual), updates=int(sweeps) * n_live, history=history)
+    return DPResult(
+        V=V,
+        policy=shown.copy(),
+        Q=q_from_v(mdp, V, gamma),
+        sweeps=int(sweeps),
+        iterations=1,
+        converged=bool(max_change < residual),
+        updates=int(sweeps) * n_live,
+        history=history,
+    )
 
 
 def exact_values(mdp, policy, gamma) -> np.ndarray:
@@ -483,9 +552,20 @@ def exact_values(mdp, policy, gamma) -> np.ndarray:
     return V
 
 
-def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10_000, policy0=None,
-                     eval_sweeps=None, max_sweeps=DEFAULT_MAX_SWEEPS, in_place=True, change_threshold=None,
-                     record_policies=False, backend="numba") -> DPResult:
+def policy_iteration(
+    mdp,
+    *,
+    gamma,
+    residual=DEFAULT_RESIDUAL,
+    max_iterations=10_000,
+    policy0=None,
+    eval_sweeps=None,
+    max_sweeps=DEFAULT_MAX_SWEEPS,
+    in_place=True,
+    change_threshold=None,
+    record_policies=False,
+    backend="numba",
+) -> DPResult:
     """Policy iteration (fig. 2.4): evaluate, improve, until the policy is stable.
 
     Each iteration evaluates the current policy in place, starting from the previous values, until
@@ -520,8 +600,10 @@ def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10
     evaluate_kernel, _ = _kernels(backend)
     n_live = int((~mdp.terminal).sum())
     V = np.zeros(S)
-    log = {key: [] for key in ("sweeps", "updates", "value_changes", "max_change", "eval_converged",
-                               "policy_changes", "cpu_time")}
+    log = {
+        key: []
+        for key in ("sweeps", "updates", "value_changes", "max_change", "eval_converged", "policy_changes", "cpu_time")
+    }
     if record_policies:
         log["policy"] = []
     converged = False
@@ -529,15 +611,22 @@ def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10
         t0 = time.thread_time()
         # Policy evaluation: V <- V^pi (up to the residual, or after eval_sweeps sweeps).
         pi = policy_matrix(policy, S, A)
-        sweeps, max_change, value_changes = evaluate_kernel(*_tables(mdp), pi, gamma, V, residual, eval_sweeps,
-                                                            bool(in_place), threshold)
+        sweeps, max_change, value_changes = evaluate_kernel(
+            *_tables(mdp), pi, gamma, V, residual, eval_sweeps, bool(in_place), threshold
+        )
         eval_converged = bool(max_change < residual)
         # Policy improvement: pi'(s) = argmax_a Q(s, a), keeping pi(s) where it is still among the best.
         new_policy = _greedy(q_from_v(mdp, V, gamma), policy)
         changes = int(np.count_nonzero(new_policy != policy))
-        for key, value in (("sweeps", sweeps), ("updates", sweeps * n_live), ("value_changes", value_changes),
-                           ("max_change", max_change), ("eval_converged", eval_converged),
-                           ("policy_changes", changes), ("cpu_time", time.thread_time() - t0)):
+        for key, value in (
+            ("sweeps", sweeps),
+            ("updates", sweeps * n_live),
+            ("value_changes", value_changes),
+            ("max_change", max_change),
+            ("eval_converged", eval_converged),
+            ("policy_changes", changes),
+            ("cpu_time", time.thread_time() - t0),
+        ):
             log[key].append(value)
         if record_policies:
             log["policy"].append(new_policy)
@@ -547,19 +636,46 @@ def policy_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_iterations=10
             break
     history = {key: np.array(values) for key, values in log.items()}
     if not converged:
-        still = ("the policy still changed" if changes else
-                 f"the last evaluation did not meet the residual (change {max_change:.3g} >= {residual:g})")
-        warnings.warn(f"policy_iteration stopped after max_iterations={max_iterations} iterations without "
-                      f"converging: {still}. Raise max_iterations"
-                      + (", or use gamma < 1 (with gamma = 1 a policy that never terminates has unbounded value)"
-                         if gamma == 1.0 else ""), NonConvergenceWarning, stacklevel=2)
-    return DPResult(V=V, policy=policy, Q=q_from_v(mdp, V, gamma), sweeps=int(history["sweeps"].sum()),
-                    iterations=len(history["sweeps"]), converged=converged,
-                    updates=int(history["updates"].sum()), history=history)
+        still = (
+            "the policy still changed"
+            if changes
+            else f"the last evaluation did not meet the residual (change {max_change:.3g} >= {residual:g})"
+        )
+        warnings.warn(
+            f"policy_iteration stopped after max_iterations={max_iterations} iterations without "
+            f"converging: {still}. Raise max_iterations"
+            + (
+                ", or use gamma < 1 (with gamma = 1 a policy that never terminates has unbounded value)"
+                if gamma == 1.0
+                else ""
+            ),
+            NonConvergenceWarning,
+            stacklevel=2,
+        )
+    return DPResult(
+        V=V,
+        policy=policy,
+        Q=q_from_v(mdp, V, gamma),
+        sweeps=int(history["sweeps"].sum()),
+        iterations=len(history["sweeps"]),
+        converged=converged,
+        updates=int(history["updates"].sum()),
+        history=history,
+    )
 
 
-def value_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT_MAX_SWEEPS, V0=None,
-                    in_place=True, change_threshold=None, record_policies=False, backend="numba") -> DPResult:
+def value_iteration(
+    mdp,
+    *,
+    gamma,
+    residual=DEFAULT_RESIDUAL,
+    max_sweeps=DEFAULT_MAX_SWEEPS,
+    V0=None,
+    in_place=True,
+    change_threshold=None,
+    record_policies=False,
+    backend="numba",
+) -> DPResult:
     """Value iteration: sweep V(s) <- max_a Q(s, a) in place until the residual is below ``residual``.
 
     The greedy action is found inside the sweep, as the thesis describes (p.16). ``policy`` is the
@@ -583,27 +699,45 @@ def value_iteration(mdp, *, gamma, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT
         n = 1 if record_policies else min(_LOG_CHUNK, max_sweeps - done)
         chunk = (np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
         t0 = time.thread_time()
-        sweeps = iterate_kernel(*_tables(mdp), gamma, V, greedy, residual, bool(in_place), threshold, TIE_TOL,
-                                *chunk)
+        sweeps = iterate_kernel(*_tables(mdp), gamma, V, greedy, residual, bool(in_place), threshold, TIE_TOL, *chunk)
         if record_policies:
             cpu.append(time.thread_time() - t0)
             policies.append(greedy.copy())
         logs.append(tuple(arr[:sweeps] for arr in chunk))
         done += sweeps
         converged = bool(chunk[0][sweeps - 1] < residual)
-    history = {"max_change": np.concatenate([c[0] for c in logs]),
-               "value_changes": np.concatenate([c[1] for c in logs]),
-               "policy_changes": np.concatenate([c[2] for c in logs])}
+    history = {
+        "max_change": np.concatenate([c[0] for c in logs]),
+        "value_changes": np.concatenate([c[1] for c in logs]),
+        "policy_changes": np.concatenate([c[2] for c in logs]),
+    }
     if record_policies:
         history["policy"] = np.array(policies)
         history["cpu_time"] = np.array(cpu)
     if not converged:
-        _warn_not_converged("value_iteration", mdp, None, gamma=gamma, sweeps=done, last_change=history["max_change"][-1],
-                            residual=residual, cap_name="max_sweeps", cap=max_sweeps)
+        _warn_not_converged(
+            "value_iteration",
+            mdp,
+            None,
+            gamma=gamma,
+            sweeps=done,
+            last_change=history["max_change"][-1],
+            residual=residual,
+            cap_name="max_sweeps",
+            cap=max_sweeps,
+        )
     Q = q_from_v(mdp, V, gamma)
     n_live = int((~mdp.terminal).sum())
-    return DPResult(V=V, policy=_greedy(Q), Q=Q, sweeps=done, iterations=done, converged=converged,
-                    updates=done * n_live, history=history)
+    return DPResult(
+        V=V,
+        policy=_greedy(Q),
+        Q=Q,
+        sweeps=done,
+        iterations=done,
+        converged=converged,
+        updates=done * n_live,
+        history=history,
+    )
 
 
 def finite_horizon(mdp, horizon, *, gamma=1.0) -> FiniteHorizonResult:
@@ -625,13 +759,22 @@ def finite_horizon(mdp, horizon, *, gamma=1.0) -> FiniteHorizonResult:
         policy[t] = _greedy(Q)
         values[t] = Q.max(axis=1)
         Q0 = Q
-    return FiniteHorizonResult(V=values[0].copy(), policy=policy, Q=Q0, sweeps=horizon, iterations=horizon,
-                               converged=True, updates=horizon * int((~mdp.terminal).sum()), history={},
-                               values=values)
+    return FiniteHorizonResult(
+        V=values[0].copy(),
+        policy=policy,
+        Q=Q0,
+        sweeps=horizon,
+        iterations=horizon,
+        converged=True,
+        updates=horizon * int((~mdp.terminal).sum()),
+        history={},
+        values=values,
+    )
 
 
-def average_reward(mdp, *, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT_MAX_SWEEPS, reference_state=0,
-                   tau=0.5) -> AverageRewardResult:
+def average_reward(
+    mdp, *, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT_MAX_SWEEPS, reference_state=0, tau=0.5
+) -> AverageRewardResult:
     """Relative value iteration for the average reward model rho = lim E[(r_1 + ... + r_n) / n].
 
     On the aperiodicity transform (P_tau = tau P + (1-tau) I, r_tau = tau r; see the module
@@ -674,13 +817,25 @@ def average_reward(mdp, *, residual=DEFAULT_RESIDUAL, max_sweeps=DEFAULT_MAX_SWE
             converged = True
             break
     if not converged:
-        warnings.warn(f"average_reward stopped after max_sweeps={max_sweeps} sweeps without converging: the gain "
-                      f"estimates still span {spans[-1]:.3g} and moved by {moves[-1]:.3g} in the last sweep "
-                      f"(residual {residual:g}). Raise max_sweeps, or lower tau if the chain is nearly periodic",
-                      NonConvergenceWarning, stacklevel=2)
+        warnings.warn(
+            f"average_reward stopped after max_sweeps={max_sweeps} sweeps without converging: the gain "
+            f"estimates still span {spans[-1]:.3g} and moved by {moves[-1]:.3g} in the last sweep "
+            f"(residual {residual:g}). Raise max_sweeps, or lower tau if the chain is nearly periodic",
+            NonConvergenceWarning,
+            stacklevel=2,
+        )
     Q = q_from_v(mdp, W, 1.0)
     gain = g_old
-    return AverageRewardResult(V=W, policy=_greedy(Q), Q=Q, sweeps=sweeps, iterations=sweeps, converged=converged,
-                               updates=sweeps * mdp.n_states, history={"span": np.array(spans),
-                                                                      "max_change": np.array(moves)},
-                               rho=float(mdp.start @ gain), gain=gain, h=W)
+    return AverageRewardResult(
+        V=W,
+        policy=_greedy(Q),
+        Q=Q,
+        sweeps=sweeps,
+        iterations=sweeps,
+        converged=converged,
+        updates=sweeps * mdp.n_states,
+        history={"span": np.array(spans), "max_change": np.array(moves)},
+        rho=float(mdp.start @ gain),
+        gain=gain,
+        h=W,
+    )

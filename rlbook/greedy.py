@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-TIE_TOL = 1e-12       # DP: relative tolerance under which two Q values count as tied
-DISPLAY_RTOL = 1e-9   # arrows: near-ties within rounding error of a learned table
+TIE_TOL = 1e-12  # DP: relative tolerance under which two Q values count as tied
+DISPLAY_RTOL = 1e-9  # arrows: near-ties within rounding error of a learned table
 DISPLAY_ATOL = 1e-12
 
 

@@ -219,8 +219,10 @@ class Part:
     def __init__(self, *args, **kwargs):
         names = list(self._params)
         if len(args) > len(names):
-            raise TypeError(f"{type(self).__name__} takes at most {len(names)} positional arguments "
-                            f"({', '.join(names)}), got {len(args)}")
+            raise TypeError(
+                f"{type(self).__name__} takes at most {len(names)} positional arguments "
+                f"({', '.join(names)}), got {len(args)}"
+            )
         given = dict(zip(names, args))
         for key, value in kwargs.items():
             if key not in self._params:
@@ -272,8 +274,10 @@ class Part:
         scalars = {name: p.to_kernel(getattr(self, name)) for name, p in self._params.items() if p.kernel}
         arrays = self.arrays(mdp)
         if tuple(arrays) != tuple(self.ARRAYS):
-            raise TypeError(f"{type(self).__name__}.arrays() must return the arrays named in ARRAYS "
-                            f"{tuple(self.ARRAYS)}, in that order; got {tuple(arrays)}")
+            raise TypeError(
+                f"{type(self).__name__}.arrays() must return the arrays named in ARRAYS "
+                f"{tuple(self.ARRAYS)}, in that order; got {tuple(arrays)}"
+            )
         arrays = {name: np.ascontiguousarray(arr) for name, arr in arrays.items()}
         return self.Workspace(**scalars, **arrays)
 
@@ -284,9 +288,9 @@ class Entry:
     """What the registry knows of one part."""
 
     part: type
-    role: str               # "learner" or "strategy"
-    reference: dict         # role function name -> plain Python function
-    kernel: dict | None     # role function name -> (module, name) or compiled function; None: no kernel
+    role: str  # "learner" or "strategy"
+    reference: dict  # role function name -> plain Python function
+    kernel: dict | None  # role function name -> (module, name) or compiled function; None: no kernel
 
     @property
     def name(self) -> str:
@@ -328,9 +332,11 @@ def register(*, kernel="auto", **functions):
         missing = [f for f in required if f not in functions]
         unknown = [f for f in functions if f not in required + optional]
         if missing or unknown:
-            raise TypeError(f"register({cls.__name__}) needs {', '.join(required)} "
-                            f"(optional: {', '.join(optional) or 'none'}); "
-                            f"missing {missing or 'nothing'}, unknown {unknown or 'nothing'}")
+            raise TypeError(
+                f"register({cls.__name__}) needs {', '.join(required)} "
+                f"(optional: {', '.join(optional) or 'none'}); "
+                f"missing {missing or 'nothing'}, unknown {unknown or 'nothing'}"
+            )
         for key, fn in functions.items():
             if not callable(fn):
                 raise TypeError(f"register({cls.__name__}): {key} must be a function, got {fn!r}")
@@ -345,8 +351,10 @@ def entry(part) -> Entry:
     cls = part if isinstance(part, type) else type(part)
     found = REGISTRY.get(cls)
     if found is None:
-        raise TypeError(f"{cls.__name__} is not registered: decorate the class with "
-                        f"@rl.register(...) giving its reference function(s) (see rlbook/parts.py)")
+        raise TypeError(
+            f"{cls.__name__} is not registered: decorate the class with "
+            f"@rl.register(...) giving its reference function(s) (see rlbook/parts.py)"
+        )
     return found
 
 
@@ -382,8 +390,9 @@ def _mirror_module(fn) -> str:
     module = fn.__module__
     parts = module.split(".")
     if parts[0] != "rlbook":
-        raise TypeError(f"{fn.__qualname__} lives outside rlbook: name its kernel as 'module:name' or pass the "
-                        f"compiled function")
+        raise TypeError(
+            f"{fn.__qualname__} lives outside rlbook: name its kernel as 'module:name' or pass the compiled function"
+        )
     leaf = parts[-1]
     return f"rlbook.fast.{leaf}"
 
@@ -397,8 +406,9 @@ def _check_defined(cls, module, name):
     with open(spec.origin, encoding="utf-8") as f:
         tree = ast.parse(f.read(), spec.origin)
     defined = {node.name for node in tree.body if isinstance(node, (ast.FunctionDef, ast.ClassDef))}
-    defined |= {t.id for node in tree.body if isinstance(node, ast.Assign) for t in node.targets
-                if isinstance(t, ast.Name)}
+    defined |= {
+        t.id for node in tree.body if isinstance(node, ast.Assign) for t in node.targets if isinstance(t, ast.Name)
+    }
     if name not in defined:
         raise ImportError(f"register({cls.__name__}): {module} defines no kernel named {name!r}")
 

@@ -19,10 +19,9 @@ and CPU time per episode, each also accumulated over the episodes.
 
 from __future__ import annotations
 
-
 import numpy as np
-from matplotlib.colors import to_rgb
 from matplotlib.collections import PatchCollection
+from matplotlib.colors import to_rgb
 from matplotlib.patches import Patch, Rectangle
 
 from ._validate import check_choice, check_int
@@ -58,7 +57,8 @@ PANELS = ("reward", "cum_reward", "steps", "cum_steps", "cpu_time", "cum_cpu_tim
 
 
 def _new_axes(figsize):
-    import matplotlib.pyplot as plt     # only to make a new figure; never its "current" state
+    import matplotlib.pyplot as plt  # only to make a new figure; never its "current" state
+
     fig, ax = plt.subplots(figsize=figsize)
     return ax
 
@@ -71,8 +71,9 @@ def _check_world(world):
 def _state_array(name, values, world, *, ndim=1):
     arr = np.asarray(values, dtype=np.float64)
     if arr.shape[:1] != (world.n_states,) or arr.ndim not in ((1,) if ndim == 1 else (1, 2)):
-        expected = f"({world.n_states},)" if ndim == 1 else f"({world.n_states},) or ({world.n_states}, " \
-                                                          f"{world.n_actions})"
+        expected = (
+            f"({world.n_states},)" if ndim == 1 else f"({world.n_states},) or ({world.n_states}, {world.n_actions})"
+        )
         raise ValueError(f"{name} must have shape {expected}, got {arr.shape}")
     return arr
 
@@ -105,23 +106,26 @@ def greedy_arrows(world, policy):
     pol = np.asarray(policy)
     if pol.ndim == 1:
         if pol.shape != (world.n_states,):
-            raise ValueError(f"policy must have shape ({world.n_states},) or ({world.n_states}, "
-                             f"{world.n_actions}), got {pol.shape}")
+            raise ValueError(
+                f"policy must have shape ({world.n_states},) or ({world.n_states}, {world.n_actions}), got {pol.shape}"
+            )
         if not np.issubdtype(pol.dtype, np.integer):
             if not np.all(np.isfinite(pol)) or np.any(pol != np.round(pol)):
                 raise ValueError("policy must hold integer actions")
             pol = pol.astype(np.int64)
         if pol.size and (pol.min() < 0 or pol.max() >= world.n_actions):
-            raise ValueError(f"policy must hold actions in [0, {world.n_actions - 1}], got values in "
-                             f"[{pol.min()}, {pol.max()}]")
+            raise ValueError(
+                f"policy must hold actions in [0, {world.n_actions - 1}], got values in [{pol.min()}, {pol.max()}]"
+            )
         mask = np.zeros((world.n_states, world.n_actions), dtype=bool)
         mask[np.arange(world.n_states), pol] = True
     elif pol.shape == (world.n_states, world.n_actions):
         # Ties within rounding error count as ties: a greedy agent would pick either.
         mask = tied_best(pol)
     else:
-        raise ValueError(f"policy must have shape ({world.n_states},) or ({world.n_states}, "
-                         f"{world.n_actions}), got {pol.shape}")
+        raise ValueError(
+            f"policy must have shape ({world.n_states},) or ({world.n_states}, {world.n_actions}), got {pol.shape}"
+        )
     mask[np.asarray(world.terminal)] = False
     # A cliff cell ('C') sends the agent back to the start: it never stays there to act.
     mask[world.cells[world.coords[:, 0], world.coords[:, 1]] == "C"] = False
@@ -132,9 +136,23 @@ def greedy_arrows(world, policy):
     return rc[:, 1].astype(float), rc[:, 0].astype(float), d[:, 1], d[:, 0]
 
 
-def maze(world, ax=None, values=None, policy=None, path=None, title=None, cmap="viridis", *,
-         legend=True, colorbar=True, contours=True, arrow_color="black", path_color="tab:red",
-         vmin=None, vmax=None):
+def maze(
+    world,
+    ax=None,
+    values=None,
+    policy=None,
+    path=None,
+    title=None,
+    cmap="viridis",
+    *,
+    legend=True,
+    colorbar=True,
+    contours=True,
+    arrow_color="black",
+    path_color="tab:red",
+    vmin=None,
+    vmax=None,
+):
     """Draw a grid world: cell types, and optionally values, a policy and a trajectory.
 
     Parameters
@@ -155,14 +173,19 @@ def maze(world, ax=None, values=None, policy=None, path=None, title=None, cmap="
     rows, cols = world.shape
     if ax is None:
         scale = 7.0 / max(rows, cols)
-        ax = _new_axes((max(3.0, cols * scale + (1.8 if values is not None else 0.6)),
-                        max(2.5, rows * scale + (1.0 if legend else 0.4))))
+        ax = _new_axes(
+            (
+                max(3.0, cols * scale + (1.8 if values is not None else 0.6)),
+                max(2.5, rows * scale + (1.0 if legend else 0.4)),
+            )
+        )
     extent = (-0.5, cols - 0.5, rows - 0.5, -0.5)
     ax.imshow(cell_image(world), interpolation="nearest", extent=extent, zorder=0)
     show_letters = set("S^>v<")
     if values is not None:
-        im = ax.imshow(state_grid(world, values), cmap=cmap, interpolation="nearest", extent=extent,
-                       vmin=vmin, vmax=vmax, zorder=1)
+        im = ax.imshow(
+            state_grid(world, values), cmap=cmap, interpolation="nearest", extent=extent, vmin=vmin, vmax=vmax, zorder=1
+        )
         if colorbar:
             ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.03)
         # Obstacles and cliffs are covered by the heatmap: outline them (one artist for all).
@@ -170,21 +193,45 @@ def maze(world, ax=None, values=None, policy=None, path=None, title=None, cmap="
             rc = np.argwhere(world.cells == ch)
             if rc.size:
                 boxes = [Rectangle((c - 0.42, r - 0.42), 0.84, 0.84) for r, c in rc]
-                ax.add_collection(PatchCollection(boxes, facecolors="none", edgecolors=CELL_STYLE[ch][0],
-                                                  linewidths=1.5, zorder=2))
+                ax.add_collection(
+                    PatchCollection(boxes, facecolors="none", edgecolors=CELL_STYLE[ch][0], linewidths=1.5, zorder=2)
+                )
     if contours and getattr(world, "heights", None) is not None:
-        ax.contour(np.arange(cols), np.arange(rows), world.heights, colors="black", alpha=0.35,
-                   linewidths=0.6, zorder=2)
+        ax.contour(
+            np.arange(cols), np.arange(rows), world.heights, colors="black", alpha=0.35, linewidths=0.6, zorder=2
+        )
     letters = np.isin(world.cells, list(show_letters))
     fontsize = max(5.0, min(12.0, 140.0 / max(rows, cols)))
     for r, c in np.argwhere(letters):
-        ax.text(c, r, world.cells[r, c], ha="center", va="center", fontsize=fontsize,
-                fontweight="bold", color="#1f3b57", zorder=4)
+        ax.text(
+            c,
+            r,
+            world.cells[r, c],
+            ha="center",
+            va="center",
+            fontsize=fontsize,
+            fontweight="bold",
+            color="#1f3b57",
+            zorder=4,
+        )
     if policy is not None:
         x, y, u, v = greedy_arrows(world, policy)
-        ax.quiver(x, y, u, v, angles="xy", scale_units="xy", scale=2.4, pivot="tail", color=arrow_color,
-                  width=0.004 * 10 / max(10, min(rows, cols)) ** 0.5, headwidth=4, headlength=4,
-                  headaxislength=3.5, zorder=3)
+        ax.quiver(
+            x,
+            y,
+            u,
+            v,
+            angles="xy",
+            scale_units="xy",
+            scale=2.4,
+            pivot="tail",
+            color=arrow_color,
+            width=0.004 * 10 / max(10, min(rows, cols)) ** 0.5,
+            headwidth=4,
+            headlength=4,
+            headaxislength=3.5,
+            zorder=3,
+        )
     if path is not None:
         states = np.asarray(path, dtype=np.int64).ravel()
         if states.size and (states.min() < 0 or states.max() >= world.n_states):
@@ -202,8 +249,16 @@ def maze(world, ax=None, values=None, policy=None, path=None, title=None, cmap="
                 seen.add(label)
                 handles.append(Patch(facecolor=colour, edgecolor="#888888", label=label))
         if handles:
-            ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=min(4, len(handles)),
-                      frameon=False, fontsize="small", handlelength=1.2, columnspacing=1.0)
+            ax.legend(
+                handles=handles,
+                loc="upper center",
+                bbox_to_anchor=(0.5, -0.01),
+                ncol=min(4, len(handles)),
+                frameon=False,
+                fontsize="small",
+                handlelength=1.2,
+                columnspacing=1.0,
+            )
     ax.set_xlim(-0.5, cols - 0.5)
     ax.set_ylim(rows - 0.5, -0.5)
     ax.set_aspect("equal")
@@ -230,6 +285,7 @@ def trajectory(world, states, ax=None, **options):
 
 
 # -- learning curves ----------------------------------------------------------------------------
+
 
 def _field(curve, key, name):
     if isinstance(curve, dict):
@@ -259,8 +315,20 @@ def _moving_average(data, window):
     return out / counts
 
 
-def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, title=None, colors=None, *,
-                    log=(), styles=None, ncols=2, figsize=None):
+def learning_curves(
+    curves,
+    axes=None,
+    panels=PANELS,
+    spread="std",
+    smooth=1,
+    title=None,
+    colors=None,
+    *,
+    log=(),
+    styles=None,
+    ncols=2,
+    figsize=None,
+):
     """The thesis's six result graphs: per-episode and accumulated reward, steps and CPU time.
 
     Parameters
@@ -298,13 +366,14 @@ def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, ti
     styles = {} if styles is None else dict(styles)
     if axes is None:
         import matplotlib.pyplot as plt
+
         ncols = min(ncols, len(panels))
         nrows = -(-len(panels) // ncols)
         if figsize is None:
             figsize = (5.2 * ncols, 2.7 * nrows + 0.6)
         fig, grid = plt.subplots(nrows, ncols, figsize=figsize, squeeze=False, layout="constrained")
         axes = list(grid.ravel())
-        for extra in axes[len(panels):]:
+        for extra in axes[len(panels) :]:
             extra.set_visible(False)
         own_figure = True
     else:
@@ -315,6 +384,7 @@ def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, ti
         own_figure = False
     if colors is None:
         import matplotlib as mpl
+
         cycle = mpl.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
         colors = [cycle[i % len(cycle)] for i in range(len(curves))]
     handles = []
@@ -329,8 +399,7 @@ def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, ti
                 data = _moving_average(data, smooth)
             x = np.arange(1, data.shape[1] + 1)
             mean = data.mean(axis=0)
-            (line,) = ax.plot(x, mean, **({"color": color, "linewidth": 1.4} | styles.get(name, {})),
-                              label=str(name))
+            (line,) = ax.plot(x, mean, **({"color": color, "linewidth": 1.4} | styles.get(name, {})), label=str(name))
             if spread is not None and data.shape[0] > 1:
                 band = data.std(axis=0)
                 if spread == "sem":
@@ -344,7 +413,7 @@ def learning_curves(curves, axes=None, panels=PANELS, spread="std", smooth=1, ti
         if panel in log:
             ax.set_yscale("log")
     labels = [h.get_label() for h in handles]
-    ncol = min(len(handles), max(5, 2 * ncols))   # one legend row under a wide figure
+    ncol = min(len(handles), max(5, 2 * ncols))  # one legend row under a wide figure
     if own_figure:
         fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False)
     else:

@@ -93,15 +93,20 @@ class RunResult:
             "total_reward": float(self.reward.sum(axis=1).mean()),
             "total_steps": float(self.steps.sum(axis=1).mean()),
             "total_updates": float(self.updates.sum(axis=1).mean()),
-            "final_steps": float(self.steps[:, -max(1, self.episodes // 10):].mean()),
+            "final_steps": float(self.steps[:, -max(1, self.episodes // 10) :].mean()),
             "truncated_episodes": int(self.truncated.sum()),
             "cpu_time": float(self.cpu_time.sum(axis=1).mean()),
         }
 
     def curves(self) -> dict:
         """Every per-episode record by name, as the learning-curve panels take them."""
-        return {"reward": self.reward, "steps": self.steps, "cpu_time": self.cpu_time, "updates": self.updates,
-                **self.episode_records}
+        return {
+            "reward": self.reward,
+            "steps": self.steps,
+            "cpu_time": self.cpu_time,
+            "updates": self.updates,
+            **self.episode_records,
+        }
 
     def plot(self, label: str | None = None, **kwargs):
         """The thesis's six learning-curve panels (Appendix A) for this agent."""
@@ -112,13 +117,18 @@ class RunResult:
     def __eq__(self, other):
         if not isinstance(other, RunResult):
             return NotImplemented
-        return (all(np.array_equal(getattr(self, a), getattr(other, a)) for a in ARRAYS)
-                and all(getattr(self, m) == getattr(other, m) for m in META) and self.extra == other.extra
-                and _same_arrays(self._extra_arrays(), other._extra_arrays()))
+        return (
+            all(np.array_equal(getattr(self, a), getattr(other, a)) for a in ARRAYS)
+            and all(getattr(self, m) == getattr(other, m) for m in META)
+            and self.extra == other.extra
+            and _same_arrays(self._extra_arrays(), other._extra_arrays())
+        )
 
     def __repr__(self):
-        return (f"RunResult(agent={self.agent}, world={self.world!r}, runs={self.runs}, "
-                f"episodes={self.episodes}, backend={self.backend!r})")
+        return (
+            f"RunResult(agent={self.agent}, world={self.world!r}, runs={self.runs}, "
+            f"episodes={self.episodes}, backend={self.backend!r})"
+        )
 
     # -- files -----------------------------------------------------------------------------------
     def _extra_arrays(self) -> dict:
@@ -130,17 +140,27 @@ class RunResult:
     def _payload(self, prefix=""):
         arrays = {prefix + a: getattr(self, a) for a in ARRAYS}
         arrays |= {prefix + k: v for k, v in self._extra_arrays().items()}
-        meta = {m: getattr(self, m) for m in META} | {"extra": self.extra, "episode_records": list(self.episode_records),
-                                                       "step_records": list(self.step_records)}
+        meta = {m: getattr(self, m) for m in META} | {
+            "extra": self.extra,
+            "episode_records": list(self.episode_records),
+            "step_records": list(self.step_records),
+        }
         return arrays, meta
 
     @classmethod
     def _from_payload(cls, arrays, meta, prefix=""):
         episode = {n: arrays[f"{prefix}episode/{n}"] for n in meta.get("episode_records", [])}
-        step = {n: tuple(arrays[f"{prefix}step/{n}/{part}"] for part in ("values", "count", "cut"))
-                for n in meta.get("step_records", [])}
-        return cls(**{a: arrays[prefix + a] for a in ARRAYS}, **{m: meta[m] for m in META},
-                   extra=meta.get("extra", {}), episode_records=episode, step_records=step)
+        step = {
+            n: tuple(arrays[f"{prefix}step/{n}/{part}"] for part in ("values", "count", "cut"))
+            for n in meta.get("step_records", [])
+        }
+        return cls(
+            **{a: arrays[prefix + a] for a in ARRAYS},
+            **{m: meta[m] for m in META},
+            extra=meta.get("extra", {}),
+            episode_records=episode,
+            step_records=step,
+        )
 
     def save(self, path) -> Path:
         path = _npz_path(path)
@@ -149,7 +169,7 @@ class RunResult:
         return path
 
     @classmethod
-    def load(cls, path) -> "RunResult":
+    def load(cls, path) -> RunResult:
         arrays, meta = _read(path, "RunResult")
         return cls._from_payload(arrays, meta)
 
@@ -216,10 +236,14 @@ class Comparison:
         return path
 
     @classmethod
-    def load(cls, path) -> "Comparison":
+    def load(cls, path) -> Comparison:
         arrays, meta = _read(path, "Comparison")
-        return cls({name: RunResult._from_payload(arrays, m, prefix=f"{i}/")
-                    for i, (name, m) in enumerate(zip(meta["names"], meta["results"]))})
+        return cls(
+            {
+                name: RunResult._from_payload(arrays, m, prefix=f"{i}/")
+                for i, (name, m) in enumerate(zip(meta["names"], meta["results"]))
+            }
+        )
 
 
 def _same_arrays(a: dict, b: dict) -> bool:

@@ -29,9 +29,9 @@ from .results import Comparison, RunResult
 from .workers import new_control, progress, run_workers
 
 BACKENDS = ("auto", "numba", "reference")
-MAX_STEPS = 2**62              # the bound on an episode's length: far beyond any run, safe from overflow
-MAX_RECORD_BYTES = 4 * 2**30   # the records of one call (runs x episodes, or the per-step buffers)
-DEFAULT_STEP_CAP = 100_000     # per-step records kept per run when step_records=True
+MAX_STEPS = 2**62  # the bound on an episode's length: far beyond any run, safe from overflow
+MAX_RECORD_BYTES = 4 * 2**30  # the records of one call (runs x episodes, or the per-step buffers)
+DEFAULT_STEP_CAP = 100_000  # per-step records kept per run when step_records=True
 
 
 def _check_world(world):
@@ -59,8 +59,10 @@ def _check_common(episodes, runs, seed, backend, n_jobs, max_steps, step_records
     if max_steps is not None:
         max_steps = check_int("max_steps", max_steps, 1, MAX_STEPS)
     if runs * episodes * 41 > MAX_RECORD_BYTES:
-        raise ValueError(f"runs x episodes = {runs * episodes:,} records would take over "
-                         f"{MAX_RECORD_BYTES // 2**30} GiB; run fewer runs or episodes per call")
+        raise ValueError(
+            f"runs x episodes = {runs * episodes:,} records would take over "
+            f"{MAX_RECORD_BYTES // 2**30} GiB; run fewer runs or episodes per call"
+        )
     if step_records is True:
         step_records = DEFAULT_STEP_CAP
     elif step_records is False or step_records is None:
@@ -68,8 +70,9 @@ def _check_common(episodes, runs, seed, backend, n_jobs, max_steps, step_records
     else:
         step_records = check_int("step_records", step_records, 0)
         if runs * step_records * 8 > MAX_RECORD_BYTES:
-            raise ValueError(f"step_records={step_records:,} per run x {runs} runs would take over "
-                             f"{MAX_RECORD_BYTES // 2**30} GiB")
+            raise ValueError(
+                f"step_records={step_records:,} per run x {runs} runs would take over {MAX_RECORD_BYTES // 2**30} GiB"
+            )
     return episodes, runs, seed, n_jobs, max_steps, step_records
 
 
@@ -79,8 +82,10 @@ def choose_backend(agent, backend: str) -> str:
     if backend == "auto":
         return "reference" if missing else "numba"
     if backend == "numba" and missing:
-        raise ValueError(f"{', '.join(missing)} has no numba kernel; run it with backend='reference' "
-                         f"(or backend='auto', which picks the reference for it)")
+        raise ValueError(
+            f"{', '.join(missing)} has no numba kernel; run it with backend='reference' "
+            f"(or backend='auto', which picks the reference for it)"
+        )
     return backend
 
 
@@ -96,13 +101,17 @@ def seed_streams(seed: int, runs: int) -> np.ndarray:
 
 def new_records(runs, episodes, agent, step_cap) -> Records:
     n_episode, n_step = len(agent.EPISODE_RECORDS), len(agent.STEP_RECORDS)
-    return Records(steps=np.zeros((runs, episodes), dtype=np.int64), reward=np.zeros((runs, episodes)),
-                   cpu_time=np.zeros((runs, episodes)), updates=np.zeros((runs, episodes), dtype=np.int64),
-                   truncated=np.zeros((runs, episodes), dtype=np.bool_),
-                   episode_extra=np.zeros((runs, episodes, n_episode)),
-                   step_extra=np.zeros((runs, step_cap if n_step else 0, n_step)),
-                   step_count=np.zeros((runs, n_step), dtype=np.int64),
-                   step_cut=np.zeros((runs, n_step), dtype=np.bool_))
+    return Records(
+        steps=np.zeros((runs, episodes), dtype=np.int64),
+        reward=np.zeros((runs, episodes)),
+        cpu_time=np.zeros((runs, episodes)),
+        updates=np.zeros((runs, episodes), dtype=np.int64),
+        truncated=np.zeros((runs, episodes), dtype=np.bool_),
+        episode_extra=np.zeros((runs, episodes, n_episode)),
+        step_extra=np.zeros((runs, step_cap if n_step else 0, n_step)),
+        step_count=np.zeros((runs, n_step), dtype=np.int64),
+        step_cut=np.zeros((runs, n_step), dtype=np.bool_),
+    )
 
 
 def _uses_outside_kernels(agent) -> bool:
@@ -150,8 +159,10 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
         from .fast import loop
 
         kernel = loop.run_runs_uncached if _uses_outside_kernels(agent) else loop.run_runs
-        args = [(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, w)
-                for w in range(workers)]
+        args = [
+            (world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, w)
+            for w in range(workers)
+        ]
         _compile(kernel, args[0])  # before the bar starts: compile time is not run time
         live = bar.start() if bar is not None else None
         shown = [0]
@@ -171,10 +182,20 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
     if step_cap:
         for k, n in enumerate(agent.STEP_RECORDS):
             step_records[n] = (records.step_extra[:, :, k], records.step_count[:, k], records.step_cut[:, k])
-    return RunResult(steps=records.steps, reward=records.reward, cpu_time=records.cpu_time,
-                     updates=records.updates, truncated=records.truncated, Q=Q, agent=repr(agent),
-                     world=mdp.name, seed=seed, backend=backend, episode_records=episode_records,
-                     step_records=step_records)
+    return RunResult(
+        steps=records.steps,
+        reward=records.reward,
+        cpu_time=records.cpu_time,
+        updates=records.updates,
+        truncated=records.truncated,
+        Q=Q,
+        agent=repr(agent),
+        world=mdp.name,
+        seed=seed,
+        backend=backend,
+        episode_records=episode_records,
+        step_records=step_records,
+    )
 
 
 def _compile(kernel, args):
@@ -199,8 +220,14 @@ class _Bar:
         if self.bar is None:
             from tqdm import tqdm  # text bar on stderr: nbval ignores stderr, widgets would not be ignored
 
-            self.bar = tqdm(total=self.total, desc=self.desc, unit="ep", file=sys.stderr, leave=False,
-                            delay=0.0 if self.forced else PROGRESS_DELAY)
+            self.bar = tqdm(
+                total=self.total,
+                desc=self.desc,
+                unit="ep",
+                file=sys.stderr,
+                leave=False,
+                delay=0.0 if self.forced else PROGRESS_DELAY,
+            )
         return self.bar
 
     def close(self):
@@ -208,9 +235,19 @@ class _Bar:
             self.bar.close()
 
 
-def run(world, agent, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "auto",
-        n_jobs: int = 1, max_steps: int | None = None, progress: bool | None = None,
-        step_records: bool | int = False) -> RunResult:
+def run(
+    world,
+    agent,
+    *,
+    episodes: int,
+    runs: int = 1,
+    seed: int = 0,
+    backend: str = "auto",
+    n_jobs: int = 1,
+    max_steps: int | None = None,
+    progress: bool | None = None,
+    step_records: bool | int = False,
+) -> RunResult:
     """Run ``agent`` on ``world`` for ``episodes`` episodes, ``runs`` times from independent seeds.
 
     ``backend``: ``"numba"`` runs the compiled kernels, ``"reference"`` the readable Python, and
@@ -223,8 +260,9 @@ def run(world, agent, *, episodes: int, runs: int = 1, seed: int = 0, backend: s
     """
     mdp = _check_world(world)
     agent = _check_agent("agent", agent)
-    episodes, runs, seed, n_jobs, max_steps, step_cap = _check_common(episodes, runs, seed, backend, n_jobs,
-                                                                      max_steps, step_records)
+    episodes, runs, seed, n_jobs, max_steps, step_cap = _check_common(
+        episodes, runs, seed, backend, n_jobs, max_steps, step_records
+    )
     bar = _progress(episodes * runs, progress, type(agent).__name__)
     try:
         return _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step_cap, bar)
@@ -233,9 +271,19 @@ def run(world, agent, *, episodes: int, runs: int = 1, seed: int = 0, backend: s
             bar.close()
 
 
-def compare(world, agents: dict, *, episodes: int, runs: int = 1, seed: int = 0, backend: str = "auto",
-            n_jobs: int = 1, max_steps: int | None = None, progress: bool | None = None,
-            step_records: bool | int = False) -> Comparison:
+def compare(
+    world,
+    agents: dict,
+    *,
+    episodes: int,
+    runs: int = 1,
+    seed: int = 0,
+    backend: str = "auto",
+    n_jobs: int = 1,
+    max_steps: int | None = None,
+    progress: bool | None = None,
+    step_records: bool | int = False,
+) -> Comparison:
     """Run several named agents on the same world with the same per-run seeds."""
     mdp = _check_world(world)
     if not isinstance(agents, dict) or not agents:
@@ -244,14 +292,17 @@ def compare(world, agents: dict, *, episodes: int, runs: int = 1, seed: int = 0,
         if not isinstance(name, str):
             raise TypeError(f"agent names must be strings, got {name!r}")
         _check_agent(f"agents[{name!r}]", agent)
-    episodes, runs, seed, n_jobs, max_steps, step_cap = _check_common(episodes, runs, seed, backend, n_jobs,
-                                                                      max_steps, step_records)
+    episodes, runs, seed, n_jobs, max_steps, step_cap = _check_common(
+        episodes, runs, seed, backend, n_jobs, max_steps, step_records
+    )
     for agent in agents.values():
         choose_backend(agent, backend)  # refuse before any agent runs
     bar = _progress(episodes * runs * len(agents), progress, "compare")
     try:
-        results = {name: _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step_cap, bar)
-                   for name, agent in agents.items()}
+        results = {
+            name: _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step_cap, bar)
+            for name, agent in agents.items()
+        }
     finally:
         if bar is not None:
             bar.close()

@@ -43,8 +43,9 @@ def run_workers(jobs, control, on_poll=None):
             errors.append(error)
             control[STOP] = 1
 
-    threads = [threading.Thread(target=work, args=(job,), daemon=True, name=f"rlbook-worker-{i}")
-               for i, job in enumerate(jobs)]
+    threads = [
+        threading.Thread(target=work, args=(job,), daemon=True, name=f"rlbook-worker-{i}") for i, job in enumerate(jobs)
+    ]
     for thread in threads:
         thread.start()
     try:

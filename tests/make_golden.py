@@ -9,9 +9,9 @@ import json
 from pathlib import Path
 
 import numpy as np
+from helpers import random_mdp
 
 import rlbook as rl
-from helpers import random_mdp
 
 OUT = Path(__file__).parent / "data" / "golden.json"
 

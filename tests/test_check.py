@@ -20,8 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def solution_functions(name):
     """The functions a solution notebook defines, executed from its cells (so the test checks the
     solutions as they are stored)."""
-    namespace = {"np": np, "rl": rl, "sample_outcome": sample_outcome, "sample_start": sample_start,
-                 "select": select}
+    namespace = {"np": np, "rl": rl, "sample_outcome": sample_outcome, "sample_start": sample_start, "select": select}
     nb = nbformat.read(ROOT / "solutions" / name, as_version=4)
     for cell in nb.cells:
         if cell.cell_type == "code" and cell.source.lstrip().startswith("def "):
@@ -45,7 +44,7 @@ def test_q_update_accepts_the_solution_and_rejects_named_mistakes():
     def terminal_without_alpha(Q, s, a, r, s2, done, alpha, gamma):
         return r if done else Q[s][a] + alpha * (r + gamma * max(Q[s2]) - Q[s][a])
 
-    def same_action_target(Q, s, a, r, s2, done, alpha, gamma):   # SARSA-like: Q[s2][a], not the max
+    def same_action_target(Q, s, a, r, s2, done, alpha, gamma):  # SARSA-like: Q[s2][a], not the max
         target = r if done else r + gamma * Q[s2][a]
         return Q[s][a] + alpha * (target - Q[s][a])
 
@@ -65,7 +64,7 @@ def test_episode_check_compares_seed_for_seed():
     assert verdict(check.q_learning_episode, EX1["my_episode"])[0]
     q_update = EX1["q_update"]
 
-    def never_stops(world, learner, explore, Q, rng, ctx):   # forgets to end the episode at the goal
+    def never_stops(world, learner, explore, Q, rng, ctx):  # forgets to end the episode at the goal
         s = sample_start(world, rng)
         total = 0.0
         for _ in range(world.max_steps):
@@ -77,7 +76,7 @@ def test_episode_check_compares_seed_for_seed():
             s = s2
         return world.max_steps, total, world.max_steps, True
 
-    def outcome_before_action(world, learner, explore, Q, rng, ctx):   # draws in the wrong order
+    def outcome_before_action(world, learner, explore, Q, rng, ctx):  # draws in the wrong order
         s = sample_start(world, rng)
         total, updates = 0.0, 0
         for t in range(world.max_steps):
@@ -104,15 +103,17 @@ def test_sweep_check_names_jacobi_and_terminal_mistakes():
     assert verdict(check.evaluation_sweep, EX2["my_sweep"])[0]
     solution = EX2["my_sweep"]
 
-    def jacobi(mdp, pi, V, gamma):        # reads the old values everywhere
+    def jacobi(mdp, pi, V, gamma):  # reads the old values everywhere
         old = V.copy()
         solution(mdp, pi, old, gamma)
         for s in range(mdp.n_states):
             v = 0.0
             if not mdp.terminal[s]:
                 for a in range(mdp.n_actions):
-                    v += pi[s, a] * sum(mdp.prob[s, a, k] * (mdp.reward[s, a, k] + gamma * V[mdp.next_state[s, a, k]])
-                                        for k in range(mdp.n_outcomes[s, a]))
+                    v += pi[s, a] * sum(
+                        mdp.prob[s, a, k] * (mdp.reward[s, a, k] + gamma * V[mdp.next_state[s, a, k]])
+                        for k in range(mdp.n_outcomes[s, a])
+                    )
             old[s] = v
         V[:] = old
 
@@ -133,7 +134,7 @@ def test_greedy_check_names_tie_mistakes():
         Q = np.asarray(Q)
         return Q.shape[1] - 1 - np.argmax(Q[:, ::-1], axis=1)
 
-    def exact_argmax(Q):                  # no tolerance: 1 + 1e-15 beats 1
+    def exact_argmax(Q):  # no tolerance: 1 + 1e-15 beats 1
         return np.argmax(np.asarray(Q), axis=1)
 
     ok, text = verdict(check.greedy_policy, last_index)
@@ -191,9 +192,13 @@ def test_hidden_checks_are_counted_and_run_when_grading(monkeypatch):
     assert report.hidden == 2 and "2 more checks are hidden" in report.text()
     assert report.score == report.total == 3
     monkeypatch.setenv("RLBOOK_GRADING", "1")
-    for fn, student in [(check.greedy_policy, EX2["my_greedy"]), (check.evaluation_sweep, EX2["my_sweep"]),
-                        (check.batch_td_pass, EX2["my_batch_pass"]), (check.q_update, EX1["q_update"]),
-                        (check.q_learning_episode, EX1["my_episode"])]:
+    for fn, student in [
+        (check.greedy_policy, EX2["my_greedy"]),
+        (check.evaluation_sweep, EX2["my_sweep"]),
+        (check.batch_td_pass, EX2["my_batch_pass"]),
+        (check.q_update, EX1["q_update"]),
+        (check.q_learning_episode, EX1["my_episode"]),
+    ]:
         report = fn(student, quiet=True)
         assert report.passed and report.hidden == 0, report.text()
 
@@ -204,16 +209,18 @@ def test_exercises_are_generated_from_the_solutions(tmp_path):
         check.strip_notebook(src, tmp_path / src.name)
         want = nbformat.read(tmp_path / src.name, as_version=4)
         have = nbformat.read(ROOT / "exercises" / src.name, as_version=4)
-        assert [c.source for c in have.cells] == [c.source for c in want.cells], \
+        assert [c.source for c in have.cells] == [c.source for c in want.cells], (
             f"exercises/{src.name} is stale: run `make exercises`"
+        )
         assert all("BEGIN SOLUTION" not in c.source for c in have.cells)
         assert all(not c.get("outputs") for c in have.cells if c.cell_type == "code")
 
 
 def test_strip_source_keeps_indentation_and_refuses_unbalanced_markers():
     src = "def f(x):\n    ### BEGIN SOLUTION\n    return x\n    ### END SOLUTION\n"
-    assert check.strip_source(src) == ('def f(x):\n    # YOUR CODE HERE\n    raise NotImplementedError('
-                                       '"write your code here")\n')
+    assert check.strip_source(src) == (
+        'def f(x):\n    # YOUR CODE HERE\n    raise NotImplementedError("write your code here")\n'
+    )
     with pytest.raises(ValueError, match="without"):
         check.strip_source("### BEGIN SOLUTION\nx = 1\n")
 

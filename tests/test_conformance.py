@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 import toy_parts  # noqa: F401 - registers the toy parts
+from helpers import random_mdp
 
 import rlbook as rl
-from helpers import random_mdp
 from rlbook.agents import loop as reference_loop
 from rlbook.parts import PartParam, registered
 from rlbook.run import new_records, seed_streams
@@ -76,7 +76,7 @@ def both_backends(world, agent, episodes, runs, seed, step_cap=0):
             finals = {}
             original = reference_loop.generator
 
-            def tracked(state, _finals=finals):
+            def tracked(state, _finals=finals, original=original):
                 g = original(state)
                 _finals[len(_finals)] = g
                 return g

@@ -7,9 +7,16 @@ import numpy as np
 import pytest
 
 from rlbook import MDP, dp, greedy
-from rlbook.dp import NonConvergenceWarning
-from rlbook.dp import (average_reward, finite_horizon, policy_evaluation, policy_improvement, policy_iteration,
-                       q_from_v, value_iteration)
+from rlbook.dp import (
+    NonConvergenceWarning,
+    average_reward,
+    finite_horizon,
+    policy_evaluation,
+    policy_improvement,
+    policy_iteration,
+    q_from_v,
+    value_iteration,
+)
 from rlbook.worlds.examples import optimality_example
 
 
@@ -19,12 +26,12 @@ from rlbook.worlds.examples import optimality_example
 def random_mdp(seed, n_states=6, n_actions=3, n_terminal=0, sparse=False):
     rng = np.random.default_rng(seed)
     P = rng.dirichlet(np.ones(n_states), size=(n_states, n_actions))
-    if sparse:   # a few outcomes per action, like a grid world
+    if sparse:  # a few outcomes per action, like a grid world
         P[P < np.quantile(P, 0.6, axis=2, keepdims=True)] = 0.0
         P /= P.sum(axis=2, keepdims=True)
     R = rng.normal(size=(n_states, n_actions, n_states))
     terminal = np.zeros(n_states, dtype=bool)
-    terminal[n_states - n_terminal:] = True
+    terminal[n_states - n_terminal :] = True
     return MDP(P, R, terminal=terminal)
 
 
@@ -84,10 +91,12 @@ def test_policy_evaluation_matches_linear_solve(gamma, seed, in_place):
 def test_exact_values_is_the_linear_solve_and_the_fixed_point_of_evaluation(seed):
     mdp = random_mdp(seed, n_terminal=1, sparse=True)
     rng = np.random.default_rng(200 + seed)
-    for policy in (rng.integers(mdp.n_actions, size=mdp.n_states),
-                   rng.dirichlet(np.ones(mdp.n_actions), size=mdp.n_states)):
+    for policy in (
+        rng.integers(mdp.n_actions, size=mdp.n_states),
+        rng.dirichlet(np.ones(mdp.n_actions), size=mdp.n_states),
+    ):
         V = dp.exact_values(mdp, policy, 0.9)
-        np.testing.assert_allclose(V, exact_values(mdp, policy, 0.9), atol=1e-12)   # the test's own solve
+        np.testing.assert_allclose(V, exact_values(mdp, policy, 0.9), atol=1e-12)  # the test's own solve
         assert V[mdp.terminal].tolist() == [0.0]
         # V is a fixed point of the Bellman equation for the policy
         pi = dp.policy_matrix(policy, mdp.n_states, mdp.n_actions)
@@ -117,8 +126,9 @@ def test_dp_ties_use_the_shared_greedy_rule():
     Q = q_from_v(mdp, V, 0.9)
     old = np.arange(8) % 4
     np.testing.assert_array_equal(policy_improvement(mdp, V, gamma=0.9), greedy.first_best(Q, tol=dp.TIE_TOL))
-    np.testing.assert_array_equal(policy_improvement(mdp, V, gamma=0.9, policy=old),
-                                  greedy.first_best(Q, tol=dp.TIE_TOL, keep=old))
+    np.testing.assert_array_equal(
+        policy_improvement(mdp, V, gamma=0.9, policy=old), greedy.first_best(Q, tol=dp.TIE_TOL, keep=old)
+    )
 
 
 def test_in_place_evaluation_needs_fewer_sweeps_than_two_arrays():
@@ -190,8 +200,11 @@ def test_brute_force_over_deterministic_policies(n_states, seed):
     mdp = random_mdp(50 + seed, n_states=n_states, n_actions=2)
     gamma = 0.9
     V_star, best = brute_force_optimum(mdp, gamma)
-    for res in (value_iteration(mdp, gamma=gamma, residual=1e-10), policy_iteration(mdp, gamma=gamma, residual=1e-10),
-                value_iteration(mdp, gamma=gamma, residual=1e-10, in_place=False)):
+    for res in (
+        value_iteration(mdp, gamma=gamma, residual=1e-10),
+        policy_iteration(mdp, gamma=gamma, residual=1e-10),
+        value_iteration(mdp, gamma=gamma, residual=1e-10, in_place=False),
+    ):
         np.testing.assert_allclose(res.V, V_star, rtol=0, atol=bound(gamma, 1e-10))
         assert any(np.array_equal(res.policy, b) for b in best)
 
@@ -212,7 +225,7 @@ def test_bellman_residual_bound(eps, seed):
         assert err_iterate <= bound(gamma, eps) + 1e-12
         assert err_policy <= bound(gamma, eps) + 1e-12
         errors.append(err_iterate)
-    assert max(errors) > 1e-6      # the residual really stopped early: the bound was exercised
+    assert max(errors) > 1e-6  # the residual really stopped early: the bound was exercised
 
 
 def test_policy_improvement_ties_and_keeping_the_current_action():
@@ -238,8 +251,15 @@ def test_policy_iteration_history_format():
     mdp = random_mdp(5, n_states=10, sparse=True)
     res = policy_iteration(mdp, gamma=0.95, residual=1e-8)
     h = res.history
-    assert set(h) == {"sweeps", "updates", "value_changes", "max_change", "eval_converged", "policy_changes",
-                      "cpu_time"}
+    assert set(h) == {
+        "sweeps",
+        "updates",
+        "value_changes",
+        "max_change",
+        "eval_converged",
+        "policy_changes",
+        "cpu_time",
+    }
     assert all(len(v) == res.iterations for v in h.values())
     assert h["policy_changes"][-1] == 0 and h["eval_converged"][-1]
     assert h["policy_changes"][0] > 0
@@ -259,9 +279,9 @@ def test_policy_iteration_with_capped_evaluation(limit):
     assert capped.converged
     if "eval_sweeps" in limit:
         assert np.all(capped.history["sweeps"] <= limit["eval_sweeps"])
-        np.testing.assert_array_equal(capped.policy, exact.policy)   # still optimal (a small residual)
+        np.testing.assert_array_equal(capped.policy, exact.policy)  # still optimal (a small residual)
     else:
-        assert np.all(capped.history["sweeps"] == 1)                   # an infinite residual: one sweep
+        assert np.all(capped.history["sweeps"] == 1)  # an infinite residual: one sweep
 
 
 def test_value_iteration_history_format():
@@ -319,13 +339,13 @@ def test_finite_horizon_against_brute_force(horizon, seed):
     for flat in itertools.product(range(2), repeat=2 * horizon):
         pol = np.array(flat).reshape(horizon, 2)
         total = np.zeros(2)
-        reach = np.eye(2)                       # reach[s0, s] = P(s_t = s | s_0 = s0)
+        reach = np.eye(2)  # reach[s0, s] = P(s_t = s | s_0 = s0)
         for t in range(horizon):
             total += reach @ r[np.arange(2), pol[t]]
             reach = reach @ P[np.arange(2), pol[t]]
         best = np.maximum(best, total)
         if np.array_equal(pol, res.policy):
-            np.testing.assert_allclose(total, res.V, atol=1e-12)    # the returned policy earns V
+            np.testing.assert_allclose(total, res.V, atol=1e-12)  # the returned policy earns V
     np.testing.assert_allclose(res.V, best, atol=1e-12)
 
 
@@ -341,7 +361,7 @@ def stationary_gain(mdp, policy):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_average_reward_gain_against_stationary_distribution(seed):
-    mdp = random_mdp(110 + seed, n_states=3, n_actions=2)       # all P > 0: ergodic under every policy
+    mdp = random_mdp(110 + seed, n_states=3, n_actions=2)  # all P > 0: ergodic under every policy
     gains = {pi: stationary_gain(mdp, np.array(pi)) for pi in itertools.product(range(2), repeat=3)}
     rho_star = max(gains.values())
     res = average_reward(mdp, residual=1e-9)
@@ -366,7 +386,7 @@ def test_average_reward_converges_on_a_periodic_chain():
     np.testing.assert_allclose(res.h, [0.0, -0.5], atol=1e-9)
     with pytest.warns(NonConvergenceWarning):
         with_tau_one = average_reward(MDP(P, R), residual=1e-10, tau=1.0, max_sweeps=200)
-    assert not with_tau_one.converged      # without the aperiodicity transform RVI oscillates
+    assert not with_tau_one.converged  # without the aperiodicity transform RVI oscillates
 
 
 # ---------------------------------------------------------------------------------------------
@@ -378,13 +398,13 @@ def test_optimality_example_three_models_three_choices():
     assert start == 0 and mdp.start[0] == 1.0
     fh = finite_horizon(mdp, 4)
     np.testing.assert_allclose(fh.Q[start], [4.0, 0.0, 0.0])
-    assert fh.policy[0, start] == 0                                  # +2 branch
+    assert fh.policy[0, start] == 0  # +2 branch
     disc = value_iteration(mdp, gamma=0.9, residual=1e-10)
     np.testing.assert_allclose(disc.Q[start], [2 * 0.9**2 / 0.1, 10 * 0.9**5 / 0.1, 11 * 0.9**6 / 0.1], atol=1e-8)
-    assert disc.policy[start] == 1                                   # +10 branch
+    assert disc.policy[start] == 1  # +10 branch
     assert policy_iteration(mdp, gamma=0.9).policy[start] == 1
     avg = average_reward(mdp, residual=1e-9)
-    assert avg.converged and avg.policy[start] == 2                  # +11 branch
+    assert avg.converged and avg.policy[start] == 2  # +11 branch
     assert abs(avg.rho - 11.0) < 1e-6
     names = mdp.state_names
     assert avg.gain[names.index("a2")] == pytest.approx(2.0)
@@ -420,21 +440,56 @@ BAD = [
     (value_iteration, {"gamma": 0.9, "residual": 0.0}, ValueError, r"residual must be in \(0, inf\], got 0.0"),
     (value_iteration, {"gamma": 0.9, "residual": -1.0}, ValueError, r"residual.*-1"),
     (value_iteration, {"gamma": 0.9, "residual": math.nan}, ValueError, r"residual.*nan"),
-    (value_iteration, {"gamma": 0.9, "max_sweeps": 0}, ValueError, r"max_sweeps must be an integer in \[1, 4611686018427387904\], got 0"),
-    (value_iteration, {"gamma": 0.9, "backend": "c"}, ValueError, r"backend must be one of 'numba', 'reference', got 'c'"),
+    (
+        value_iteration,
+        {"gamma": 0.9, "max_sweeps": 0},
+        ValueError,
+        r"max_sweeps must be an integer in \[1, 4611686018427387904\], got 0",
+    ),
+    (
+        value_iteration,
+        {"gamma": 0.9, "backend": "c"},
+        ValueError,
+        r"backend must be one of 'numba', 'reference', got 'c'",
+    ),
     (value_iteration, {"gamma": 0.9, "V0": np.zeros(3)}, ValueError, r"V0 must have shape \(4,\), got shape \(3,\)"),
     (value_iteration, {"gamma": 0.9, "V0": [0, 0, np.nan, 0]}, ValueError, r"V0 must contain only finite"),
     (value_iteration, {"gamma": 0.9, "change_threshold": -1.0}, ValueError, r"change_threshold"),
-    (policy_iteration, {"gamma": 0.9, "max_iterations": 0}, ValueError, r"max_iterations must be an integer in \[1, inf\], got 0"),
-    (policy_iteration, {"gamma": 0.9, "eval_sweeps": 0}, ValueError, r"eval_sweeps must be an integer in \[1, inf\], got 0"),
-    (policy_iteration, {"gamma": 0.9, "policy0": np.array([0, 1, 2, 0])}, ValueError, r"policy actions must be integers in \[0, 1\], got 2"),
-    (policy_iteration, {"gamma": 0.9, "policy0": np.full((4, 2), 0.5)}, ValueError, r"policy0 must be a deterministic policy"),
+    (
+        policy_iteration,
+        {"gamma": 0.9, "max_iterations": 0},
+        ValueError,
+        r"max_iterations must be an integer in \[1, inf\], got 0",
+    ),
+    (
+        policy_iteration,
+        {"gamma": 0.9, "eval_sweeps": 0},
+        ValueError,
+        r"eval_sweeps must be an integer in \[1, inf\], got 0",
+    ),
+    (
+        policy_iteration,
+        {"gamma": 0.9, "policy0": np.array([0, 1, 2, 0])},
+        ValueError,
+        r"policy actions must be integers in \[0, 1\], got 2",
+    ),
+    (
+        policy_iteration,
+        {"gamma": 0.9, "policy0": np.full((4, 2), 0.5)},
+        ValueError,
+        r"policy0 must be a deterministic policy",
+    ),
     (finite_horizon, {"horizon": 0}, ValueError, r"horizon must be an integer in \[1, inf\], got 0"),
     (finite_horizon, {"horizon": 2.5}, TypeError, r"horizon must be an integer"),
     (average_reward, {"residual": 0.0}, ValueError, r"residual must be in \(0, inf\], got 0.0"),
     (average_reward, {"reference_state": 4}, ValueError, r"reference_state must be an integer in \[0, 3\], got 4"),
     (average_reward, {"tau": 0.0}, ValueError, r"tau must be in \(0, 1\], got 0.0"),
-    (average_reward, {"max_sweeps": 0}, ValueError, r"max_sweeps must be an integer in \[1, 4611686018427387904\], got 0"),
+    (
+        average_reward,
+        {"max_sweeps": 0},
+        ValueError,
+        r"max_sweeps must be an integer in \[1, 4611686018427387904\], got 0",
+    ),
 ]
 
 
@@ -480,7 +535,7 @@ def test_value_change_counts_on_a_chain():
         half = policy_evaluation(mdp, policy, gamma=1.0, change_threshold=0.5, backend=backend)
         assert half.sweeps == 3 and half.history["value_changes"][0] == 3 and half.updates == 6
         one = policy_evaluation(mdp, policy, gamma=1.0, change_threshold=1.0, backend=backend)
-        assert one.history["value_changes"][0] == 0       # "changed by more than" the threshold
+        assert one.history["value_changes"][0] == 0  # "changed by more than" the threshold
         np.testing.assert_array_equal(half.V, [2.0, 1.0, 0.0])
 
 

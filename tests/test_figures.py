@@ -66,7 +66,7 @@ def test_policy_runner_solves_and_truncates(maze):
     assert reached and steps == len(maze.shortest_path()) - 1 and reward == 1.0
     path = runner.path(best)
     assert path[-1] in maze.states_of("G") and len(path) - 1 == steps
-    steps, reward, reached = runner(np.zeros(maze.n_states, dtype=np.int64))   # north into the wall
+    steps, reward, reached = runner(np.zeros(maze.n_states, dtype=np.int64))  # north into the wall
     assert (steps, reward, reached) == (500, 0.0, False)
 
 
@@ -84,7 +84,7 @@ def test_every_residual_converges_to_the_optimal_policy(experiment):
     for run in experiment.values():
         assert run.converged and run.optimal
         assert run.policy_changes[-1] == 0
-        assert run.reached[run.iterations - 1:].all()          # solved from the last iteration on
+        assert run.reached[run.iterations - 1 :].all()  # solved from the last iteration on
 
 
 def test_one_sweep_means_one_sweep_per_iteration(experiment, maze):
@@ -104,16 +104,28 @@ def test_a_small_residual_reaches_the_goal_sooner_and_earns_more(experiment):
 
 def test_no_updates_after_convergence(experiment):
     for run in experiment.values():
-        assert np.all(run.updates_per_episode[run.iterations:] == 0)
-        assert run.updates_per_episode[:run.iterations].sum() == run.updates.sum()
+        assert np.all(run.updates_per_episode[run.iterations :] == 0)
+        assert run.updates_per_episode[: run.iterations].sum() == run.updates.sum()
 
 
 def test_describe_steps_run_length_encodes():
-    run = figures.DPRun(label="x", method="policy", residual=1.0, order="state", converged=True,
-                        sweeps=np.ones(4), updates=np.ones(4), value_changes=np.ones(4),
-                        policy_changes=np.ones(4), policies=np.zeros((4, 2)), steps=np.array([9, 9, 5, 5, 5]),
-                        reward=np.zeros(5), reached=np.array([False, False, True, True, True]),
-                        updates_per_episode=np.zeros(5), cpu_time=np.zeros(5))
+    run = figures.DPRun(
+        label="x",
+        method="policy",
+        residual=1.0,
+        order="state",
+        converged=True,
+        sweeps=np.ones(4),
+        updates=np.ones(4),
+        value_changes=np.ones(4),
+        policy_changes=np.ones(4),
+        policies=np.zeros((4, 2)),
+        steps=np.array([9, 9, 5, 5, 5]),
+        reward=np.zeros(5),
+        reached=np.array([False, False, True, True, True]),
+        updates_per_episode=np.zeros(5),
+        cpu_time=np.zeros(5),
+    )
     assert figures.describe_steps(run) == "1-2: truncated, 3-4: 5"
 
 
@@ -136,10 +148,10 @@ def test_in_place_evaluation_obeys_the_residual_bound():
     world = problems.load("random-obstacles-20x20", slip=(2, 10, 76, 10, 2))
     uniform = np.full((world.n_states, world.n_actions), 0.25)
     rows = figures.evaluation_bound(world, uniform, gamma=0.9, residuals=(1.0, 0.01, 1e-4))
-    for eps, sweeps, error, bound, thesis_bound in rows:
+    for _eps, _sweeps, error, bound, thesis_bound in rows:
         assert error <= bound <= thesis_bound
-    assert rows[0][2] > rows[1][2] > rows[2][2] > 0         # a smaller residual, a smaller error
-    for eps, sweeps, loss, bound in figures.greedy_loss(world, gamma=0.9, residuals=(1.0, 0.01)):
+    assert rows[0][2] > rows[1][2] > rows[2][2] > 0  # a smaller residual, a smaller error
+    for _eps, _sweeps, loss, bound in figures.greedy_loss(world, gamma=0.9, residuals=(1.0, 0.01)):
         assert 0 <= loss <= bound
 
 
@@ -165,7 +177,7 @@ def test_learning_rate_weights_and_the_initial_value_sum_to_one(alpha):
 def test_online_td_beats_mc_early_on_the_random_walk():
     errors = figures.td_mc_online(td_alphas=(0.1,), mc_alphas=(0.02,), episodes=50, runs=20, seed=1)
     td, mc = errors["TD(0) alpha=0.1"], errors["MC alpha=0.02"]
-    assert td[0] == pytest.approx(mc[0])                    # the same start, V0 = 0.5
+    assert td[0] == pytest.approx(mc[0])  # the same start, V0 = 0.5
     assert td[50] < mc[50] < td[0]
 
 
@@ -174,8 +186,8 @@ def test_q_learning_takes_the_edge_and_sarsa_the_safe_way():
     world = problems.load("sutton-cliff")
     cmp = figures.cliff_comparison(episodes=300, runs=4, seed=0)
     q_paths = [rl.greedy_path(world, q) for q in cmp["Q-learning"].Q]
-    assert all(len(p) - 1 == 13 for p in q_paths)           # along the edge
-    assert cmp["SARSA"].reward.sum() > cmp["Q-learning"].reward.sum()   # but SARSA earns more online
+    assert all(len(p) - 1 == 13 for p in q_paths)  # along the edge
+    assert cmp["SARSA"].reward.sum() > cmp["Q-learning"].reward.sum()  # but SARSA earns more online
 
 
 # -- the recipes draw --------------------------------------------------------------------------
@@ -191,7 +203,7 @@ def test_recipes_return_figures(experiment, comparison):
 def test_fig_2_5_plots_each_runs_counts_per_iteration(experiment):
     fig = figures.fig_2_5(experiment)
     for ax, key in zip(fig.axes, ("updates", "value_changes", "policy_changes")):
-        lines = ax.lines[::2]                       # each run: its line, then the dot on its last iteration
+        lines = ax.lines[::2]  # each run: its line, then the dot on its last iteration
         assert [line.get_label() for line in lines] == list(experiment)
         for line, run in zip(lines, experiment.values()):
             np.testing.assert_array_equal(line.get_ydata(), getattr(run, key))
@@ -208,7 +220,8 @@ def test_fig_2_6_draws_the_episode_records_with_the_learning_curve_panels(experi
     for line, run in zip(by_title["Accumulated value updates"].lines, experiment.values()):
         np.testing.assert_array_equal(line.get_ydata(), np.cumsum(run.updates_per_episode))
     assert {ax.get_title() for ax in fig.axes if ax.get_yscale() == "log"} == {
-        rl.plot.PANEL_TITLES[p] for p in figures.ch2.LOG_PANELS}
+        rl.plot.PANEL_TITLES[p] for p in figures.ch2.LOG_PANELS
+    }
     (legend,) = fig.legends
     assert [t.get_text() for t in legend.get_texts()] == list(experiment)
 
@@ -226,13 +239,13 @@ def test_fig_2_7_dashes_the_goal_first_sweeps_and_colours_by_method(comparison):
 def test_figure_registry():
     assert set(figures.FIGURES) == {"2.3", "2.5", "2.6", "2.7", "2.8"}
     assert figures.FIGURES["2.5"] is figures.fig_2_5
-    assert len(figures.figure("2.8").axes) == 3                    # what `rlbook figure 2.8` draws
+    assert len(figures.figure("2.8").axes) == 3  # what `rlbook figure 2.8` draws
     with pytest.raises(ValueError, match="2.5"):
         figures.figure("9.9")
 
 
 def test_recipe_registers_and_refuses_a_second_recipe_for_a_number(monkeypatch):
-    monkeypatch.setattr(figures, "FIGURES", dict(figures.FIGURES))   # restored after the test
+    monkeypatch.setattr(figures, "FIGURES", dict(figures.FIGURES))  # restored after the test
 
     @figures.recipe("10.2")
     def fig_10_2(scale=1):
@@ -246,7 +259,7 @@ def test_recipe_registers_and_refuses_a_second_recipe_for_a_number(monkeypatch):
     with pytest.raises(ValueError, match="already has a recipe"):
         figures.recipe("10.2")(lambda: None)
     listed = figures.listing()
-    assert list(listed)[-2:] == ["2.8", "10.2"]                      # thesis order, not string order
+    assert list(listed)[-2:] == ["2.8", "10.2"]  # thesis order, not string order
     assert listed["10.2"] == "Fig 10.2: a test recipe over two lines."
 
 

@@ -5,7 +5,6 @@ import json
 from pathlib import Path
 
 import pytest
-
 from make_golden import case_result
 
 GOLDEN = json.loads((Path(__file__).parent / "data" / "golden.json").read_text())

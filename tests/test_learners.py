@@ -4,9 +4,9 @@ registered learner and strategy is in ``test_conformance.py``."""
 
 import numpy as np
 import pytest
+from helpers import chain
 
 import rlbook as rl
-from helpers import chain, random_mdp
 
 RECORDS = ("steps", "reward", "updates", "truncated", "Q")
 
@@ -81,8 +81,10 @@ def test_cliff_sarsa_safe_qlearning_optimal():
     """S&B Example 6.6 / thesis fig 5.1: epsilon 0.1, alpha 0.5. Over 20 seeded runs SARSA earns
     more reward online than Q-learning, and its greedy path is longer (it keeps off the edge)."""
     world = rl.problems.load("sutton-cliff")
-    agents = {"SARSA": rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
-              "Q-learning": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))}
+    agents = {
+        "SARSA": rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
+        "Q-learning": rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
+    }
     cmp = rl.compare(world, agents, episodes=500, runs=20, seed=2024)
     late = slice(100, None)
     sarsa_reward = cmp["SARSA"].reward[:, late].mean(axis=1)

@@ -13,7 +13,7 @@ from matplotlib.quiver import Quiver  # noqa: E402
 from rlbook import plot  # noqa: E402
 from rlbook.worlds import GridWorld, problems  # noqa: E402
 
-SMALL = "S.#\n.oG\n.AC"   # 8 states, 2 of them terminal (G = 4, A = 6)
+SMALL = "S.#\n.oG\n.AC"  # 8 states, 2 of them terminal (G = 4, A = 6)
 
 
 @pytest.fixture(autouse=True)
@@ -32,7 +32,7 @@ def quivers(ax):
 
 
 def test_policy_arrows_one_per_non_terminal_state(world):
-    policy = np.array([1, 2, 0, 1, 0, 3, 2, 1])    # an action for every state
+    policy = np.array([1, 2, 0, 1, 0, 3, 2, 1])  # an action for every state
     ax = plot.policy_arrows(world, policy)
     (q,) = quivers(ax)
     # terminal states and the cliff cell (the agent never stays there) get no arrow
@@ -43,10 +43,10 @@ def test_policy_arrows_one_per_non_terminal_state(world):
 
 def test_q_table_draws_every_tied_greedy_action(world):
     Q = np.zeros((world.n_states, 4))
-    Q[0] = [1, 1, 0, 1]          # three tied maxima
-    Q[1] = [0, 2, 0, 0]          # one
+    Q[0] = [1, 1, 0, 1]  # three tied maxima
+    Q[1] = [0, 2, 0, 0]  # one
     Q[2] = [0.5, 0.5, 0.5, 0.5]  # four
-    Q[3] = [-1, -3, -1, -2]      # two
+    Q[3] = [-1, -3, -1, -2]  # two
     ax = plot.maze(world, policy=Q)
     # state 5 is all zero (four ties); the terminal states 4 and 6 and the cliff cell 7 get none
     assert quivers(ax)[0].N == 3 + 1 + 4 + 2 + 4
@@ -54,18 +54,18 @@ def test_q_table_draws_every_tied_greedy_action(world):
 
 def test_eight_action_arrows_are_unit_length():
     w = GridWorld.from_text("S..\n...\n..G", actions=8)
-    ax = plot.maze(w, policy=np.full(w.n_states, 1))             # NE everywhere
+    ax = plot.maze(w, policy=np.full(w.n_states, 1))  # NE everywhere
     q = quivers(ax)[0]
     np.testing.assert_allclose(np.hypot(q.U, q.V), 1.0)
-    np.testing.assert_allclose(q.V, -np.sqrt(0.5))              # up the page = row - 1
+    np.testing.assert_allclose(q.V, -np.sqrt(0.5))  # up the page = row - 1
 
 
 def test_values_heatmap_masks_walls_and_terminals_and_adds_a_colorbar(world):
     V = np.arange(world.n_states, dtype=float)
     ax = plot.value_heatmap(world, V)
-    assert len(ax.images) == 2 and len(ax.figure.axes) == 2      # cells, heatmap; colorbar axes
+    assert len(ax.images) == 2 and len(ax.figure.axes) == 2  # cells, heatmap; colorbar axes
     heat = ax.images[1].get_array()
-    assert heat.mask[0, 2] and heat.mask[1, 2] and heat.mask[2, 1]    # wall, G, A
+    assert heat.mask[0, 2] and heat.mask[1, 2] and heat.mask[2, 1]  # wall, G, A
     assert heat[1, 1] == V[world.state_of(1, 1)]
 
 
@@ -79,14 +79,13 @@ def test_trajectory_line_goes_through_the_cells(world):
 def test_legend_lists_the_cell_types_present(world):
     ax = plot.maze(world)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels == ["start", "wall", "goal", "obstacle (penetrative)", "abyss (terminal)",
-                      "cliff (back to start)"]
+    assert labels == ["start", "wall", "goal", "obstacle (penetrative)", "abyss (terminal)", "cliff (back to start)"]
     assert any(t.get_text() == "S" for t in ax.texts)
 
 
 def test_drawing_into_a_given_ax_leaves_the_current_figure_alone(world):
     fig, ax = plt.subplots()
-    current = plt.figure()                          # now pyplot's current figure
+    current = plt.figure()  # now pyplot's current figure
     returned = plot.maze(world, ax=ax, values=np.zeros(world.n_states), policy=np.zeros(8, int), title="t")
     assert returned is ax and ax.get_title() == "t"
     assert current.axes == [] and plt.gcf() is current
@@ -113,13 +112,16 @@ def test_a_large_maze_is_drawn_with_a_few_artists():
 
 # -- learning curves -----------------------------------------------------------------------------
 
+
 def _curves():
     rng = np.random.default_rng(1)
     return {
-        "Q-learning": dict(reward=rng.normal(size=(4, 30)), steps=rng.integers(10, 50, (4, 30)),
-                           cpu_time=rng.random((4, 30))),
-        "SARSA": dict(reward=rng.normal(size=(4, 30)), steps=rng.integers(10, 50, (4, 30)),
-                      cpu_time=rng.random((4, 30))),
+        "Q-learning": dict(
+            reward=rng.normal(size=(4, 30)), steps=rng.integers(10, 50, (4, 30)), cpu_time=rng.random((4, 30))
+        ),
+        "SARSA": dict(
+            reward=rng.normal(size=(4, 30)), steps=rng.integers(10, 50, (4, 30)), cpu_time=rng.random((4, 30))
+        ),
     }
 
 
@@ -128,13 +130,19 @@ def test_learning_curves_six_panels_means_and_bands():
     fig = plot.learning_curves(curves)
     axes = [ax for ax in fig.axes if ax.get_visible()]
     assert [ax.get_title() for ax in axes] == [
-        "Reward per episode", "Accumulated reward", "Steps per episode", "Accumulated steps",
-        "CPU time per episode [s]", "Accumulated CPU time [s]"]
+        "Reward per episode",
+        "Accumulated reward",
+        "Steps per episode",
+        "Accumulated steps",
+        "CPU time per episode [s]",
+        "Accumulated CPU time [s]",
+    ]
     reward_ax, cum_reward_ax = axes[0], axes[1]
     q_line = reward_ax.lines[0]
     np.testing.assert_allclose(q_line.get_ydata(), curves["Q-learning"]["reward"].mean(axis=0))
-    np.testing.assert_allclose(cum_reward_ax.lines[0].get_ydata(),
-                               np.cumsum(curves["Q-learning"]["reward"], axis=1).mean(axis=0))
+    np.testing.assert_allclose(
+        cum_reward_ax.lines[0].get_ydata(), np.cumsum(curves["Q-learning"]["reward"], axis=1).mean(axis=0)
+    )
     assert sum(isinstance(c, PolyCollection) for c in reward_ax.collections) == 2
     (legend,) = fig.legends
     assert [t.get_text() for t in legend.get_texts()] == ["Q-learning", "SARSA"]
@@ -154,18 +162,25 @@ def test_learning_curves_no_spread_smoothing_and_given_axes():
 def test_learning_curves_accept_result_objects_and_single_runs():
     class Result:
         reward = np.array([1.0, 2.0, 3.0])
+
     fig = plot.learning_curves({"one": Result()}, panels=("cum_reward",))
     np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [1, 3, 6])
 
 
 def test_learning_curves_log_panels_line_styles_and_layout():
     curves = _curves()
-    fig = plot.learning_curves(curves, panels=("reward", "steps", "cum_steps"), log=("steps", "cum_steps"),
-                               styles={"SARSA": {"linestyle": "--", "linewidth": 3}}, colors=["k", "r"], ncols=3,
-                               figsize=(9, 3))
+    fig = plot.learning_curves(
+        curves,
+        panels=("reward", "steps", "cum_steps"),
+        log=("steps", "cum_steps"),
+        styles={"SARSA": {"linestyle": "--", "linewidth": 3}},
+        colors=["k", "r"],
+        ncols=3,
+        figsize=(9, 3),
+    )
     axes = fig.axes
     assert len(axes) == 3 and tuple(fig.get_size_inches()) == (9, 3)
-    assert len({ax.get_position().y0 for ax in axes}) == 1               # one row of three
+    assert len({ax.get_position().y0 for ax in axes}) == 1  # one row of three
     assert [ax.get_yscale() for ax in axes] == ["linear", "log", "log"]
     q, sarsa = axes[0].lines
     assert (q.get_linestyle(), q.get_linewidth(), q.get_color()) == ("-", 1.4, "k")

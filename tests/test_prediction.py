@@ -20,12 +20,12 @@ def test_fig_2_8_batch_mc_and_batch_td(gamma):
     mc = mc_batch(ex.episodes, ex.n_states, gamma=gamma, residual=1e-12)
     every = mc_batch(ex.episodes, ex.n_states, gamma=gamma, first_visit=False, residual=1e-12)
     assert td.converged and mc.converged
-    assert abs(mc.V[0] - 0.0) < 1e-9                                   # MC: the one return from s1 was 0
-    assert abs(td.V[0] - 0.75 * (gamma + gamma**2)) < 1e-9            # TD: gamma * V(s2)
-    for V in (td.V, mc.V, every.V):                                    # they agree on s2 and s3
+    assert abs(mc.V[0] - 0.0) < 1e-9  # MC: the one return from s1 was 0
+    assert abs(td.V[0] - 0.75 * (gamma + gamma**2)) < 1e-9  # TD: gamma * V(s2)
+    for V in (td.V, mc.V, every.V):  # they agree on s2 and s3
         assert abs(V[1] - 0.75 * (1 + gamma)) < 1e-9
         assert abs(V[2] - 1.0) < 1e-9
-        assert np.all(V[3:] == 0.0)                                    # terminal states
+        assert np.all(V[3:] == 0.0)  # terminal states
     # Batch TD finds the exact values of the maximum-likelihood model of the data.
     model = policy_evaluation(ex.to_mdp(), np.zeros(5, dtype=np.int64), gamma=gamma, residual=1e-13)
     np.testing.assert_allclose(td.V, model.V, atol=1e-9)
@@ -76,15 +76,16 @@ def test_online_td0_converges_near_true_values():
     rms = np.sqrt(np.mean((np.array(finals) - true_V) ** 2))
     assert rms < 0.1
     # ... and it learned: the start values (0) were far off.
-    assert np.sqrt(np.mean(true_V ** 2)) > 0.4
+    assert np.sqrt(np.mean(true_V**2)) > 0.4
 
 
 @pytest.mark.parametrize("first_visit", [True, False])
 def test_online_monte_carlo_sample_average_converges(first_visit):
     mdp, true_V = random_walk()
     policy = np.zeros(mdp.n_states, dtype=np.int64)
-    finals = [monte_carlo(mdp, policy, gamma=1.0, episodes=200, seed=seed, first_visit=first_visit).V
-              for seed in range(15)]
+    finals = [
+        monte_carlo(mdp, policy, gamma=1.0, episodes=200, seed=seed, first_visit=first_visit).V for seed in range(15)
+    ]
     assert np.abs(np.mean(finals, axis=0) - true_V).max() < 0.04
 
 
@@ -158,7 +159,7 @@ def test_deterministic_world_and_policy_draw_nothing():
 
 
 def test_one_draw_per_stochastic_step():
-    mdp, _ = random_walk()                        # single start, deterministic policy, 2 outcomes/step
+    mdp, _ = random_walk()  # single start, deterministic policy, 2 outcomes/step
     rng = np.random.default_rng(5)
     res = td0(mdp, np.zeros(mdp.n_states, dtype=np.int64), alpha=0.1, gamma=1.0, episodes=4, seed=rng)
     reference = np.random.default_rng(5)
@@ -170,8 +171,10 @@ def test_terminal_values_stay_zero_and_episodes_are_bounded():
     mdp, _ = random_walk(max_steps=3)
     V0 = np.ones(mdp.n_states)
     policy = np.zeros(mdp.n_states, dtype=np.int64)
-    for res in (td0(mdp, policy, alpha=0.2, gamma=0.9, episodes=30, seed=1, V0=V0),
-                monte_carlo(mdp, policy, gamma=0.9, episodes=30, seed=1, V0=V0)):
+    for res in (
+        td0(mdp, policy, alpha=0.2, gamma=0.9, episodes=30, seed=1, V0=V0),
+        monte_carlo(mdp, policy, gamma=0.9, episodes=30, seed=1, V0=V0),
+    ):
         assert np.all(res.history[:, mdp.terminal] == 0.0)
         assert res.history.shape == (31, mdp.n_states)
         assert res.steps.max() <= 3
@@ -182,15 +185,18 @@ def test_terminal_values_stay_zero_and_episodes_are_bounded():
 # ---------------------------------------------------------------------------------------------
 # Inputs
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("kwargs, error, message", [
-    ({"alpha": 0.0}, ValueError, r"alpha must be in \(0, 1\], got 0.0"),
-    ({"alpha": 1.5}, ValueError, r"alpha must be in \(0, 1\], got 1.5"),
-    ({"gamma": 1.1}, ValueError, r"gamma must be in \[0, 1\], got 1.1"),
-    ({"episodes": 0}, ValueError, r"episodes must be an integer in \[1, inf\], got 0"),
-    ({"seed": -1}, ValueError, r"seed must be an integer in \[0, inf\], got -1"),
-    ({"seed": "x"}, TypeError, r"seed must be an integer"),
-    ({"V0": np.zeros(2)}, ValueError, r"V0 must be 7 finite numbers"),
-])
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        ({"alpha": 0.0}, ValueError, r"alpha must be in \(0, 1\], got 0.0"),
+        ({"alpha": 1.5}, ValueError, r"alpha must be in \(0, 1\], got 1.5"),
+        ({"gamma": 1.1}, ValueError, r"gamma must be in \[0, 1\], got 1.1"),
+        ({"episodes": 0}, ValueError, r"episodes must be an integer in \[1, inf\], got 0"),
+        ({"seed": -1}, ValueError, r"seed must be an integer in \[0, inf\], got -1"),
+        ({"seed": "x"}, TypeError, r"seed must be an integer"),
+        ({"V0": np.zeros(2)}, ValueError, r"V0 must be 7 finite numbers"),
+    ],
+)
 def test_online_bad_inputs(kwargs, error, message):
     mdp, _ = random_walk()
     args = {"alpha": 0.1, "gamma": 1.0, "episodes": 5, "seed": 0, **kwargs}
@@ -208,14 +214,17 @@ def test_online_bad_policy_and_mc_alpha():
         monte_carlo(mdp, np.zeros(7, dtype=np.int64), gamma=1.0, episodes=5, seed=0, alpha=2.0)
 
 
-@pytest.mark.parametrize("episodes, n_states, message", [
-    ([[(0, 1.0, 5)]], 3, r"episodes\[0\]\[0\] next_state must be an integer in \[0, 2\], got 5"),
-    ([[(0, 1.0)]], 3, r"episodes\[0\]\[0\] must be a \(state, reward, next_state\) triple"),
-    ([[]], 3, r"episodes\[0\] must hold at least one transition"),
-    ([], 3, r"episodes must hold at least one episode"),
-    ([[(0, float("nan"), 1)]], 3, r"episodes\[0\]\[0\] reward"),
-    ([[(0, 1.0, 1)]], 0, r"n_states must be an integer in \[1, inf\], got 0"),
-])
+@pytest.mark.parametrize(
+    "episodes, n_states, message",
+    [
+        ([[(0, 1.0, 5)]], 3, r"episodes\[0\]\[0\] next_state must be an integer in \[0, 2\], got 5"),
+        ([[(0, 1.0)]], 3, r"episodes\[0\]\[0\] must be a \(state, reward, next_state\) triple"),
+        ([[]], 3, r"episodes\[0\] must hold at least one transition"),
+        ([], 3, r"episodes must hold at least one episode"),
+        ([[(0, float("nan"), 1)]], 3, r"episodes\[0\]\[0\] reward"),
+        ([[(0, 1.0, 1)]], 0, r"n_states must be an integer in \[1, inf\], got 0"),
+    ],
+)
 def test_batch_bad_inputs(episodes, n_states, message):
     for f in (td0_batch, mc_batch):
         with pytest.raises(ValueError, match=message):

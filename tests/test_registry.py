@@ -28,7 +28,7 @@ def test_toy_parts_are_registered_and_run_on_numba_by_default():
 def test_a_part_without_kernel_runs_on_the_reference_only():
     world = rl.problems.load("sutton-cliff", max_steps=200)
     agent = rl.QLearning(explore=toy_parts.Coin(0.3))
-    res = rl.run(world, agent, episodes=3, seed=0)   # backend="auto"
+    res = rl.run(world, agent, episodes=3, seed=0)  # backend="auto"
     assert res.backend == "reference" and res.steps.sum() > 0
     with pytest.raises(ValueError, match=r"Coin has no numba kernel; run it with backend='reference'"):
         rl.run(world, agent, episodes=3, backend="numba")
@@ -65,7 +65,7 @@ def test_extra_records_per_episode_and_per_step():
     full = rl.run(world, agent, episodes=6, runs=2, seed=1, step_records=True)
     for r in range(2):
         states = full.step_series("state", r)
-        assert states.size == full.steps[r].sum()      # one entry per step
+        assert states.size == full.steps[r].sum()  # one entry per step
         assert states[0] == world.to_mdp().start.argmax()
     assert not full.step_series_cut("state").any()
     capped = rl.run(world, agent, episodes=6, runs=2, seed=1, step_records=10)

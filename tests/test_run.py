@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from helpers import random_mdp
 
 import rlbook as rl
-from helpers import random_mdp
 
 FIELDS = ("steps", "reward", "updates", "truncated", "Q")
 
@@ -85,34 +85,40 @@ def test_save_load_round_trips_exactly(tmp_path, cliff):
         rl.RunResult.load(tmp_path / "cmp.npz")
 
 
-@pytest.mark.parametrize("make, kwargs, match", [
-    (rl.Sarsa, {"alpha": 0.0}, r"alpha must be in \(0, 1\], got 0.0"),
-    (rl.Sarsa, {"alpha": 1.5}, r"alpha .*1.5"),
-    (rl.QLearning, {"alpha": math.nan}, r"alpha .*nan"),
-    (rl.QLearning, {"alpha": "0.5"}, r"alpha must be a real number"),
-    (rl.Sarsa, {"gamma": -0.1}, r"gamma must be in \[0, 1\], got -0.1"),
-    (rl.Sarsa, {"gamma": 1.01}, r"gamma .*1.01"),
-    (rl.Sarsa, {"q0": math.inf}, r"q0"),
-    (rl.Sarsa, {"explore": rl.EpsilonGreedy}, r"explore must be a strategy instance"),
-    (rl.Sarsa, {"explore": 0.1}, r"explore must be an exploration strategy"),
-    (rl.EpsilonGreedy, {"epsilon": 1.5}, r"epsilon must be in \[0, 1\], got 1.5"),
-    (rl.EpsilonGreedy, {"epsilon": -0.01}, r"epsilon"),
-    (rl.EpsilonGreedy, {"epsilon": math.nan}, r"epsilon .*nan"),
-])
+@pytest.mark.parametrize(
+    "make, kwargs, match",
+    [
+        (rl.Sarsa, {"alpha": 0.0}, r"alpha must be in \(0, 1\], got 0.0"),
+        (rl.Sarsa, {"alpha": 1.5}, r"alpha .*1.5"),
+        (rl.QLearning, {"alpha": math.nan}, r"alpha .*nan"),
+        (rl.QLearning, {"alpha": "0.5"}, r"alpha must be a real number"),
+        (rl.Sarsa, {"gamma": -0.1}, r"gamma must be in \[0, 1\], got -0.1"),
+        (rl.Sarsa, {"gamma": 1.01}, r"gamma .*1.01"),
+        (rl.Sarsa, {"q0": math.inf}, r"q0"),
+        (rl.Sarsa, {"explore": rl.EpsilonGreedy}, r"explore must be a strategy instance"),
+        (rl.Sarsa, {"explore": 0.1}, r"explore must be an exploration strategy"),
+        (rl.EpsilonGreedy, {"epsilon": 1.5}, r"epsilon must be in \[0, 1\], got 1.5"),
+        (rl.EpsilonGreedy, {"epsilon": -0.01}, r"epsilon"),
+        (rl.EpsilonGreedy, {"epsilon": math.nan}, r"epsilon .*nan"),
+    ],
+)
 def test_constructors_refuse_bad_values(make, kwargs, match):
     with pytest.raises((ValueError, TypeError), match=match):
         make(**kwargs)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"episodes": 0}, r"episodes must be an integer in \[1, inf\], got 0"),
-    ({"episodes": 2.5}, r"episodes must be an integer"),
-    ({"runs": 0}, r"runs must be an integer in \[1, inf\], got 0"),
-    ({"seed": -1}, r"seed .*-1"),
-    ({"backend": "cuda"}, r"backend must be one of 'auto', 'numba', 'reference', got 'cuda'"),
-    ({"n_jobs": 0}, r"n_jobs"),
-    ({"max_steps": 0}, r"max_steps .*0"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"episodes": 0}, r"episodes must be an integer in \[1, inf\], got 0"),
+        ({"episodes": 2.5}, r"episodes must be an integer"),
+        ({"runs": 0}, r"runs must be an integer in \[1, inf\], got 0"),
+        ({"seed": -1}, r"seed .*-1"),
+        ({"backend": "cuda"}, r"backend must be one of 'auto', 'numba', 'reference', got 'cuda'"),
+        ({"n_jobs": 0}, r"n_jobs"),
+        ({"max_steps": 0}, r"max_steps .*0"),
+    ],
+)
 def test_run_refuses_bad_values(cliff, kwargs, match):
     args = {"episodes": 5} | kwargs
     with pytest.raises((ValueError, TypeError), match=match):

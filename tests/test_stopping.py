@@ -64,13 +64,19 @@ CHILD = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("which", ["run", "run-threads", "compare", "reference", "value_iteration",
-                                   "policy_evaluation"])
+@pytest.mark.parametrize(
+    "which", ["run", "run-threads", "compare", "reference", "value_iteration", "policy_evaluation"]
+)
 def test_sigint_stops_a_call_within_a_second(which, tmp_path):
     script = tmp_path / "child.py"
     script.write_text(CHILD)
-    child = subprocess.Popen([sys.executable, str(script), which], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True, env=os.environ | {"PYTHONUNBUFFERED": "1"})
+    child = subprocess.Popen(
+        [sys.executable, str(script), which],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ | {"PYTHONUNBUFFERED": "1"},
+    )
     try:
         assert child.stdout.readline().strip() == "ready", child.stderr.read()
         time.sleep(0.5)  # well inside the endless call
@@ -87,8 +93,11 @@ def test_sigint_stops_a_call_within_a_second(which, tmp_path):
 
 def test_sizes_are_bounded_at_the_door():
     world = rl.problems.load("sutton-cliff")
-    with pytest.raises(ValueError, match=r"max_steps must be an integer in \[1, 4611686018427387904\], got 2\*\*63|"
-                                         r"max_steps must be an integer in \[1, 4611686018427387904\], got 9223372036854775808"):
+    with pytest.raises(
+        ValueError,
+        match=r"max_steps must be an integer in \[1, 4611686018427387904\], got 2\*\*63|"
+        r"max_steps must be an integer in \[1, 4611686018427387904\], got 9223372036854775808",
+    ):
         rl.run(world, rl.QLearning(), episodes=1, max_steps=2**63)
     with pytest.raises(ValueError, match="max_steps"):
         rl.GridWorld.from_text("SG", max_steps=2**63)
@@ -101,11 +110,11 @@ def test_sizes_are_bounded_at_the_door():
 
 
 def test_dense_tables_refuse_huge_requests():
-    mdp = rl.problems.load("random-100x100").to_mdp()   # 7,520 states: 3.4 GiB dense
+    mdp = rl.problems.load("random-100x100").to_mdp()  # 7,520 states: 3.4 GiB dense
     with pytest.raises(ValueError, match=r"dense tables .* would need \d+\.\d GiB, over the 1 GiB limit"):
         mdp.dense()
     with pytest.raises(ValueError, match="GiB"):
-        mdp.P
+        _ = mdp.P
     small = rl.problems.load("sutton-cliff").to_mdp()
     P, R = small.dense()
     assert P.shape == (48, 4, 48) and np.allclose(P.sum(axis=2), 1.0)
@@ -121,8 +130,11 @@ def improper_chain():
 
 def test_non_convergence_warns_with_the_cause():
     mdp = improper_chain()
-    with pytest.warns(NonConvergenceWarning, match=r"with gamma = 1, the policy never reaches a terminal state "
-                                                   r"from 2 state\(s\)"):
+    with pytest.warns(
+        NonConvergenceWarning,
+        match=r"with gamma = 1, the policy never reaches a terminal state "
+        r"from 2 state\(s\)",
+    ):
         res = rl.policy_evaluation(mdp, np.ones(3, dtype=np.int64), gamma=1.0, max_sweeps=40)
     assert not res.converged
     with pytest.warns(NonConvergenceWarning, match=r"raise max_sweeps or the residual"):

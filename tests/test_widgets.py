@@ -55,7 +55,7 @@ def test_update_with_values_moves_the_slider_and_recomputes_once(world):
     assert panel.controls["residual"].value == pytest.approx(0.1)
     assert len(calls) == 1 and calls[0]["residual"] == pytest.approx(0.1)
     after = panel.data
-    assert after.sweeps < before.sweeps                   # a looser residual: fewer evaluation sweeps
+    assert after.sweeps < before.sweeps  # a looser residual: fewer evaluation sweeps
     # The right panel plots the new history; the status line reports the new counts.
     value_line, policy_line = panel.figure.axes[1].lines
     np.testing.assert_array_equal(value_line.get_ydata(), after.history["value_changes"])
@@ -79,7 +79,7 @@ def test_gamma_slider_recomputes_values_and_policy(world):
     arrows = panel.figure.axes[0].collections[-1]
     directions_before = arrow_directions(arrows)
     calls = count_computes(panel)
-    panel.controls["gamma"].value = 0.5          # what a user's slider move does
+    panel.controls["gamma"].value = 0.5  # what a user's slider move does
     assert len(calls) == 1 and calls[0]["gamma"] == 0.5
     after = panel.data
     assert not np.allclose(before.V, after.V)
@@ -87,8 +87,9 @@ def test_gamma_slider_recomputes_values_and_policy(world):
     # The maze heatmap and arrows show the new values and policy: the same artists, updated in place.
     assert panel.figure.axes[0].images[1] is heat and panel.figure.axes[0].collections[-1] is arrows
     np.testing.assert_allclose(heat.get_array().compressed(), rl.plot.state_grid(world, after.V).compressed())
-    np.testing.assert_allclose(arrow_directions(arrows),
-                               np.column_stack(rl.plot.greedy_arrows(world, after.policy)[2:]))
+    np.testing.assert_allclose(
+        arrow_directions(arrows), np.column_stack(rl.plot.greedy_arrows(world, after.policy)[2:])
+    )
     assert not np.array_equal(before.policy, after.policy)
     assert not np.allclose(arrow_directions(arrows), directions_before)
 
@@ -98,12 +99,13 @@ def test_optimality_panel_follows_the_horizon_and_gamma():
     panel = widgets.optimality_panel(mdp, horizon=4, gamma=0.9)
     finite = panel.figure.axes[0]
     assert finite.get_title() == "finite horizon: a0"
-    panel.update(horizon=6)                      # six steps: the +10 branch pays first
+    panel.update(horizon=6)  # six steps: the +10 branch pays first
     data = figures.optimality_choices(mdp=mdp, horizon=6, gamma=0.9)
     assert finite.get_title() == "finite horizon: a1"
     np.testing.assert_allclose([bar.get_height() for bar in finite.patches], data["finite horizon"][1])
-    assert [bar.get_facecolor() for bar in finite.patches] == [to_rgba(c) for c in ("tab:gray", "tab:green",
-                                                                                    "tab:gray")]
+    assert [bar.get_facecolor() for bar in finite.patches] == [
+        to_rgba(c) for c in ("tab:gray", "tab:green", "tab:gray")
+    ]
     panel.update(gamma=0.5)
     assert panel.figure.axes[1].get_title() == "discounted: a0"
     assert panel.status.value == "finite horizon: a1, discounted: a0, average reward: a2"
@@ -112,12 +114,13 @@ def test_optimality_panel_follows_the_horizon_and_gamma():
 def test_td_mc_panel_shows_the_batch_estimates_for_the_new_gamma():
     panel = widgets.td_mc_panel(batch_example(), gamma=1.0)
     td_bars, mc_bars = panel.figure.axes[0].containers
-    assert td_bars[0].get_height() == pytest.approx(1.5, abs=1e-8)     # 0.75 * (1 + 1)
+    assert td_bars[0].get_height() == pytest.approx(1.5, abs=1e-8)  # 0.75 * (1 + 1)
     panel.controls["gamma"].value = 0.5
     assert td_bars[0].get_height() == pytest.approx(0.75 * (0.5 + 0.25), abs=1e-8)
-    assert mc_bars[0].get_height() == pytest.approx(0.0, abs=1e-9)     # the one return seen from s1
-    np.testing.assert_allclose([bar.get_height() for bar in td_bars], figures.batch_td_mc(gamma=0.5)["TD(0)"].V,
-                               atol=1e-8)
+    assert mc_bars[0].get_height() == pytest.approx(0.0, abs=1e-9)  # the one return seen from s1
+    np.testing.assert_allclose(
+        [bar.get_height() for bar in td_bars], figures.batch_td_mc(gamma=0.5)["TD(0)"].V, atol=1e-8
+    )
     assert panel.status.value == "V(s1): TD 0.5625, MC 0.0000"
 
 
@@ -138,8 +141,10 @@ def test_control_panel_reruns_the_cliff_comparison_with_the_new_alpha(cliff):
         rc = cliff.coords[rl.greedy_path(cliff, res.Q[0])]
         np.testing.assert_array_equal(ax.lines[0].get_xdata(), rc[:, 1])
         np.testing.assert_array_equal(ax.lines[0].get_ydata(), rc[:, 0])
-        np.testing.assert_allclose(arrow_directions(ax.collections[-1]),
-                                   np.column_stack(rl.plot.greedy_arrows(cliff, res.greedy_policy(0))[2:]))
+        np.testing.assert_allclose(
+            arrow_directions(ax.collections[-1]),
+            np.column_stack(rl.plot.greedy_arrows(cliff, res.greedy_policy(0))[2:]),
+        )
 
 
 # -- chapter 1 -----------------------------------------------------------------------------------
@@ -148,7 +153,7 @@ def test_first_agent_panel_follows_epsilon():
     panel = widgets.first_agent_panel(world, episodes=20, runs=4)
     line = panel.figure.axes[0].lines[0]
     before = line.get_ydata().copy()
-    panel.update(epsilon=1.0)                    # the random walker: far more steps per episode
+    panel.update(epsilon=1.0)  # the random walker: far more steps per episode
     res = panel.data["result"]
     np.testing.assert_array_equal(line.get_ydata(), res.mean("steps"))
     assert line.get_ydata().mean() > before.mean()
@@ -167,7 +172,7 @@ def load_benchmark_sliders():
 
 def test_benchmark_hooks_time_every_slider_move_of_a_real_panel():
     sliders = load_benchmark_sliders()
-    assert not hasattr(widgets, "BENCHMARK_DEMOS")             # benchmarks are not part of the library
+    assert not hasattr(widgets, "BENCHMARK_DEMOS")  # benchmarks are not part of the library
     assert all(callable(demo) for demo in sliders.BENCHMARK_DEMOS.values())
     seen = []
 
@@ -178,5 +183,5 @@ def test_benchmark_hooks_time_every_slider_move_of_a_real_panel():
         return panel
 
     compute, draw = sliders.time_panel(make_panel, [{"gamma": 0.5}, {"gamma": 0.9}, {"gamma": 0.7}])
-    assert seen == [0.5, 0.9, 0.7]                             # one recompute per move, in order
+    assert seen == [0.5, 0.9, 0.7]  # one recompute per move, in order
     assert 0 < compute < 1 and 0 < draw < 1

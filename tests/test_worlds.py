@@ -65,6 +65,7 @@ REWARDS = Rewards(goal=5, subgoal=2, step=-2, obstacle=-7, wall=-3, abyss=-50, c
 
 # -- the map, states and deterministic moves ------------------------------------------------------
 
+
 def test_states_are_non_wall_cells_in_row_major_order():
     w = GridWorld.from_text("S.#\n..G", rewards=REWARDS)
     assert w.n_states == 5 and w.n_actions == 4 and w.shape == (2, 3)
@@ -84,11 +85,11 @@ def test_states_are_non_wall_cells_in_row_major_order():
 
 def test_moves_into_walls_boundary_and_goal():
     w = GridWorld.from_text("S.#\n..G", rewards=REWARDS)
-    assert outcomes(w, 0, 1, E4) == {(0, 1): (1.0, -3.0)}      # into '#': stay, wall reward
-    assert outcomes(w, 0, 0, N4) == {(0, 0): (1.0, -3.0)}      # off the map: same
-    assert outcomes(w, 0, 0, E4) == {(0, 1): (1.0, -2.0)}      # a free cell: step
-    assert outcomes(w, 1, 1, E4) == {(1, 2): (1.0, 5.0)}       # the goal: goal reward
-    assert outcomes(w, 0, 1, W4) == {(0, 0): (1.0, -2.0)}      # entering the start is a step
+    assert outcomes(w, 0, 1, E4) == {(0, 1): (1.0, -3.0)}  # into '#': stay, wall reward
+    assert outcomes(w, 0, 0, N4) == {(0, 0): (1.0, -3.0)}  # off the map: same
+    assert outcomes(w, 0, 0, E4) == {(0, 1): (1.0, -2.0)}  # a free cell: step
+    assert outcomes(w, 1, 1, E4) == {(1, 2): (1.0, 5.0)}  # the goal: goal reward
+    assert outcomes(w, 0, 1, W4) == {(0, 0): (1.0, -2.0)}  # entering the start is a step
 
 
 def test_drawn_border_changes_nothing_but_the_shape():
@@ -112,13 +113,13 @@ def test_terminal_states_absorb_and_every_row_of_probabilities_sums_to_one():
 
 def test_each_cell_type_gives_its_reward():
     w = GridWorld.from_text("So.\nAgC\n..G", rewards=REWARDS)
-    assert outcomes(w, 0, 0, E4) == {(0, 1): (1.0, -7.0)}      # penetrative obstacle: crossable
-    assert outcomes(w, 0, 1, E4) == {(0, 2): (1.0, -2.0)}      # ... and one can leave it
-    assert outcomes(w, 0, 0, S4) == {(1, 0): (1.0, -50.0)}     # abyss
-    assert outcomes(w, 0, 1, S4) == {(1, 1): (1.0, 2.0)}       # sub-goal
-    assert outcomes(w, 0, 2, S4) == {(0, 0): (1.0, -100.0)}    # cliff: back to the start
+    assert outcomes(w, 0, 0, E4) == {(0, 1): (1.0, -7.0)}  # penetrative obstacle: crossable
+    assert outcomes(w, 0, 1, E4) == {(0, 2): (1.0, -2.0)}  # ... and one can leave it
+    assert outcomes(w, 0, 0, S4) == {(1, 0): (1.0, -50.0)}  # abyss
+    assert outcomes(w, 0, 1, S4) == {(1, 1): (1.0, 2.0)}  # sub-goal
+    assert outcomes(w, 0, 2, S4) == {(0, 0): (1.0, -100.0)}  # cliff: back to the start
     assert w.terminal[w.state_of(1, 0)] and w.terminal[w.state_of(1, 1)]
-    assert not w.terminal[w.state_of(1, 2)]                    # the cliff cell is not terminal
+    assert not w.terminal[w.state_of(1, 2)]  # the cliff cell is not terminal
 
 
 def test_cliff_with_two_starts_splits_the_return_evenly():
@@ -131,7 +132,7 @@ def test_diagonal_moves_cannot_squeeze_between_two_walls():
     w = GridWorld.from_text("...\nS#.\n#G.", actions=8, rewards=REWARDS)
     assert outcomes(w, 1, 0, SE8) == {(1, 0): (1.0, -3.0)}
     w = GridWorld.from_text("S.\n#G", actions=8, rewards=REWARDS)
-    assert outcomes(w, 0, 0, SE8) == {(1, 1): (1.0, 5.0)}      # one wall corner: allowed
+    assert outcomes(w, 0, 0, SE8) == {(1, 1): (1.0, 5.0)}  # one wall corner: allowed
 
 
 # -- slip ------------------------------------------------------------------------------------------
@@ -141,19 +142,37 @@ OPEN_3X3 = "...\n.S.\n..G"
 
 def test_slip_4_actions_thesis_percentages():
     w = GridWorld.from_text(OPEN_3X3, slip=[2, 10, 76, 10, 2], rewards=REWARDS)
-    assert outcomes(w, 1, 1, N4) == {(0, 1): (0.76, -2.0), (1, 2): (0.1, -2.0), (1, 0): (0.1, -2.0),
-                                     (2, 1): (0.04, -2.0)}       # opposite: 2 % + 2 %
-    assert outcomes(w, 1, 1, E4) == {(1, 2): (0.76, -2.0), (0, 1): (0.1, -2.0), (2, 1): (0.1, -2.0),
-                                     (1, 0): (0.04, -2.0)}
+    assert outcomes(w, 1, 1, N4) == {
+        (0, 1): (0.76, -2.0),
+        (1, 2): (0.1, -2.0),
+        (1, 0): (0.1, -2.0),
+        (2, 1): (0.04, -2.0),
+    }  # opposite: 2 % + 2 %
+    assert outcomes(w, 1, 1, E4) == {
+        (1, 2): (0.76, -2.0),
+        (0, 1): (0.1, -2.0),
+        (2, 1): (0.1, -2.0),
+        (1, 0): (0.04, -2.0),
+    }
 
 
 def test_slip_8_actions_tilts_and_sides():
     w = GridWorld.from_text(OPEN_3X3, actions=8, slip=[2, 5, 86, 5, 2], rewards=REWARDS)
     assert w.action_names == ("N", "NE", "E", "SE", "S", "SW", "W", "NW")
-    assert outcomes(w, 1, 1, N8) == {(0, 1): (0.86, -2.0), (0, 0): (0.05, -2.0), (0, 2): (0.05, -2.0),
-                                     (1, 0): (0.02, -2.0), (1, 2): (0.02, -2.0)}
-    assert outcomes(w, 1, 1, NE8) == {(0, 2): (0.86, -2.0), (0, 1): (0.05, -2.0), (1, 2): (0.05, -2.0),
-                                      (0, 0): (0.02, -2.0), (2, 2): (0.02, 5.0)}
+    assert outcomes(w, 1, 1, N8) == {
+        (0, 1): (0.86, -2.0),
+        (0, 0): (0.05, -2.0),
+        (0, 2): (0.05, -2.0),
+        (1, 0): (0.02, -2.0),
+        (1, 2): (0.02, -2.0),
+    }
+    assert outcomes(w, 1, 1, NE8) == {
+        (0, 2): (0.86, -2.0),
+        (0, 1): (0.05, -2.0),
+        (1, 2): (0.05, -2.0),
+        (0, 0): (0.02, -2.0),
+        (2, 2): (0.02, 5.0),
+    }
 
 
 def test_slip_into_walls_merges_the_bumps():
@@ -189,6 +208,7 @@ def test_deterministic_worlds_have_one_outcome_per_action():
 
 # -- slides ----------------------------------------------------------------------------------------
 
+
 def test_slides_move_the_agent_whatever_it_does():
     w = GridWorld.from_text("S>>G", rewards=REWARDS, slip=[2, 10, 76, 10, 2])
     for a in range(4):
@@ -198,15 +218,15 @@ def test_slides_move_the_agent_whatever_it_does():
 
 # -- topology ------------------------------------------------------------------------------------
 
+
 def test_topology_rewards_downhill_punishes_uphill_and_blocks_steep_moves():
     heights = [[1, 0, 0], [1, 6, 0], [3, 0, 0]]
-    w = GridWorld.from_text("S..\n...\n..G", topology=heights, max_gradient=math.atan(2.5),
-                            rewards=REWARDS)
-    assert w.n_actions == 8                                    # the topology implies 8 actions
-    assert outcomes(w, 0, 0, E8) == {(0, 1): (1.0, -2.0 + math.atan(1))}    # 1 -> 0: downhill
-    assert outcomes(w, 1, 0, S8) == {(2, 0): (1.0, -2.0 + math.atan(-2))}   # 1 -> 3: uphill
-    assert outcomes(w, 1, 0, E8) == {(1, 0): (1.0, -3.0)}      # 1 -> 6: too steep, a bump
-    assert outcomes(w, 1, 1, W8) == {(1, 1): (1.0, -3.0)}      # 6 -> 1: too steep downhill too
+    w = GridWorld.from_text("S..\n...\n..G", topology=heights, max_gradient=math.atan(2.5), rewards=REWARDS)
+    assert w.n_actions == 8  # the topology implies 8 actions
+    assert outcomes(w, 0, 0, E8) == {(0, 1): (1.0, -2.0 + math.atan(1))}  # 1 -> 0: downhill
+    assert outcomes(w, 1, 0, S8) == {(2, 0): (1.0, -2.0 + math.atan(-2))}  # 1 -> 3: uphill
+    assert outcomes(w, 1, 0, E8) == {(1, 0): (1.0, -3.0)}  # 1 -> 6: too steep, a bump
+    assert outcomes(w, 1, 1, W8) == {(1, 1): (1.0, -3.0)}  # 6 -> 1: too steep downhill too
     free = GridWorld.from_text("S..\n...\n..G", topology=heights, rewards=REWARDS)
     assert outcomes(free, 1, 0, E8) == {(1, 1): (1.0, -2.0 + math.atan(-5))}
 
@@ -219,9 +239,11 @@ def test_topology_as_digit_text():
 
 # -- rewards -------------------------------------------------------------------------------------
 
+
 def test_reward_presets():
-    assert Rewards.preset("binary").as_dict() == dict(goal=1, subgoal=0, step=0, obstacle=0, wall=0,
-                                                      abyss=0, cliff=0, gradient=0)
+    assert Rewards.preset("binary").as_dict() == dict(
+        goal=1, subgoal=0, step=0, obstacle=0, wall=0, abyss=0, cliff=0, gradient=0
+    )
     std = Rewards.preset("standard")
     assert (std.goal, std.step, std.wall, std.obstacle, std.abyss) == (1, -1, -1, -1, -100)
     assert Rewards.preset("sutton").goal == -1 and Rewards.preset("sutton").cliff == -100
@@ -229,11 +251,14 @@ def test_reward_presets():
     assert Rewards.of({"cliff": -50}, default=Rewards.sutton()) == Rewards.sutton().replace(cliff=-50)
 
 
-@pytest.mark.parametrize("bad, error, pattern", [
-    (dict(goal=float("nan")), ValueError, "rewards.goal"),
-    (dict(step="x"), TypeError, "rewards.step"),
-    (dict(wall=float("inf")), ValueError, "rewards.wall"),
-])
+@pytest.mark.parametrize(
+    "bad, error, pattern",
+    [
+        (dict(goal=float("nan")), ValueError, "rewards.goal"),
+        (dict(step="x"), TypeError, "rewards.step"),
+        (dict(wall=float("inf")), ValueError, "rewards.wall"),
+    ],
+)
 def test_reward_values_must_be_finite_numbers(bad, error, pattern):
     with pytest.raises(error, match=pattern):
         Rewards(**bad)
@@ -252,33 +277,37 @@ def test_reward_argument_errors():
 
 # -- validation ------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("text, kwargs, error, pattern", [
-    ("S..\n..\n..G", {}, ValueError, r"text must be a rectangular map: row 1 has 2"),
-    ("", {}, ValueError, "text must contain a map"),
-    ("\n  \n", {}, ValueError, "text must contain a map"),
-    ("S.\nxG", {}, ValueError, r"text has an unknown character 'x' at row 1, col 0.*'#'"),
-    ("...\n..G", {}, ValueError, "text must contain at least one start"),
-    ("S#G", {}, ValueError, r"text must let the agent reach a terminal.*\(0, 0\)"),
-    ("S..", {}, ValueError, "text must contain a terminal"),
-    ("<SG", {}, ValueError, r"slide '<' at \(row, col\) = \(0, 0\) that points into a wall"),
-    (3, {}, TypeError, "text must be a string"),
-    ("SG", dict(actions=5), ValueError, r"actions must be one of 4, 8, got 5"),
-    ("SG", dict(actions="4"), TypeError, "actions must be an integer"),
-    ("SG", dict(slip=[10, 80, 10]), ValueError, "slip must have 5 entries"),
-    ("SG", dict(slip=[2, 10, 76, 10, 3]), ValueError, "slip must sum to 100 .* or 1"),
-    ("SG", dict(slip=[-2, 14, 76, 10, 2]), ValueError, "slip must contain numbers >= 0"),
-    ("SG", dict(slip=[2, 10, float("nan"), 10, 2]), ValueError, "slip must contain finite"),
-    ("SG", dict(slip="76"), TypeError, "slip must be"),
-    ("SG", dict(slip=76), TypeError, "slip must be"),
-    ("SG", dict(max_steps=0), ValueError, r"max_steps must be an integer in \[1, 4611686018427387904\], got 0"),
-    ("SG", dict(max_steps=2.5), TypeError, "max_steps must be an integer"),
-    ("SG", dict(topology=[[1, 2, 3]]), ValueError, r"topology must have the map's shape \(1, 2\)"),
-    ("SG", dict(topology=[[1, float("nan")]]), ValueError, "topology must contain only finite"),
-    ("SG", dict(topology=[[1, 2]], actions=4), ValueError, "actions must be 8 when the topology"),
-    ("SG", dict(max_gradient=1.0), ValueError, "max_gradient needs a topology"),
-    ("SG", dict(topology=[[1, 2]], max_gradient=2.0), ValueError, r"max_gradient must be in \(0, 1.5708\]"),
-    ("SG", dict(name=3), TypeError, "name must be a string"),
-])
+
+@pytest.mark.parametrize(
+    "text, kwargs, error, pattern",
+    [
+        ("S..\n..\n..G", {}, ValueError, r"text must be a rectangular map: row 1 has 2"),
+        ("", {}, ValueError, "text must contain a map"),
+        ("\n  \n", {}, ValueError, "text must contain a map"),
+        ("S.\nxG", {}, ValueError, r"text has an unknown character 'x' at row 1, col 0.*'#'"),
+        ("...\n..G", {}, ValueError, "text must contain at least one start"),
+        ("S#G", {}, ValueError, r"text must let the agent reach a terminal.*\(0, 0\)"),
+        ("S..", {}, ValueError, "text must contain a terminal"),
+        ("<SG", {}, ValueError, r"slide '<' at \(row, col\) = \(0, 0\) that points into a wall"),
+        (3, {}, TypeError, "text must be a string"),
+        ("SG", dict(actions=5), ValueError, r"actions must be one of 4, 8, got 5"),
+        ("SG", dict(actions="4"), TypeError, "actions must be an integer"),
+        ("SG", dict(slip=[10, 80, 10]), ValueError, "slip must have 5 entries"),
+        ("SG", dict(slip=[2, 10, 76, 10, 3]), ValueError, "slip must sum to 100 .* or 1"),
+        ("SG", dict(slip=[-2, 14, 76, 10, 2]), ValueError, "slip must contain numbers >= 0"),
+        ("SG", dict(slip=[2, 10, float("nan"), 10, 2]), ValueError, "slip must contain finite"),
+        ("SG", dict(slip="76"), TypeError, "slip must be"),
+        ("SG", dict(slip=76), TypeError, "slip must be"),
+        ("SG", dict(max_steps=0), ValueError, r"max_steps must be an integer in \[1, 4611686018427387904\], got 0"),
+        ("SG", dict(max_steps=2.5), TypeError, "max_steps must be an integer"),
+        ("SG", dict(topology=[[1, 2, 3]]), ValueError, r"topology must have the map's shape \(1, 2\)"),
+        ("SG", dict(topology=[[1, float("nan")]]), ValueError, "topology must contain only finite"),
+        ("SG", dict(topology=[[1, 2]], actions=4), ValueError, "actions must be 8 when the topology"),
+        ("SG", dict(max_gradient=1.0), ValueError, "max_gradient needs a topology"),
+        ("SG", dict(topology=[[1, 2]], max_gradient=2.0), ValueError, r"max_gradient must be in \(0, 1.5708\]"),
+        ("SG", dict(name=3), TypeError, "name must be a string"),
+    ],
+)
 def test_bad_inputs_are_rejected_with_a_message_naming_the_parameter(text, kwargs, error, pattern):
     with pytest.raises(error, match=pattern):
         GridWorld.from_text(text, **kwargs)
@@ -297,6 +326,7 @@ def test_every_start_must_reach_a_terminal():
 
 
 # -- replace, repr -------------------------------------------------------------------------------
+
 
 def test_replace_keeps_the_map_and_changes_the_option():
     w = problems.load("sutton-cliff")
@@ -330,6 +360,7 @@ def test_repr_names_the_world_and_shows_the_map():
 
 # -- the problem library -------------------------------------------------------------------------
 
+
 def test_every_grid_problem_loads_and_can_end():
     assert set(problems.grid_names()) <= set(problems.names())
     for name in problems.grid_names():
@@ -342,9 +373,22 @@ def test_every_grid_problem_loads_and_can_end():
 
 
 def test_required_problems_are_registered():
-    required = {"sutton-cliff", "sutton-dyna-maze", "thesis-cliff", "two-path-10x10", "maze-15x15",
-                "random-obstacles-20x20", "hidden-goal", "hidden-goal-hard", "delayed-reward-hill",
-                "random-10x10", "random-15x15", "random-100x100", "kaelbling-optimality", "batch-td-mc"}
+    required = {
+        "sutton-cliff",
+        "sutton-dyna-maze",
+        "thesis-cliff",
+        "two-path-10x10",
+        "maze-15x15",
+        "random-obstacles-20x20",
+        "hidden-goal",
+        "hidden-goal-hard",
+        "delayed-reward-hill",
+        "random-10x10",
+        "random-15x15",
+        "random-100x100",
+        "kaelbling-optimality",
+        "batch-td-mc",
+    }
     assert required <= set(problems.names())
 
 
@@ -374,7 +418,7 @@ def test_sutton_dyna_maze_layout():
     assert w.cell_of(int(w.start_states[0])) == (2, 0) and w.cells[0, 8] == "G"
     assert len(w.shortest_path()) - 1 == 14
     V, _ = optimal_values(w.to_mdp(), gamma=0.95)
-    assert V[w.start_states[0]] == pytest.approx(0.95 ** 13)      # reward 1 on the 14th step
+    assert V[w.start_states[0]] == pytest.approx(0.95**13)  # reward 1 on the 14th step
 
 
 def test_thesis_cliff_has_a_long_terminal_abyss():
@@ -410,14 +454,14 @@ def test_hidden_goal_pays_off_through_the_pain(name):
 
 def test_delayed_reward_hill():
     w = problems.load("delayed-reward-hill")
-    path = greedy_path(w, gamma=0.99)        # gamma < 1 breaks the tie with bumping in place
-    assert w.cell_of(path[1]) == (5, 4) and w.cell_of(path[2]) == (5, 5)      # forward, forward
+    path = greedy_path(w, gamma=0.99)  # gamma < 1 breaks the tie with bumping in place
+    assert w.cell_of(path[1]) == (5, 4) and w.cell_of(path[2]) == (5, 5)  # forward, forward
     assert w.kind_of(path[-1]) == "G" and len(path) - 1 == 5
     start = int(w.start_states[0])
     mdp = w.to_mdp()
-    assert w.kind_of(int(mdp.next_state[start, N4, 0])) == "^"                  # left: over an edge
+    assert w.kind_of(int(mdp.next_state[start, N4, 0])) == "^"  # left: over an edge
     p = w.state_of(5, 4)
-    assert w.kind_of(int(mdp.next_state[p, S4, 0])) == "v"                      # forward-right
+    assert w.kind_of(int(mdp.next_state[p, S4, 0])) == "v"  # forward-right
     V, _ = optimal_values(mdp, gamma=1.0)
     for cell, end in (((4, 3), "g"), ((6, 4), "A"), ((5, 5), "G")):
         s = w.state_of(*cell)
@@ -460,6 +504,7 @@ def test_non_grid_problems_come_from_examples():
 
 # -- generators ----------------------------------------------------------------------------------
 
+
 def test_random_maze_is_seeded_and_ignores_the_global_random_state():
     np.random.seed(1)
     a = generators.random_maze(12, 9, density=0.3, seed=42)
@@ -476,7 +521,7 @@ def test_random_maze_is_seeded_and_ignores_the_global_random_state():
 def test_random_mazes_are_always_solvable(density):
     for seed in range(60):
         text = generators.random_maze(10, 13, density=density, seed=seed, tries=3)
-        w = GridWorld.from_text(text)                # raises if the goal were unreachable
+        w = GridWorld.from_text(text)  # raises if the goal were unreachable
         assert w.shortest_path()
 
 
@@ -493,15 +538,18 @@ def test_random_heights_are_seeded_and_in_range():
     np.testing.assert_array_equal(z, generators.random_heights(8, 9, seed=5, levels=6))
 
 
-@pytest.mark.parametrize("kwargs, error, pattern", [
-    (dict(rows=1, cols=5), ValueError, "rows must be an integer in"),
-    (dict(rows=5, cols=5, density=1.0), ValueError, r"density must be in \[0, 1\)"),
-    (dict(rows=5, cols=5, density=-0.1), ValueError, "density"),
-    (dict(rows=5, cols=5, seed=1.5), TypeError, "seed must be an integer"),
-    (dict(rows=5, cols=5, obstacle="x"), ValueError, "obstacle must be"),
-    (dict(rows=5, cols=5, start=(0, 0), goal=(0, 0)), ValueError, "start and goal must be different"),
-    (dict(rows=5, cols=5, goal=(9, 0)), ValueError, "goal"),
-])
+@pytest.mark.parametrize(
+    "kwargs, error, pattern",
+    [
+        (dict(rows=1, cols=5), ValueError, "rows must be an integer in"),
+        (dict(rows=5, cols=5, density=1.0), ValueError, r"density must be in \[0, 1\)"),
+        (dict(rows=5, cols=5, density=-0.1), ValueError, "density"),
+        (dict(rows=5, cols=5, seed=1.5), TypeError, "seed must be an integer"),
+        (dict(rows=5, cols=5, obstacle="x"), ValueError, "obstacle must be"),
+        (dict(rows=5, cols=5, start=(0, 0), goal=(0, 0)), ValueError, "start and goal must be different"),
+        (dict(rows=5, cols=5, goal=(9, 0)), ValueError, "goal"),
+    ],
+)
 def test_generator_errors(kwargs, error, pattern):
     with pytest.raises(error, match=pattern):
         generators.random_maze(**kwargs)
@@ -509,10 +557,11 @@ def test_generator_errors(kwargs, error, pattern):
 
 # -- graph searches (rlbook/worlds/graph.py) -----------------------------------------------------
 
+
 def test_bfs_distances_and_parents_on_a_small_graph():
     # 0 -> 1 -> 2 -> 3, 0 -> 2, and 4 on its own
-    indptr, indices = graph._csr([0, 1, 2, 0, 0], [1, 2, 3, 2, 1], 5)   # a duplicate edge 0 -> 1
-    assert indices[indptr[0]:indptr[1]].tolist() == [1, 2]              # deduplicated and sorted
+    indptr, indices = graph._csr([0, 1, 2, 0, 0], [1, 2, 3, 2, 1], 5)  # a duplicate edge 0 -> 1
+    assert indices[indptr[0] : indptr[1]].tolist() == [1, 2]  # deduplicated and sorted
     dist, parent = graph.bfs(indptr, indices, [0])
     assert dist.tolist() == [0, 1, 1, 2, -1]
     assert parent.tolist() == [-1, 0, 0, 2, -1]
@@ -529,7 +578,7 @@ def test_distance_to_terminal_counts_the_fewest_moves():
     dist = graph.distance_to_terminal(w)
     assert dist[w.terminal].tolist() == [0]
     assert dist[int(w.start_states[0])] == len(w.shortest_path()) - 1
-    for s in range(w.n_states):                        # one BFS backwards, one forwards: the same count
+    for s in range(w.n_states):  # one BFS backwards, one forwards: the same count
         assert dist[s] == len(w.shortest_path(source=s)) - 1
 
 
@@ -551,22 +600,22 @@ def test_goal_first_order_and_reordering_change_only_the_numbering():
 def test_cell_graph_connects_free_neighbours_only():
     cells = np.array([list("S.#"), list("#.G")])
     indptr, indices = graph.cell_graph(cells != "#")
-    assert indices[indptr[1]:indptr[2]].tolist() == [0, 4]            # (0,1): west and south
-    assert indptr[3] == indptr[2]                                        # (0,2) is a wall: no edges
+    assert indices[indptr[1] : indptr[2]].tolist() == [0, 4]  # (0,1): west and south
+    assert indptr[3] == indptr[2]  # (0,2) is a wall: no edges
     assert generators.reachable(cells, (0, 0), (1, 2))
     assert not generators.reachable(np.array([list("S#G")]), (0, 0), (0, 2))
 
 
 def test_policy_path_follows_the_policy_and_stops_on_a_loop():
     w = problems.load("sutton-cliff")
-    east = np.full(w.n_states, 1, dtype=np.int64)                          # 0 N, 1 E, 2 S, 3 W
+    east = np.full(w.n_states, 1, dtype=np.int64)  # 0 N, 1 E, 2 S, 3 W
     start = int(w.start_states[0])
-    assert policy_path(w, east) == [start, start]                         # into the cliff: back to S
+    assert policy_path(w, east) == [start, start]  # into the cliff: back to S
     north = np.zeros(w.n_states, dtype=np.int64)
     path = policy_path(w, north, max_steps=2)
-    assert len(path) == 3                                                  # two steps up from S
+    assert len(path) == 3  # two steps up from S
     path = policy_path(w, north)
-    assert path[-1] == path[-2]                                            # bumping the top wall: a loop
+    assert path[-1] == path[-2]  # bumping the top wall: a loop
     Q = np.zeros((w.n_states, w.n_actions))
     Q[:, 2] = 1.0
     assert library_greedy_path(w, Q) == policy_path(w, np.full(w.n_states, 2, dtype=np.int64))
@@ -578,7 +627,7 @@ def test_policy_path_follows_the_policy_and_stops_on_a_loop():
 
 def test_greedy_path_takes_the_lowest_index_among_exact_ties():
     w = problems.load("sutton-cliff")
-    Q = np.zeros((w.n_states, w.n_actions))          # all tied: action 0 (north) everywhere
+    Q = np.zeros((w.n_states, w.n_actions))  # all tied: action 0 (north) everywhere
     assert library_greedy_path(w, Q) == policy_path(w, np.zeros(w.n_states, dtype=np.int64))
 
 

@@ -69,8 +69,11 @@ def least_tried_observe_kernel(explore, s, a, r, s2, change, ctx):
     explore.moved[s, a] += abs(change)
 
 
-@rl.register(select=least_tried_select, observe=least_tried_observe,
-             kernel={"select": least_tried_select_kernel, "observe": least_tried_observe_kernel})
+@rl.register(
+    select=least_tried_select,
+    observe=least_tried_observe,
+    kernel={"select": least_tried_select_kernel, "observe": least_tried_observe_kernel},
+)
 class LeastTried(rl.Strategy):
     """The action tried least often in this state; ties by one draw."""
 
@@ -78,8 +81,10 @@ class LeastTried(rl.Strategy):
     DRAWS = (1,)
 
     def arrays(self, mdp):
-        return {"tries": np.zeros((mdp.n_states, mdp.n_actions), dtype=np.int64),
-                "moved": np.zeros((mdp.n_states, mdp.n_actions))}
+        return {
+            "tries": np.zeros((mdp.n_states, mdp.n_actions), dtype=np.int64),
+            "moved": np.zeros((mdp.n_states, mdp.n_actions)),
+        }
 
 
 # A strategy with no kernel: runs on the reference backend only.
@@ -127,8 +132,13 @@ def visit_q_episode(world, learner, explore, Q, rng, ctx):
 
 @njit(inline="always")
 def visit_q_kernel(world, learner, explore, Q, rng, ctx):
-    next_state, cum_prob, reward, n_outcomes, terminal = (world.next_state, world.cum_prob, world.reward,
-                                                          world.n_outcomes, world.terminal)
+    next_state, cum_prob, reward, n_outcomes, terminal = (
+        world.next_state,
+        world.cum_prob,
+        world.reward,
+        world.n_outcomes,
+        world.terminal,
+    )
     visits, beta, gamma = learner.visits, learner.beta, learner.gamma
     s = fast_core.sample_start(world, rng)
     total, updates, biggest = 0.0, 0, 0.0

@@ -26,8 +26,12 @@ class Learner(Part):
     example = "rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))"
     alpha = Real(0.5, 0.0, 1.0, low_open=True, doc="learning rate (step size)")
     gamma = Real(1.0, 0.0, 1.0, doc="discount factor")
-    explore = PartParam(lambda: EpsilonGreedy(0.1), lambda: Strategy, noun="exploration strategy",
-                        doc="how the learner chooses its actions")
+    explore = PartParam(
+        lambda: EpsilonGreedy(0.1),
+        lambda: Strategy,
+        noun="exploration strategy",
+        doc="how the learner chooses its actions",
+    )
     q0 = Real(0.0, doc="initial action value of every non-terminal state")
 
     EPISODE_RECORDS: tuple = ()

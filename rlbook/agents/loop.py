@@ -45,12 +45,12 @@ class Records(NamedTuple):
 class Context(NamedTuple):
     """What an episode function receives besides the world, the parts, Q and the stream."""
 
-    episode: int                # the run's global episode index (schedules read it)
-    episode_extra: np.ndarray   # this episode's extra records, one per EPISODE_RECORDS name
-    step_extra: np.ndarray      # this run's per-step buffer (cap, len(STEP_RECORDS))
-    step_count: np.ndarray      # entries written per series
-    step_cut: np.ndarray        # True where a series hit the cap
-    control: np.ndarray         # control[STOP] != 0: stop now
+    episode: int  # the run's global episode index (schedules read it)
+    episode_extra: np.ndarray  # this episode's extra records, one per EPISODE_RECORDS name
+    step_extra: np.ndarray  # this run's per-step buffer (cap, len(STEP_RECORDS))
+    step_count: np.ndarray  # entries written per series
+    step_cut: np.ndarray  # True where a series hit the cap
+    control: np.ndarray  # control[STOP] != 0: stop now
 
 
 def restore(workspace, pristine) -> None:
@@ -64,8 +64,12 @@ def generator(state) -> np.random.Generator:
     """A Generator continuing the PCG64 stream stored as ``uint64[4]`` (state low, high; inc low, high)."""
     bit_generator = np.random.PCG64()
     lo, hi, inc_lo, inc_hi = (int(x) for x in state)
-    bit_generator.state = {"bit_generator": "PCG64", "state": {"state": lo | hi << 64, "inc": inc_lo | inc_hi << 64},
-                           "has_uint32": 0, "uinteger": 0}
+    bit_generator.state = {
+        "bit_generator": "PCG64",
+        "state": {"state": lo | hi << 64, "inc": inc_lo | inc_hi << 64},
+        "has_uint32": 0,
+        "uinteger": 0,
+    }
     return np.random.Generator(bit_generator)
 
 
@@ -87,8 +91,14 @@ def run_runs(world, learner, learner0, explore, explore0, Q, streams, records, c
         Q_r = Q[r].tolist()  # plain lists: Python indexes them several times faster than numpy
         t0 = time.perf_counter_ns()
         for e in range(n_episodes):
-            ctx = Context(e, records.episode_extra[r, e], records.step_extra[r], records.step_count[r],
-                          records.step_cut[r], control)
+            ctx = Context(
+                e,
+                records.episode_extra[r, e],
+                records.step_extra[r],
+                records.step_count[r],
+                records.step_cut[r],
+                control,
+            )
             steps, reward, updates, truncated = episode(world, learner, explore, Q_r, rng, ctx)
             t1 = time.perf_counter_ns()
             records.steps[r, e], records.reward[r, e] = steps, reward

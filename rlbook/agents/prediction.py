@@ -136,21 +136,22 @@ def td0_batch(episodes, n_states, *, gamma, alpha=0.01, residual=1e-10, max_pass
         for episode in episodes:
             for t, (s, r, s2) in enumerate(episode):
                 last = t == len(episode) - 1
-                delta = r + (0.0 if last else gamma * V[s2]) - V[s]     # V(terminal) = 0
+                delta = r + (0.0 if last else gamma * V[s2]) - V[s]  # V(terminal) = 0
                 increment[s] += alpha * delta
                 updates += 1
-        V = V + increment              # V changes only once per pass: that is batch updating
+        V = V + increment  # V changes only once per pass: that is batch updating
         history.append(V.copy())
         if np.abs(increment).max() < alpha * residual:
             converged = True
             break
         if not np.all(np.isfinite(V)):
-            break                      # alpha too large: diverged
+            break  # alpha too large: diverged
     return PredictionResult(V=V, history=np.array(history), updates=updates, converged=converged)
 
 
-def mc_batch(episodes, n_states, *, gamma, first_visit=True, alpha=0.01, residual=1e-10,
-             max_passes=100_000) -> PredictionResult:
+def mc_batch(
+    episodes, n_states, *, gamma, first_visit=True, alpha=0.01, residual=1e-10, max_passes=100_000
+) -> PredictionResult:
     """Batch Monte Carlo: repeat passes, summing alpha*(G_t - V(s_t)) per state, apply per pass."""
     episodes, n_states = _check_episodes(episodes, n_states)
     gamma = check_real("gamma", gamma, 0.0, 1.0)
@@ -208,7 +209,7 @@ def _policy_tables(mdp, policy):
     # Force the last possible action's cumulative probability to 1, so rounding cannot let a
     # draw fall off the end.
     for s in range(mdp.n_states):
-        pi_cum[s, np.flatnonzero(pi[s])[-1]:] = 1.0
+        pi_cum[s, np.flatnonzero(pi[s])[-1] :] = 1.0
     return only_action.tolist(), pi_cum.tolist()
 
 
@@ -230,7 +231,7 @@ def _check_online(mdp, policy, gamma, episodes, V0):
 def td0(mdp, policy, *, alpha, gamma, episodes, seed, V0=None) -> PredictionResult:
     """Online TD(0) prediction of V^pi: update after every step (eq. 2.10)."""
     mdp, only_action, pi_cum, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
-    tables = mdp.tables(as_lists=True)     # plain lists: Python indexes them faster than numpy
+    tables = mdp.tables(as_lists=True)  # plain lists: Python indexes them faster than numpy
     alpha = check_real("alpha", alpha, 0.0, 1.0, low_open=True)
     rng = _rng(seed)
     history = np.zeros((episodes + 1, mdp.n_states))
@@ -244,7 +245,7 @@ def td0(mdp, policy, *, alpha, gamma, episodes, seed, V0=None) -> PredictionResu
         while t < mdp.max_steps and not tables.terminal[s]:
             a = _sample_action(only_action, pi_cum, s, rng)
             s2, r = _sample_step(tables, s, a, rng)
-            delta = r + gamma * V[s2] - V[s]        # V[terminal] stays 0
+            delta = r + gamma * V[s2] - V[s]  # V[terminal] stays 0
             V[s] += alpha * delta
             updates += 1
             t += 1
@@ -262,11 +263,11 @@ def monte_carlo(mdp, policy, *, gamma, episodes, seed, first_visit=True, alpha=N
     A truncated episode (``mdp.max_steps``) is learned from as if it had ended there.
     """
     mdp, only_action, pi_cum, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
-    tables = mdp.tables(as_lists=True)     # plain lists: Python indexes them faster than numpy
+    tables = mdp.tables(as_lists=True)  # plain lists: Python indexes them faster than numpy
     if alpha is not None:
         alpha = check_real("alpha", alpha, 0.0, 1.0, low_open=True)
     rng = _rng(seed)
-    N = np.zeros(mdp.n_states, dtype=np.int64)       # returns seen per state (for sample averages)
+    N = np.zeros(mdp.n_states, dtype=np.int64)  # returns seen per state (for sample averages)
     history = np.zeros((episodes + 1, mdp.n_states))
     history[0] = V
     steps = np.zeros(episodes, dtype=np.int64)

@@ -15,8 +15,16 @@ import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
-from numba.extending import (NativeValue, intrinsic, make_attribute_wrapper, models, overload_method,
-                             register_model, typeof_impl, unbox)
+from numba.extending import (
+    NativeValue,
+    intrinsic,
+    make_attribute_wrapper,
+    models,
+    overload_method,
+    register_model,
+    typeof_impl,
+    unbox,
+)
 
 from ..agents.core import POLL_MASK, STOP
 
@@ -70,8 +78,9 @@ class Stream:
         self.generator = generator
         self._saved = bit_generator.state
         pcg = self._saved["state"]
-        self.state = np.array([pcg["state"] & _MASK64, pcg["state"] >> 64, pcg["inc"] & _MASK64, pcg["inc"] >> 64],
-                              dtype=np.uint64)
+        self.state = np.array(
+            [pcg["state"] & _MASK64, pcg["state"] >> 64, pcg["inc"] & _MASK64, pcg["inc"] >> 64], dtype=np.uint64
+        )
 
     def restore(self) -> np.random.Generator:
         """Write the advanced state back into the Generator (which then continues the stream)."""

@@ -43,8 +43,9 @@ def evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi, gamma, 
 
 
 @njit(cache=True, nogil=True)
-def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, residual, max_sweeps,
-             in_place, threshold, control):
+def evaluate(
+    next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, residual, max_sweeps, in_place, threshold, control
+):
     V_old = V.copy()
     sweeps = 0
     max_change = np.inf
@@ -55,8 +56,9 @@ def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, resid
         else:
             V_old[:] = V
             V_read = V_old
-        max_change, n_changed = evaluation_sweep(next_state, prob, reward, n_outcomes, terminal, pi,
-                                                 gamma, V, V_read, threshold)
+        max_change, n_changed = evaluation_sweep(
+            next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, V_read, threshold
+        )
         sweeps += 1
         value_changes += n_changed
         if max_change < residual or atomic_load(control, 0) != 0:
@@ -65,8 +67,7 @@ def evaluate(next_state, prob, reward, n_outcomes, terminal, pi, gamma, V, resid
 
 
 @njit(cache=True, nogil=True)
-def optimal_sweep(next_state, prob, reward, n_outcomes, terminal, gamma, V, V_read, greedy, threshold,
-                  tie_tol, q):
+def optimal_sweep(next_state, prob, reward, n_outcomes, terminal, gamma, V, V_read, greedy, threshold, tie_tol, q):
     max_change = 0.0
     n_changed = 0
     policy_changes = 0
@@ -99,8 +100,24 @@ def optimal_sweep(next_state, prob, reward, n_outcomes, terminal, gamma, V, V_re
 
 
 @njit(cache=True, nogil=True)
-def iterate_values(next_state, prob, reward, n_outcomes, terminal, gamma, V, greedy, residual, in_place,
-                   threshold, tie_tol, max_change_log, value_changes_log, policy_changes_log, control):
+def iterate_values(
+    next_state,
+    prob,
+    reward,
+    n_outcomes,
+    terminal,
+    gamma,
+    V,
+    greedy,
+    residual,
+    in_place,
+    threshold,
+    tie_tol,
+    max_change_log,
+    value_changes_log,
+    policy_changes_log,
+    control,
+):
     q = np.zeros(n_outcomes.shape[1])
     V_old = V.copy()
     sweeps = 0
@@ -110,8 +127,9 @@ def iterate_values(next_state, prob, reward, n_outcomes, terminal, gamma, V, gre
         else:
             V_old[:] = V
             V_read = V_old
-        max_change, n_changed, n_policy = optimal_sweep(next_state, prob, reward, n_outcomes, terminal,
-                                                        gamma, V, V_read, greedy, threshold, tie_tol, q)
+        max_change, n_changed, n_policy = optimal_sweep(
+            next_state, prob, reward, n_outcomes, terminal, gamma, V, V_read, greedy, threshold, tie_tol, q
+        )
         max_change_log[sweeps] = max_change
         value_changes_log[sweeps] = n_changed
         policy_changes_log[sweeps] = n_policy

@@ -58,6 +58,7 @@ def _select(explore, Q, s, rng, ctx):
 def _observe(explore, s, a, r, s2, change, ctx):
     fn = kernel_of(explore, "observe", required=False)
     if fn is None:
+
         def nothing(explore, s, a, r, s2, change, ctx):  # undirected strategies learn nothing
             return None
 

@@ -68,8 +68,13 @@ def _restore(workspace, pristine):
 
 def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, control, worker):
     n_runs, n_episodes = records.steps.shape
-    steps, reward, cpu_time, updates, truncated = (records.steps, records.reward, records.cpu_time,
-                                                   records.updates, records.truncated)
+    steps, reward, cpu_time, updates, truncated = (
+        records.steps,
+        records.reward,
+        records.cpu_time,
+        records.updates,
+        records.truncated,
+    )
     while True:
         r = atomic_add(control, NEXT_RUN, 1)
         if r >= n_runs or atomic_load(control, STOP) != 0:
@@ -80,10 +85,15 @@ def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, 
         Q_r = Q[r]
         t0 = clock_ns()
         for e in range(n_episodes):
-            ctx = Context(e, records.episode_extra[r, e], records.step_extra[r], records.step_count[r],
-                          records.step_cut[r], control)
-            steps[r, e], reward[r, e], updates[r, e], truncated[r, e] = episode(world, learner, explore, Q_r,
-                                                                                rng, ctx)
+            ctx = Context(
+                e,
+                records.episode_extra[r, e],
+                records.step_extra[r],
+                records.step_count[r],
+                records.step_cut[r],
+                control,
+            )
+            steps[r, e], reward[r, e], updates[r, e], truncated[r, e] = episode(world, learner, explore, Q_r, rng, ctx)
             t1 = clock_ns()
             cpu_time[r, e] = (t1 - t0) * 1e-9
             t0 = t1

@@ -16,8 +16,13 @@ from .greedy import max_value
 
 @njit(cache=True, nogil=True, inline="always")
 def sarsa_episode(world, learner, explore, Q, rng, ctx):
-    next_state, cum_prob, reward, n_outcomes, terminal = (world.next_state, world.cum_prob, world.reward,
-                                                            world.n_outcomes, world.terminal)
+    next_state, cum_prob, reward, n_outcomes, terminal = (
+        world.next_state,
+        world.cum_prob,
+        world.reward,
+        world.n_outcomes,
+        world.terminal,
+    )
     alpha, gamma = learner.alpha, learner.gamma
     s = sample_start(world, rng)
     a = select(explore, Q, s, rng, ctx)
@@ -44,8 +49,13 @@ def sarsa_episode(world, learner, explore, Q, rng, ctx):
 
 @njit(cache=True, nogil=True, inline="always")
 def qlearning_episode(world, learner, explore, Q, rng, ctx):
-    next_state, cum_prob, reward, n_outcomes, terminal = (world.next_state, world.cum_prob, world.reward,
-                                                            world.n_outcomes, world.terminal)
+    next_state, cum_prob, reward, n_outcomes, terminal = (
+        world.next_state,
+        world.cum_prob,
+        world.reward,
+        world.n_outcomes,
+        world.terminal,
+    )
     alpha, gamma = learner.alpha, learner.gamma
     s = sample_start(world, rng)
     total, updates = 0.0, 0

@@ -77,8 +77,9 @@ def figure(number, **kwargs):
     """Draw a thesis figure by its number, e.g. ``figure("2.5")``; ``kwargs`` go to the recipe."""
     key = str(number)
     if key not in FIGURES:
-        raise ValueError(f"number must be one of the figures {', '.join(sorted(FIGURES, key=_thesis_order))}, "
-                         f"got {number!r}")
+        raise ValueError(
+            f"number must be one of the figures {', '.join(sorted(FIGURES, key=_thesis_order))}, got {number!r}"
+        )
     return FIGURES[key](**kwargs)
 
 
@@ -100,5 +101,16 @@ def colours(n):
 from . import ch2  # noqa: E402
 from .ch2 import *  # noqa: E402,F403
 
-__all__ = ["FIGURES", "recipe", "figure", "listing", "new_figure", "colours", "exact_values", "random_walk",
-           "goal_first_order", "reorder_states", *ch2.__all__]
+__all__ = [
+    "FIGURES",
+    "recipe",
+    "figure",
+    "listing",
+    "new_figure",
+    "colours",
+    "exact_values",
+    "random_walk",
+    "goal_first_order",
+    "reorder_states",
+    *ch2.__all__,
+]

@@ -41,12 +41,35 @@ from ..worlds.graph import goal_first_order, reorder_states
 from ..worlds.mdp import MDP, greedy_path, policy_path
 from . import colours, new_figure, recipe
 
-__all__ = ["BRANCH_LABELS", "optimality_choices", "fig_2_3", "PolicyRunner", "DPRun", "RESIDUALS",
-           "residual_experiment", "dp_comparison", "fig_2_5", "fig_2_6", "fig_2_5_2_6", "fig_2_7",
-           "evaluation_bound", "greedy_loss", "batch_td_mc", "fig_2_8", "learning_rate_weights",
-           "fig_learning_rate_weights", "td_mc_online", "fig_td_mc_online", "cliff_comparison",
-           "fig_cliff_paths", "describe_steps", "residual_label", "residual_robustness", "run_policy_iteration",
-           "run_value_iteration"]
+__all__ = [
+    "BRANCH_LABELS",
+    "optimality_choices",
+    "fig_2_3",
+    "PolicyRunner",
+    "DPRun",
+    "RESIDUALS",
+    "residual_experiment",
+    "dp_comparison",
+    "fig_2_5",
+    "fig_2_6",
+    "fig_2_5_2_6",
+    "fig_2_7",
+    "evaluation_bound",
+    "greedy_loss",
+    "batch_td_mc",
+    "fig_2_8",
+    "learning_rate_weights",
+    "fig_learning_rate_weights",
+    "td_mc_online",
+    "fig_td_mc_online",
+    "cliff_comparison",
+    "fig_cliff_paths",
+    "describe_steps",
+    "residual_label",
+    "residual_robustness",
+    "run_policy_iteration",
+    "run_value_iteration",
+]
 
 BRANCH_LABELS = tuple(f"+{r:g} branch" for _, _, r in OPTIMALITY_BRANCHES)
 
@@ -69,9 +92,11 @@ def optimality_choices(*, horizon=4, gamma=0.9, mdp=None) -> dict:
     avg = dp.average_reward(mdp)
     # The gain reached by each first action: the expected gain of its next states.
     gain_of_action = np.einsum("ak,ak->a", mdp.prob[start], avg.gain[mdp.next_state[start]])
-    return {"finite horizon": (int(fh.policy[0, start]), fh.Q[start].copy()),
-            "discounted": (int(disc.policy[start]), disc.Q[start].copy()),
-            "average reward": (int(np.argmax(gain_of_action)), gain_of_action)}
+    return {
+        "finite horizon": (int(fh.policy[0, start]), fh.Q[start].copy()),
+        "discounted": (int(disc.policy[start]), disc.Q[start].copy()),
+        "average reward": (int(np.argmax(gain_of_action)), gain_of_action),
+    }
 
 
 def _draw_optimality_mdp(ax, choices):
@@ -96,8 +121,14 @@ def _draw_optimality_mdp(ax, choices):
         ax.text(length + 0.35, y + 0.35, f"+{loop:g} every step", va="center", fontsize=9, fontweight="bold")
         pickers = [m for m, (a, _) in choices.items() if a == row]
         if pickers:
-            ax.text(length + 0.45, y - 0.1, "chosen by: " + ", ".join(pickers), va="center", fontsize=9,
-                    color=model_colour[pickers[0]])
+            ax.text(
+                length + 0.45,
+                y - 0.1,
+                "chosen by: " + ", ".join(pickers),
+                va="center",
+                fontsize=9,
+                color=model_colour[pickers[0]],
+            )
     ax.set_xlim(-0.5, 10.5)
     ax.set_ylim(-0.45, 2.75)
     ax.axis("off")
@@ -114,9 +145,11 @@ def fig_2_3(*, horizon=4, gamma=0.9, horizons=range(1, 31), gammas=None):
     fig.clear()
     grid = fig.add_gridspec(3, 3, height_ratios=(1.25, 1, 0.9))
     _draw_optimality_mdp(fig.add_subplot(grid[0, :]), choices)
-    titles = {"finite horizon": f"finite horizon h={horizon}\n(sum of the next h rewards)",
-              "discounted": f"discounted, gamma={gamma:g}\n(Q of the first action)",
-              "average reward": "average reward\n(reward per step in the long run)"}
+    titles = {
+        "finite horizon": f"finite horizon h={horizon}\n(sum of the next h rewards)",
+        "discounted": f"discounted, gamma={gamma:g}\n(Q of the first action)",
+        "average reward": "average reward\n(reward per step in the long run)",
+    }
     for col, (model, (choice, values)) in enumerate(choices.items()):
         ax = fig.add_subplot(grid[1, col])
         bar_colours = ["tab:green" if a == choice else "tab:gray" for a in range(len(values))]
@@ -161,7 +194,7 @@ class PolicyRunner:
 
     def __init__(self, world, *, max_steps=None):
         mdp = self._mdp = world.to_mdp()
-        k = np.argmax(mdp.prob, axis=2)                     # the most likely outcome (first on ties)
+        k = np.argmax(mdp.prob, axis=2)  # the most likely outcome (first on ties)
         s_idx, a_idx = np.meshgrid(np.arange(mdp.n_states), np.arange(mdp.n_actions), indexing="ij")
         self.next = mdp.next_state[s_idx, a_idx, k].tolist()
         self.reward = mdp.reward[s_idx, a_idx, k].tolist()
@@ -234,16 +267,27 @@ class DPRun:
 
     def curves(self) -> dict:
         """The per-episode records under the names ``rlbook.plot.learning_curves`` reads."""
-        return {"reward": self.reward, "steps": self.steps, "cpu_time": self.cpu_time,
-                "updates": self.updates_per_episode}
+        return {
+            "reward": self.reward,
+            "steps": self.steps,
+            "cpu_time": self.cpu_time,
+            "updates": self.updates_per_episode,
+        }
 
     def summary(self) -> dict:
         """Deterministic totals (no CPU time): what the chapter prints."""
-        return {"iterations": self.iterations, "sweeps": int(self.sweeps.sum()),
-                "updates": int(self.updates.sum()), "policy_changes": int(self.policy_changes.sum()),
-                "first_success": self.first_success, "failed_episodes": int((~self.reached).sum()),
-                "total_reward": float(self.reward.sum()), "maze_steps": int(self.steps.sum()),
-                "converged": self.converged, "optimal": self.optimal}
+        return {
+            "iterations": self.iterations,
+            "sweeps": int(self.sweeps.sum()),
+            "updates": int(self.updates.sum()),
+            "policy_changes": int(self.policy_changes.sum()),
+            "first_success": self.first_success,
+            "failed_episodes": int((~self.reached).sum()),
+            "total_reward": float(self.reward.sum()),
+            "maze_steps": int(self.steps.sum()),
+            "converged": self.converged,
+            "optimal": self.optimal,
+        }
 
 
 def residual_label(residual) -> str:
@@ -272,16 +316,29 @@ def _episodes(mdp, runner, label, method, residual, order, result, episodes, V_s
         t0 = time.thread_time()
         steps[e], reward[e], reached[e] = runner(policy)
         cpu[e] = time.thread_time() - t0
-        if e < n_iter:                     # the DP iteration of this episode (none once it stopped)
+        if e < n_iter:  # the DP iteration of this episode (none once it stopped)
             cpu[e] += h["cpu_time"][e]
             upd[e] = per_iteration["updates"][e]
     final = policies[-1]
     optimal = bool(np.max(np.abs(exact_values(mdp, final, gamma) - V_star)) < 1e-8)
-    return DPRun(label=label, method=method, residual=residual, order=order, converged=bool(result.converged),
-                 sweeps=np.asarray(per_iteration["sweeps"]), updates=np.asarray(per_iteration["updates"]),
-                 value_changes=np.asarray(h["value_changes"]), policy_changes=np.asarray(h["policy_changes"]),
-                 policies=np.asarray(policies), steps=steps, reward=reward, reached=reached,
-                 updates_per_episode=upd, cpu_time=cpu, optimal=optimal)
+    return DPRun(
+        label=label,
+        method=method,
+        residual=residual,
+        order=order,
+        converged=bool(result.converged),
+        sweeps=np.asarray(per_iteration["sweeps"]),
+        updates=np.asarray(per_iteration["updates"]),
+        value_changes=np.asarray(h["value_changes"]),
+        policy_changes=np.asarray(h["policy_changes"]),
+        policies=np.asarray(policies),
+        steps=steps,
+        reward=reward,
+        reached=reached,
+        updates_per_episode=upd,
+        cpu_time=cpu,
+        optimal=optimal,
+    )
 
 
 def _prepare(world, order):
@@ -293,56 +350,92 @@ def _prepare(world, order):
     return mdp
 
 
-def run_policy_iteration(world, *, residual, gamma=0.99, episodes=100, max_steps=None, order="state",
-                         change_threshold=0.1, label=None) -> DPRun:
+def run_policy_iteration(
+    world, *, residual, gamma=0.99, episodes=100, max_steps=None, order="state", change_threshold=0.1, label=None
+) -> DPRun:
     """Policy iteration episode by episode (figs 2.5-2.6): iteration e evaluates to ``residual``
     (``math.inf``: one sweep), improves, and the maze is solved with the new policy."""
     mdp = _prepare(world, order)
     _warm_up()
     runner = PolicyRunner(mdp, max_steps=max_steps)
     V_star = dp.value_iteration(mdp, gamma=gamma, residual=1e-12).V
-    result = dp.policy_iteration(mdp, gamma=gamma, residual=residual, change_threshold=change_threshold,
-                                 record_policies=True)
+    result = dp.policy_iteration(
+        mdp, gamma=gamma, residual=residual, change_threshold=change_threshold, record_policies=True
+    )
     h = result.history
-    return _episodes(mdp, runner, label or residual_label(residual), "policy", residual, order, result, episodes,
-                     V_star, gamma, {"sweeps": h["sweeps"], "updates": h["updates"]})
+    return _episodes(
+        mdp,
+        runner,
+        label or residual_label(residual),
+        "policy",
+        residual,
+        order,
+        result,
+        episodes,
+        V_star,
+        gamma,
+        {"sweeps": h["sweeps"], "updates": h["updates"]},
+    )
 
 
-def run_value_iteration(world, *, residual=1e-6, gamma=0.99, episodes=100, max_steps=None, order="state",
-                        change_threshold=0.1, label=None) -> DPRun:
+def run_value_iteration(
+    world, *, residual=1e-6, gamma=0.99, episodes=100, max_steps=None, order="state", change_threshold=0.1, label=None
+) -> DPRun:
     """Value iteration episode by episode (fig 2.7): one sweep (greedy actions found in place), then
     the maze is solved with the greedy policy of the sweep."""
     mdp = _prepare(world, order)
     _warm_up()
     runner = PolicyRunner(mdp, max_steps=max_steps)
     V_star = dp.value_iteration(mdp, gamma=gamma, residual=1e-12).V
-    result = dp.value_iteration(mdp, gamma=gamma, residual=residual, change_threshold=change_threshold,
-                                record_policies=True)
+    result = dp.value_iteration(
+        mdp, gamma=gamma, residual=residual, change_threshold=change_threshold, record_policies=True
+    )
     n = len(result.history["policy"])
     n_live = int((~mdp.terminal).sum())
-    return _episodes(mdp, runner, label or "value iteration", "value", residual, order, result, episodes, V_star,
-                     gamma, {"sweeps": np.ones(n, dtype=np.int64), "updates": np.full(n, n_live)})
+    return _episodes(
+        mdp,
+        runner,
+        label or "value iteration",
+        "value",
+        residual,
+        order,
+        result,
+        episodes,
+        V_star,
+        gamma,
+        {"sweeps": np.ones(n, dtype=np.int64), "updates": np.full(n, n_live)},
+    )
 
 
 RESIDUALS = (math.inf, 1.0, 0.1, 0.01, 0.001, 1e-6)
 
 
-def residual_experiment(world=None, *, residuals=RESIDUALS, gamma=0.99, episodes=100, max_steps=None,
-                        order="state", change_threshold=0.1) -> dict:
+def residual_experiment(
+    world=None, *, residuals=RESIDUALS, gamma=0.99, episodes=100, max_steps=None, order="state", change_threshold=0.1
+) -> dict:
     """Figs 2.5-2.6: one policy-iteration agent per Bellman residual on the 20x20 obstacle maze.
 
     Returns ``{label: DPRun}``. ``max_steps`` bounds each maze run (default: the world's bound,
     10,000 steps for ``random-obstacles-20x20``).
     """
     world = problems.load("random-obstacles-20x20") if world is None else world
-    return {residual_label(r): run_policy_iteration(world, residual=r, gamma=gamma, episodes=episodes,
-                                                    max_steps=max_steps, order=order,
-                                                    change_threshold=change_threshold)
-            for r in residuals}
+    return {
+        residual_label(r): run_policy_iteration(
+            world,
+            residual=r,
+            gamma=gamma,
+            episodes=episodes,
+            max_steps=max_steps,
+            order=order,
+            change_threshold=change_threshold,
+        )
+        for r in residuals
+    }
 
 
-def dp_comparison(world=None, *, residual=1e-6, gamma=0.99, episodes=100, max_steps=None,
-                  orders=("state", "goal-first")) -> dict:
+def dp_comparison(
+    world=None, *, residual=1e-6, gamma=0.99, episodes=100, max_steps=None, orders=("state", "goal-first")
+) -> dict:
     """Fig 2.7: value iteration against policy iteration, both stopped by the same residual, for each
     sweep order (``"state"``: the library's row-major numbering, from the start corner to the goal;
     ``"goal-first"``: states sorted by distance to the goal). Returns ``{label: DPRun}``."""
@@ -351,11 +444,23 @@ def dp_comparison(world=None, *, residual=1e-6, gamma=0.99, episodes=100, max_st
     for order in orders:
         suffix = "" if order == "state" else ", goal-first sweep"
         out[f"value iteration{suffix}"] = run_value_iteration(
-            world, residual=residual, gamma=gamma, episodes=episodes, max_steps=max_steps, order=order,
-            label=f"value iteration{suffix}")
+            world,
+            residual=residual,
+            gamma=gamma,
+            episodes=episodes,
+            max_steps=max_steps,
+            order=order,
+            label=f"value iteration{suffix}",
+        )
         out[f"policy iteration{suffix}"] = run_policy_iteration(
-            world, residual=residual, gamma=gamma, episodes=episodes, max_steps=max_steps, order=order,
-            label=f"policy iteration{suffix}")
+            world,
+            residual=residual,
+            gamma=gamma,
+            episodes=episodes,
+            max_steps=max_steps,
+            order=order,
+            label=f"policy iteration{suffix}",
+        )
     return out
 
 
@@ -368,7 +473,7 @@ def residual_robustness(seeds=range(1, 13), *, residuals=RESIDUALS, gamma=0.99) 
     for seed in seeds:
         world = problems.load("random-obstacles-20x20", seed=seed)
         mdp = world.to_mdp()
-        runner = PolicyRunner(mdp, max_steps=mdp.n_states)   # a deterministic path to the goal is shorter
+        runner = PolicyRunner(mdp, max_steps=mdp.n_states)  # a deterministic path to the goal is shorter
         if not runner(dp.value_iteration(mdp, gamma=gamma, residual=1e-10).policy)[2]:
             out[seed] = None
             continue
@@ -382,8 +487,10 @@ def residual_robustness(seeds=range(1, 13), *, residuals=RESIDUALS, gamma=0.99) 
 
 def describe_steps(run: DPRun) -> str:
     """The steps of each iteration's maze run, run-length encoded: '1-22: truncated, 23-25: 38'."""
-    values = ["truncated" if not ok else str(int(s))
-              for s, ok in zip(run.steps[:run.iterations], run.reached[:run.iterations])]
+    values = [
+        "truncated" if not ok else str(int(s))
+        for s, ok in zip(run.steps[: run.iterations], run.reached[: run.iterations])
+    ]
     parts, i = [], 0
     while i < len(values):
         j = i
@@ -401,9 +508,11 @@ def fig_2_5(experiment=None, **kwargs):
     experiment = residual_experiment(**kwargs) if experiment is None else experiment
     fig, axes = new_figure(1, 3, figsize=(13, 3.8))
     palette = colours(len(experiment))
-    panels = (("updates", "value updates per iteration"),
-              ("value_changes", "updates that moved a value by > 0.1"),
-              ("policy_changes", "policy changes per iteration"))
+    panels = (
+        ("updates", "value updates per iteration"),
+        ("value_changes", "updates that moved a value by > 0.1"),
+        ("policy_changes", "policy changes per iteration"),
+    )
     for ax, (key, title) in zip(axes, panels):
         for colour, (label, run) in zip(palette, experiment.items()):
             y = getattr(run, key).astype(float)
@@ -427,18 +536,29 @@ LOG_PANELS = ("steps", "cpu_time", "cum_updates")
 
 
 def _episode_panels(runs, title, colors, styles=None):
-    return plot.learning_curves({label: run.curves() for label, run in runs.items()}, panels=EPISODE_PANELS,
-                                spread=None, title=title, colors=colors, styles=styles, log=LOG_PANELS, ncols=3,
-                                figsize=(13, 6.4))
+    return plot.learning_curves(
+        {label: run.curves() for label, run in runs.items()},
+        panels=EPISODE_PANELS,
+        spread=None,
+        title=title,
+        colors=colors,
+        styles=styles,
+        log=LOG_PANELS,
+        ncols=3,
+        figsize=(13, 6.4),
+    )
 
 
 @recipe("2.6")
 def fig_2_6(experiment=None, **kwargs):
     """Fig 2.6: reward and CPU time per episode and accumulated, for each Bellman residual."""
     experiment = residual_experiment(**kwargs) if experiment is None else experiment
-    return _episode_panels(experiment, "Fig 2.6: what the residual costs and earns, episode by episode "
-                                       "(CPU times are measured: they vary from run to run)",
-                           colours(len(experiment)))
+    return _episode_panels(
+        experiment,
+        "Fig 2.6: what the residual costs and earns, episode by episode "
+        "(CPU times are measured: they vary from run to run)",
+        colours(len(experiment)),
+    )
 
 
 def fig_2_5_2_6(experiment=None, **kwargs):
@@ -454,9 +574,13 @@ def fig_2_7(comparison=None, **kwargs):
     colors = ["tab:red" if label.startswith("value") else "tab:blue" for label in comparison]
     styles = {label: {"linestyle": "--"} for label in comparison if "goal-first" in label}
     residual = next(iter(comparison.values())).residual
-    return _episode_panels(comparison, f"Fig 2.7: value iteration against policy iteration (both stopped at "
-                                       f"residual {residual:g}); dashed: sweeps that start at the goal",
-                           colors, styles)
+    return _episode_panels(
+        comparison,
+        f"Fig 2.7: value iteration against policy iteration (both stopped at "
+        f"residual {residual:g}); dashed: sweeps that start at the goal",
+        colors,
+        styles,
+    )
 
 
 # =============================================================================================
@@ -472,8 +596,15 @@ def evaluation_bound(world, policy, *, gamma, residuals=(1.0, 0.1, 0.01, 0.001, 
     rows = []
     for eps in residuals:
         res = dp.policy_evaluation(world, policy, gamma=gamma, residual=eps)
-        rows.append((eps, res.sweeps, float(np.abs(res.V - exact).max()), gamma * eps / (1 - gamma),
-                     2 * gamma * eps / (1 - gamma)))
+        rows.append(
+            (
+                eps,
+                res.sweeps,
+                float(np.abs(res.V - exact).max()),
+                gamma * eps / (1 - gamma),
+                2 * gamma * eps / (1 - gamma),
+            )
+        )
     return rows
 
 
@@ -515,12 +646,20 @@ def _draw_batch_episodes(ax):
     """The four recorded episodes of fig 2.8 as a little state graph."""
     pos = {"s1": (0, 1), "s2": (1, 1), "s5": (2, 1.6), "s3": (2, 0.4), "s4": (3, 0.4)}
     colour = {"s1": "#8fc1e8", "s2": "#8fc1e8", "s3": "#f4f4f4", "s4": "#f6e27a", "s5": "#f6e27a"}
-    edges = (("s1", "s2", "r=0  (1 episode)"), ("s2", "s5", "r=0  (1)"), ("s2", "s3", "r=1  (3)"),
-             ("s3", "s4", "r=1  (3)"))
+    edges = (
+        ("s1", "s2", "r=0  (1 episode)"),
+        ("s2", "s5", "r=0  (1)"),
+        ("s2", "s3", "r=1  (3)"),
+        ("s3", "s4", "r=1  (3)"),
+    )
     for a, b, text in edges:
         (x0, y0), (x1, y1) = pos[a], pos[b]
-        ax.annotate("", xy=(x1 - 0.12 * np.sign(x1 - x0), y1), xytext=(x0, y0),
-                    arrowprops=dict(arrowstyle="->", color="gray", shrinkA=12, shrinkB=4))
+        ax.annotate(
+            "",
+            xy=(x1 - 0.12 * np.sign(x1 - x0), y1),
+            xytext=(x0, y0),
+            arrowprops=dict(arrowstyle="->", color="gray", shrinkA=12, shrinkB=4),
+        )
         ax.text((x0 + x1) / 2, (y0 + y1) / 2 + 0.13, text, ha="center", fontsize=8)
     for name, (x, y) in pos.items():
         ax.plot(x, y, "o", ms=22, color=colour[name], mec="black")
@@ -590,8 +729,9 @@ def fig_learning_rate_weights(alphas=(0.1, 0.3, 0.5), n=20):
 # =============================================================================================
 # Online TD(0) against Monte Carlo (Sutton & Barto example 6.2)
 # =============================================================================================
-def td_mc_online(*, td_alphas=(0.05, 0.1, 0.15), mc_alphas=(0.01, 0.02, 0.04), episodes=100, runs=50, seed=0,
-                 n=5) -> dict:
+def td_mc_online(
+    *, td_alphas=(0.05, 0.1, 0.15), mc_alphas=(0.01, 0.02, 0.04), episodes=100, runs=50, seed=0, n=5
+) -> dict:
     """Online TD(0) and constant-alpha Monte Carlo on the random walk, V0 = 0.5: the root mean
     square error over the states after each episode, averaged over ``runs`` seeded runs (run r of
     every learner uses the same seed, so they see the same kind of luck). Returns
@@ -610,9 +750,10 @@ def td_mc_online(*, td_alphas=(0.05, 0.1, 0.15), mc_alphas=(0.01, 0.02, 0.04), e
                 if kind == "TD(0)":
                     res = prediction.td0(mdp, policy, alpha=alpha, gamma=1.0, episodes=episodes, seed=rng, V0=V0)
                 else:
-                    res = prediction.monte_carlo(mdp, policy, gamma=1.0, episodes=episodes, seed=rng, alpha=alpha,
-                                                 V0=V0)
-                errors += np.sqrt(((res.history[:, 1:n + 1] - true) ** 2).mean(axis=1))
+                    res = prediction.monte_carlo(
+                        mdp, policy, gamma=1.0, episodes=episodes, seed=rng, alpha=alpha, V0=V0
+                    )
+                errors += np.sqrt(((res.history[:, 1 : n + 1] - true) ** 2).mean(axis=1))
             out[f"{kind} alpha={alpha:g}"] = errors / runs
     return out
 
@@ -643,8 +784,10 @@ def cliff_comparison(*, alpha=0.5, gamma=1.0, epsilon=0.1, episodes=500, runs=20
     from ..run import compare
 
     world = problems.load("sutton-cliff") if world is None else world
-    agents = {"SARSA": Sarsa(alpha=alpha, gamma=gamma, explore=EpsilonGreedy(epsilon)),
-              "Q-learning": QLearning(alpha=alpha, gamma=gamma, explore=EpsilonGreedy(epsilon))}
+    agents = {
+        "SARSA": Sarsa(alpha=alpha, gamma=gamma, explore=EpsilonGreedy(epsilon)),
+        "Q-learning": QLearning(alpha=alpha, gamma=gamma, explore=EpsilonGreedy(epsilon)),
+    }
     return compare(world, agents, episodes=episodes, runs=runs, seed=seed)
 
 
@@ -658,11 +801,24 @@ def fig_cliff_paths(cmp=None, world=None, run=0):
     rows, cols = world.shape
     for ax, (name, res) in zip(axes[:, 0], cmp.items()):
         path = greedy_path(world, res.Q[run])
-        plot.maze(world, ax=ax, path=path, legend=False,
-                  title=f"{name}: greedy path of run {run}, {len(path) - 1} steps")
+        plot.maze(
+            world, ax=ax, path=path, legend=False, title=f"{name}: greedy path of run {run}, {len(path) - 1} steps"
+        )
         x, y, u, v = plot.greedy_arrows(world, res.Q[run])
         keep = world.cells[y.astype(int), x.astype(int)] != "C"
-        ax.quiver(x[keep], y[keep], u[keep], v[keep], angles="xy", scale_units="xy", scale=2.4, pivot="tail",
-                  width=0.004 * 10 / max(10, min(rows, cols)) ** 0.5, headwidth=4, headlength=4,
-                  headaxislength=3.5, zorder=3)
+        ax.quiver(
+            x[keep],
+            y[keep],
+            u[keep],
+            v[keep],
+            angles="xy",
+            scale_units="xy",
+            scale=2.4,
+            pivot="tail",
+            width=0.004 * 10 / max(10, min(rows, cols)) ** 0.5,
+            headwidth=4,
+            headlength=4,
+            headaxislength=3.5,
+            zorder=3,
+        )
     return fig

@@ -19,8 +19,7 @@ def first_agent_compute(world, *, alpha=0.1, gamma=0.95, epsilon=0.1, episodes=5
 
     agent = QLearning(alpha=alpha, gamma=gamma, explore=EpsilonGreedy(epsilon))
     res = run(world, agent, episodes=episodes, runs=runs, seed=seed)
-    return {"result": res, "paths": [greedy_path(world, q) for q in res.Q],
-            "shortest": len(world.shortest_path()) - 1}
+    return {"result": res, "paths": [greedy_path(world, q) for q in res.Q], "shortest": len(world.shortest_path()) - 1}
 
 
 def _reaches_goal(world, path):
@@ -61,18 +60,26 @@ def first_agent_draw(fig, world, data):
 def first_agent_panel(world, *, alpha=0.1, gamma=0.95, epsilon=0.1, episodes=50, runs=20, seed=0):
     """alpha, gamma and epsilon sliders over Q-learning on a maze (chapter 1): steps per episode
     and the greedy path after ``episodes`` episodes."""
-    controls = {"alpha": _slider("float", alpha, 0.01, 1.0, 0.01, "alpha"),
-                "gamma": _slider("float", gamma, 0.5, 1.0, 0.01, "gamma"),
-                "epsilon": _slider("float", epsilon, 0.0, 1.0, 0.01, "epsilon")}
+    controls = {
+        "alpha": _slider("float", alpha, 0.01, 1.0, 0.01, "alpha"),
+        "gamma": _slider("float", gamma, 0.5, 1.0, 0.01, "gamma"),
+        "epsilon": _slider("float", epsilon, 0.0, 1.0, 0.01, "epsilon"),
+    }
 
     def status(data):
         res, shortest = data["result"], data["shortest"]
         best = sum(_reaches_goal(world, p) and len(p) - 1 == shortest for p in data["paths"])
         last = res.steps[:, -10:].mean()
-        return (f"{best} of {res.runs} runs end with a shortest greedy path ({shortest} steps); "
-                f"mean steps over the last 10 episodes: {last:.1f}")
+        return (
+            f"{best} of {res.runs} runs end with a shortest greedy path ({shortest} steps); "
+            f"mean steps over the last 10 episodes: {last:.1f}"
+        )
 
-    return LivePanel(controls,
-                     lambda **v: first_agent_compute(world, episodes=episodes, runs=runs, seed=seed, **v),
-                     lambda fig, data: first_agent_draw(fig, world, data), figsize=(8.6, 3.4), status=status,
-                     title=f"Q-learning on {world.name}")
+    return LivePanel(
+        controls,
+        lambda **v: first_agent_compute(world, episodes=episodes, runs=runs, seed=seed, **v),
+        lambda fig, data: first_agent_draw(fig, world, data),
+        figsize=(8.6, 3.4),
+        status=status,
+        title=f"Q-learning on {world.name}",
+    )

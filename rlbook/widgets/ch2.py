@@ -14,11 +14,23 @@ from .. import dp, figures, plot
 from ..worlds.mdp import greedy_path
 from .panel import LivePanel, _slider
 
-__all__ = ["dp_compute", "dp_draw", "dp_panel", "optimality_draw", "optimality_panel", "td_mc_compute",
-           "td_mc_draw", "td_mc_panel", "control_compute", "control_draw", "control_panel"]
+__all__ = [
+    "dp_compute",
+    "dp_draw",
+    "dp_panel",
+    "optimality_draw",
+    "optimality_panel",
+    "td_mc_compute",
+    "td_mc_draw",
+    "td_mc_panel",
+    "control_compute",
+    "control_draw",
+    "control_panel",
+]
 
 
 # -- dynamic programming (section 2.5) -----------------------------------------------------------
+
 
 def dp_compute(world, *, method="value", gamma=0.9, residual=1e-3, eval_sweeps=None):
     """Value or policy iteration with the given discount and Bellman residual."""
@@ -29,8 +41,7 @@ def dp_compute(world, *, method="value", gamma=0.9, residual=1e-3, eval_sweeps=N
 
 def dp_draw(fig, world, result, method):
     left, right = fig.subplots(1, 2, width_ratios=(1.25, 1))
-    plot.maze(world, ax=left, values=result.V, policy=result.policy, legend=False,
-              title="greedy policy on V")
+    plot.maze(world, ax=left, values=result.V, policy=result.policy, legend=False, title="greedy policy on V")
     heat, arrows = left.images[1], left.collections[-1]
     lines = []
     for key, style in (("value_changes", "o-"), ("policy_changes", "s-")):
@@ -59,19 +70,28 @@ def _history(result, key):
 
 def dp_panel(world, *, method="value", gamma=0.9, residual=1e-3):
     """gamma and residual sliders over value iteration (``method="value"``) or policy iteration."""
-    controls = {"gamma": _slider("float", gamma, 0.0, 0.999, 0.001, "gamma", readout_format=".3f"),
-                "residual": _slider("log", residual, -6, 2, 0.25, "residual")}
+    controls = {
+        "gamma": _slider("float", gamma, 0.0, 0.999, 0.001, "gamma", readout_format=".3f"),
+        "residual": _slider("log", residual, -6, 2, 0.25, "residual"),
+    }
 
     def status(res):
-        return (f"{res.sweeps} sweeps, {res.iterations} iterations, {res.updates} state updates, "
-                f"converged: {res.converged}")
+        return (
+            f"{res.sweeps} sweeps, {res.iterations} iterations, {res.updates} state updates, converged: {res.converged}"
+        )
 
-    return LivePanel(controls, lambda **v: dp_compute(world, method=method, **v),
-                     lambda fig, res: dp_draw(fig, world, res, method), figsize=(8.6, 3.7), status=status,
-                     title=f"{'Value' if method == 'value' else 'Policy'} iteration on {world.name}")
+    return LivePanel(
+        controls,
+        lambda **v: dp_compute(world, method=method, **v),
+        lambda fig, res: dp_draw(fig, world, res, method),
+        figsize=(8.6, 3.7),
+        status=status,
+        title=f"{'Value' if method == 'value' else 'Policy'} iteration on {world.name}",
+    )
 
 
 # -- optimality models (section 2.2, fig 2.3) -----------------------------------------------------
+
 
 def optimality_draw(fig, data, labels=None):
     # One y axis per model: h-step sums, discounted values and gains have different scales.
@@ -98,19 +118,27 @@ def optimality_draw(fig, data, labels=None):
 
 def optimality_panel(mdp, *, horizon=4, gamma=0.9, labels=None):
     """Horizon and gamma sliders: which branch do the three optimality models choose?"""
-    controls = {"horizon": _slider("int", horizon, 1, 30, 1, "horizon h"),
-                "gamma": _slider("float", gamma, 0.0, 0.99, 0.01, "gamma")}
+    controls = {
+        "horizon": _slider("int", horizon, 1, 30, 1, "horizon h"),
+        "gamma": _slider("float", gamma, 0.0, 0.99, 0.01, "gamma"),
+    }
 
     def status(data):
         names = labels or [f"a{a}" for a in range(len(next(iter(data.values()))[1]))]
         return ", ".join(f"{m}: {names[c]}" for m, (c, _) in data.items())
 
-    return LivePanel(controls, lambda **v: figures.optimality_choices(mdp=mdp, **v),
-                     lambda fig, d: optimality_draw(fig, d, labels), figsize=(8.6, 2.8), status=status,
-                     title="Three optimality models: the worth of each first action (green: the choice)")
+    return LivePanel(
+        controls,
+        lambda **v: figures.optimality_choices(mdp=mdp, **v),
+        lambda fig, d: optimality_draw(fig, d, labels),
+        figsize=(8.6, 2.8),
+        status=status,
+        title="Three optimality models: the worth of each first action (green: the choice)",
+    )
 
 
 # -- batch TD versus batch Monte Carlo (section 2.6, fig 2.8) -------------------------------------
+
 
 def td_mc_compute(example, *, gamma=1.0):
     """Batch TD(0) and batch Monte Carlo values: fig 2.8's computation (``figures.batch_td_mc``),
@@ -146,17 +174,25 @@ def td_mc_panel(example, *, gamma=1.0):
         td, mc = data["TD(0)"], data["Monte Carlo"]
         return f"V({names[0]}): TD {td[0]:.4f}, MC {mc[0]:.4f}"
 
-    return LivePanel(controls, lambda **v: td_mc_compute(example, **v), lambda fig, d: td_mc_draw(fig, d, names),
-                     figsize=(7, 3), status=status, title="Batch TD(0) against batch Monte Carlo")
+    return LivePanel(
+        controls,
+        lambda **v: td_mc_compute(example, **v),
+        lambda fig, d: td_mc_draw(fig, d, names),
+        figsize=(7, 3),
+        status=status,
+        title="Batch TD(0) against batch Monte Carlo",
+    )
 
 
 # -- SARSA and Q-learning (sections 2.8-2.9) ------------------------------------------------------
 
+
 def control_compute(world, *, alpha=0.5, gamma=1.0, epsilon=0.1, episodes=200, runs=5, seed=0):
     """SARSA against Q-learning: the computation of the chapter's cliff figures
     (``figures.cliff_comparison``), at a scale a slider can wait for."""
-    return figures.cliff_comparison(alpha=alpha, gamma=gamma, epsilon=epsilon, episodes=episodes, runs=runs,
-                                    seed=seed, world=world)
+    return figures.cliff_comparison(
+        alpha=alpha, gamma=gamma, epsilon=epsilon, episodes=episodes, runs=runs, seed=seed, world=world
+    )
 
 
 def control_draw(fig, world, cmp, window=10):
@@ -169,8 +205,14 @@ def control_draw(fig, world, cmp, window=10):
     mazes = []
     for row, (name, res) in enumerate(cmp.items()):
         ax = fig.add_subplot(grid[row, 1])
-        plot.maze(world, ax=ax, policy=res.greedy_policy(0), path=greedy_path(world, res.Q[0]), legend=False,
-                  title=f"{name}: greedy path of run 0")
+        plot.maze(
+            world,
+            ax=ax,
+            policy=res.greedy_policy(0),
+            path=greedy_path(world, res.Q[0]),
+            legend=False,
+            title=f"{name}: greedy path of run 0",
+        )
         arrows = ax.collections[-1]
         mazes.append((arrows, ax.lines[0], ax.lines[1]))
 
@@ -195,16 +237,23 @@ def _smoothed(res, window):
 
 def control_panel(world, *, alpha=0.5, gamma=1.0, epsilon=0.1, episodes=200, runs=5, seed=0):
     """alpha, gamma and epsilon sliders over SARSA and Q-learning on ``world``."""
-    controls = {"alpha": _slider("float", alpha, 0.01, 1.0, 0.01, "alpha"),
-                "gamma": _slider("float", gamma, 0.0, 1.0, 0.01, "gamma"),
-                "epsilon": _slider("float", epsilon, 0.0, 1.0, 0.01, "epsilon")}
+    controls = {
+        "alpha": _slider("float", alpha, 0.01, 1.0, 0.01, "alpha"),
+        "gamma": _slider("float", gamma, 0.0, 1.0, 0.01, "gamma"),
+        "epsilon": _slider("float", epsilon, 0.0, 1.0, 0.01, "epsilon"),
+    }
 
     def status(cmp):
-        parts = [f"{name}: mean reward of the last 50 episodes {res.reward[:, -50:].mean():.1f}"
-                 for name, res in cmp.items()]
+        parts = [
+            f"{name}: mean reward of the last 50 episodes {res.reward[:, -50:].mean():.1f}" for name, res in cmp.items()
+        ]
         return "; ".join(parts)
 
-    return LivePanel(controls,
-                     lambda **v: control_compute(world, episodes=episodes, runs=runs, seed=seed, **v),
-                     lambda fig, cmp: control_draw(fig, world, cmp), figsize=(8.6, 4.0), status=status,
-                     title=f"SARSA and Q-learning on {world.name}")
+    return LivePanel(
+        controls,
+        lambda **v: control_compute(world, episodes=episodes, runs=runs, seed=seed, **v),
+        lambda fig, cmp: control_draw(fig, world, cmp),
+        figsize=(8.6, 4.0),
+        status=status,
+        title=f"SARSA and Q-learning on {world.name}",
+    )

@@ -124,7 +124,18 @@ def _slider(kind, value, lo, hi, step, description, **extra):
     cls = {"float": w.FloatSlider, "int": w.IntSlider, "log": w.FloatLogSlider}[kind]
     style = {"description_width": "initial"}
     if kind == "log":
-        return cls(value=value, base=10, min=lo, max=hi, step=step, description=description,
-                   continuous_update=True, style=style, readout_format=".0e", **extra)
-    return cls(value=value, min=lo, max=hi, step=step, description=description,
-               continuous_update=True, style=style, **extra)
+        return cls(
+            value=value,
+            base=10,
+            min=lo,
+            max=hi,
+            step=step,
+            description=description,
+            continuous_update=True,
+            style=style,
+            readout_format=".0e",
+            **extra,
+        )
+    return cls(
+        value=value, min=lo, max=hi, step=step, description=description, continuous_update=True, style=style, **extra
+    )

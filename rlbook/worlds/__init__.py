@@ -6,9 +6,10 @@ named problems and ``generators`` makes new, always solvable mazes; ``examples``
 hand-made MDPs of chapter 2 and ``graph`` the searches over the tables (the one breadth-first
 search, the goal-first state order).
 """
+
+from . import examples, generators, graph, problems
+from .grid import LEGEND, GridWorld
 from .mdp import MDP
 from .rewards import Rewards
-from .grid import GridWorld, LEGEND
-from . import examples, generators, graph, problems
 
 __all__ = ["MDP", "GridWorld", "Rewards", "LEGEND", "examples", "generators", "graph", "problems"]

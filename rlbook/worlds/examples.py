@@ -61,14 +61,23 @@ def optimality_example() -> MDP:
         for i in range(1, length + 1):
             s = index[f"{prefix}{i}"]
             if i < length:
-                next_state[s, :, 0] = index[f"{prefix}{i + 1}"]      # walk down the chain, reward 0
+                next_state[s, :, 0] = index[f"{prefix}{i + 1}"]  # walk down the chain, reward 0
             else:
-                next_state[s, :, 0] = s                              # the loop that keeps paying
+                next_state[s, :, 0] = s  # the loop that keeps paying
                 reward[s, :, 0] = loop_reward
     prob = np.ones((n_states, n_actions, 1))
     n_outcomes = np.ones((n_states, n_actions), dtype=np.int64)
-    return MDP.from_outcomes(next_state, prob, reward, n_outcomes, np.zeros(n_states, dtype=bool), start=0,
-                             max_steps=100, name="optimality-example", state_names=names)
+    return MDP.from_outcomes(
+        next_state,
+        prob,
+        reward,
+        n_outcomes,
+        np.zeros(n_states, dtype=bool),
+        start=0,
+        max_steps=100,
+        name="optimality-example",
+        state_names=names,
+    )
 
 
 @dataclass
@@ -105,12 +114,18 @@ class BatchExample:
         for s in range(S):
             total = counts[s].sum()
             if total == 0:
-                P[s, 0, s] = 1.0          # never left (terminal or unseen): absorbing
+                P[s, 0, s] = 1.0  # never left (terminal or unseen): absorbing
             else:
                 P[s, 0] = counts[s] / total
                 R[s, 0] = np.divide(reward_sum[s], counts[s], out=np.zeros(S), where=counts[s] > 0)
-        return MDP(P, R, terminal=self.terminal.copy(), start=starts / starts.sum(), name="batch-example",
-                   state_names=self.state_names)
+        return MDP(
+            P,
+            R,
+            terminal=self.terminal.copy(),
+            start=starts / starts.sum(),
+            name="batch-example",
+            state_names=self.state_names,
+        )
 
 
 def batch_example() -> BatchExample:
@@ -135,5 +150,6 @@ def random_walk(n=5) -> MDP:
     terminal = np.zeros(S, dtype=bool)
     terminal[[0, n + 1]] = True
     names = ["left"] + [chr(ord("A") + i) for i in range(n)] + ["right"]
-    return MDP(P, R, terminal=terminal, start=(n + 1) // 2, max_steps=10_000, name=f"random-walk-{n}",
-               state_names=names)
+    return MDP(
+        P, R, terminal=terminal, start=(n + 1) // 2, max_steps=10_000, name=f"random-walk-{n}", state_names=names
+    )

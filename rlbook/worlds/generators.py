@@ -57,8 +57,7 @@ def _to_text(cells) -> str:
     return "\n".join("".join(row) for row in cells)
 
 
-def random_maze(rows, cols, *, density=0.25, seed=None, start=(0, 0), goal=(-1, -1), obstacle="#",
-                tries=100) -> str:
+def random_maze(rows, cols, *, density=0.25, seed=None, start=(0, 0), goal=(-1, -1), obstacle="#", tries=100) -> str:
     """A random-obstacle maze as map text, with the goal guaranteed reachable from the start.
 
     Parameters
@@ -127,22 +126,28 @@ def perfect_maze(rows, cols, *, seed=None, loops=0.0) -> str:
     cells[0, 0] = "."
     while stack:
         r, c = stack[-1]
-        options = [(r + dr, c + dc) for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1))
-                   if 0 <= r + dr < nr and 0 <= c + dc < nc and not visited[r + dr, c + dc]]
+        options = [
+            (r + dr, c + dc)
+            for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1))
+            if 0 <= r + dr < nr and 0 <= c + dc < nc and not visited[r + dr, c + dc]
+        ]
         if not options:
             stack.pop()
             continue
         rr, cc = options[int(rng.integers(len(options)))]
         visited[rr, cc] = True
         cells[2 * rr, 2 * cc] = "."
-        cells[r + rr, c + cc] = "."          # the wall between (2r, 2c) and (2rr, 2cc)
+        cells[r + rr, c + cc] = "."  # the wall between (2r, 2c) and (2rr, 2cc)
         stack.append((rr, cc))
     if loops > 0:
         # Inner walls that separate two corridor cells (horizontally or vertically).
         rr, cc = np.nonzero(cells == "#")
-        between = [(r, c) for r, c in zip(rr.tolist(), cc.tolist())
-                   if (r % 2 == 0 and 0 < c < cols - 1 and cells[r, c - 1] == "." and cells[r, c + 1] == ".")
-                   or (c % 2 == 0 and 0 < r < rows - 1 and cells[r - 1, c] == "." and cells[r + 1, c] == ".")]
+        between = [
+            (r, c)
+            for r, c in zip(rr.tolist(), cc.tolist())
+            if (r % 2 == 0 and 0 < c < cols - 1 and cells[r, c - 1] == "." and cells[r, c + 1] == ".")
+            or (c % 2 == 0 and 0 < r < rows - 1 and cells[r - 1, c] == "." and cells[r + 1, c] == ".")
+        ]
         n_open = int(round(loops * len(between)))
         for i in rng.permutation(len(between))[:n_open]:
             cells[between[i]] = "."
@@ -165,8 +170,7 @@ def random_heights(rows, cols, *, seed=None, levels=10, smoothness=2) -> np.ndar
     z = rng.random((rows, cols))
     for _ in range(smoothness):
         padded = np.pad(z, 1, mode="edge")
-        z = sum(padded[1 + dr:1 + dr + rows, 1 + dc:1 + dc + cols]
-                for dr in (-1, 0, 1) for dc in (-1, 0, 1)) / 9.0
+        z = sum(padded[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols] for dr in (-1, 0, 1) for dc in (-1, 0, 1)) / 9.0
     span = z.max() - z.min()
     z = (z - z.min()) / span if span > 0 else np.zeros_like(z)
     return np.minimum((z * levels).astype(np.int64), levels - 1)

@@ -24,8 +24,7 @@ import numpy as np
 
 from .mdp import MDP
 
-__all__ = ["successors", "reverse", "bfs", "cell_graph", "distance_to_terminal", "goal_first_order",
-           "reorder_states"]
+__all__ = ["successors", "reverse", "bfs", "cell_graph", "distance_to_terminal", "goal_first_order", "reorder_states"]
 
 
 def _csr(src, dst, n):
@@ -54,7 +53,7 @@ def reverse(indptr, indices):
     """The same graph with every edge turned round (predecessors instead of successors)."""
     n = indptr.size - 1
     src = np.repeat(np.arange(n), np.diff(indptr))
-    order = np.argsort(indices, kind="stable")    # rows of the reversed graph stay sorted
+    order = np.argsort(indices, kind="stable")  # rows of the reversed graph stay sorted
     rev_indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(indices, minlength=n), out=rev_indptr[1:])
     return rev_indptr, src[order]
@@ -80,7 +79,7 @@ def bfs(indptr, indices, sources):
     indptr_l, indices_l = indptr.tolist(), indices.tolist()
     while queue:
         s = queue.popleft()
-        for t in indices_l[indptr_l[s]:indptr_l[s + 1]]:
+        for t in indices_l[indptr_l[s] : indptr_l[s + 1]]:
             if dist[t] < 0:
                 dist[t] = dist[s] + 1
                 parent[t] = s
@@ -97,11 +96,11 @@ def cell_graph(passable):
     node = np.arange(rows * cols).reshape(rows, cols)
     src, dst = [], []
     for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1)):
-        r0, r1 = max(0, -dr), rows - max(0, dr)          # cells whose neighbour (r+dr, c+dc) exists
+        r0, r1 = max(0, -dr), rows - max(0, dr)  # cells whose neighbour (r+dr, c+dc) exists
         c0, c1 = max(0, -dc), cols - max(0, dc)
-        both = passable[r0:r1, c0:c1] & passable[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
+        both = passable[r0:r1, c0:c1] & passable[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
         src.append(node[r0:r1, c0:c1][both])
-        dst.append(node[r0 + dr:r1 + dr, c0 + dc:c1 + dc][both])
+        dst.append(node[r0 + dr : r1 + dr, c0 + dc : c1 + dc][both])
     return _csr(np.concatenate(src), np.concatenate(dst), rows * cols)
 
 
@@ -134,6 +133,14 @@ def reorder_states(mdp, order) -> MDP:
         raise ValueError(f"order must be a permutation of the {mdp.n_states} states")
     inverse = np.argsort(order)
     names = None if mdp.state_names is None else [mdp.state_names[s] for s in order]
-    return MDP.from_outcomes(inverse[mdp.next_state[order]], mdp.prob[order], mdp.reward[order],
-                             mdp.n_outcomes[order], mdp.terminal[order], start=mdp.start[order],
-                             max_steps=mdp.max_steps, name=f"{mdp.name} (reordered)", state_names=names)
+    return MDP.from_outcomes(
+        inverse[mdp.next_state[order]],
+        mdp.prob[order],
+        mdp.reward[order],
+        mdp.n_outcomes[order],
+        mdp.terminal[order],
+        start=mdp.start[order],
+        max_steps=mdp.max_steps,
+        name=f"{mdp.name} (reordered)",
+        state_names=names,
+    )

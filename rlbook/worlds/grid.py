@@ -79,7 +79,6 @@ impossible: it counts as a bump into a wall (stay put, ``rewards.wall``), uphill
 from __future__ import annotations
 
 import math
-import numbers
 import textwrap
 
 import numpy as np
@@ -142,13 +141,16 @@ def parse_map(text) -> np.ndarray:
     width = len(lines[0])
     for r, line in enumerate(lines):
         if len(line) != width:
-            raise ValueError(f"text must be a rectangular map: row {r} has {len(line)} characters, "
-                             f"row 0 has {width} (row {r} is {line!r})")
+            raise ValueError(
+                f"text must be a rectangular map: row {r} has {len(line)} characters, "
+                f"row 0 has {width} (row {r} is {line!r})"
+            )
     for r, line in enumerate(lines):
         for c, ch in enumerate(line):
             if ch not in LEGEND:
-                raise ValueError(f"text has an unknown character {ch!r} at row {r}, col {c}; "
-                                 f"allowed characters: {_legend_text()}")
+                raise ValueError(
+                    f"text has an unknown character {ch!r} at row {r}, col {c}; allowed characters: {_legend_text()}"
+                )
     return np.array([list(line) for line in lines], dtype="<U1")
 
 
@@ -163,17 +165,18 @@ def parse_heights(topology, shape) -> np.ndarray:
             try:
                 rows.append([float(t) for t in tokens])
             except ValueError:
-                raise ValueError(f"topology text must hold one digit per cell or whitespace-separated "
-                                 f"numbers, row {r} is {ln!r}") from None
+                raise ValueError(
+                    f"topology text must hold one digit per cell or whitespace-separated numbers, row {r} is {ln!r}"
+                ) from None
         if len({len(row) for row in rows}) > 1:
-            raise ValueError("topology text must be rectangular, got rows of lengths "
-                             f"{[len(row) for row in rows]}")
+            raise ValueError(f"topology text must be rectangular, got rows of lengths {[len(row) for row in rows]}")
         topology = rows
     try:
         z = np.array(topology, dtype=np.float64)
     except (TypeError, ValueError):
-        raise TypeError(f"topology must be a 2-D array of heights or text of digits, got "
-                        f"{type(topology).__name__}") from None
+        raise TypeError(
+            f"topology must be a 2-D array of heights or text of digits, got {type(topology).__name__}"
+        ) from None
     if z.shape != tuple(shape):
         raise ValueError(f"topology must have the map's shape {tuple(shape)}, got {z.shape}")
     if not np.all(np.isfinite(z)):
@@ -192,8 +195,9 @@ def slip_probabilities(slip) -> np.ndarray | None:
     except (TypeError, ValueError):
         raise TypeError(f"slip must be a sequence of 5 numbers (offsets -2..+2), got {slip!r}") from None
     if arr.ndim != 1 or arr.size != len(SLIP_OFFSETS):
-        raise ValueError(f"slip must have 5 entries (rotations by -2, -1, 0, +1, +2 steps of the chosen "
-                         f"direction), got {slip!r}")
+        raise ValueError(
+            f"slip must have 5 entries (rotations by -2, -1, 0, +1, +2 steps of the chosen direction), got {slip!r}"
+        )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"slip must contain finite numbers, got {slip!r}")
     if np.any(arr < 0):
@@ -202,8 +206,9 @@ def slip_probabilities(slip) -> np.ndarray | None:
     if abs(total - 100.0) <= 1e-6:
         arr = arr / 100.0
     elif abs(total - 1.0) > 1e-9:
-        raise ValueError(f"slip must sum to 100 (percentages) or 1 (probabilities), got {slip!r} "
-                         f"which sums to {total!r}")
+        raise ValueError(
+            f"slip must sum to 100 (percentages) or 1 (probabilities), got {slip!r} which sums to {total!r}"
+        )
     return check_distribution("slip", arr / arr.sum(), len(SLIP_OFFSETS))
 
 
@@ -231,24 +236,41 @@ class GridWorld:
         Shown in reprs and plots.
     """
 
-    def __init__(self, text, *, actions=None, slip=None, rewards=None, topology=None, max_gradient=None,
-                 max_steps=DEFAULT_MAX_STEPS, name=None):
+    def __init__(
+        self,
+        text,
+        *,
+        actions=None,
+        slip=None,
+        rewards=None,
+        topology=None,
+        max_gradient=None,
+        max_steps=DEFAULT_MAX_STEPS,
+        name=None,
+    ):
         cells = parse_map(text)
         heights = None if topology is None else parse_heights(topology, cells.shape)
         if actions is None:
             actions = 8 if heights is not None else 4
         actions = check_choice("actions", check_int("actions", actions), (4, 8))
         if heights is not None and actions != 8:
-            raise ValueError(f"actions must be 8 when the topology dimension is on (thesis section 3.1), "
-                             f"got {actions}")
+            raise ValueError(f"actions must be 8 when the topology dimension is on (thesis section 3.1), got {actions}")
         if max_gradient is not None:
             if heights is None:
-                raise ValueError(f"max_gradient needs a topology (height map), got max_gradient={max_gradient!r} "
-                                 "with topology=None")
+                raise ValueError(
+                    f"max_gradient needs a topology (height map), got max_gradient={max_gradient!r} with topology=None"
+                )
             max_gradient = check_real("max_gradient", max_gradient, 0.0, math.pi / 2, low_open=True)
         # Kept as given, for replace(): a changed copy is checked again when it is built.
-        self._options = dict(actions=actions, slip=slip, rewards=rewards, topology=heights,
-                             max_gradient=max_gradient, max_steps=max_steps, name=name)
+        self._options = dict(
+            actions=actions,
+            slip=slip,
+            rewards=rewards,
+            topology=heights,
+            max_gradient=max_gradient,
+            max_steps=max_steps,
+            name=name,
+        )
         self.slip = slip_probabilities(slip)
         self.rewards = Rewards.of(rewards)
         self.max_steps = check_int("max_steps", max_steps, 1, 2**62)
@@ -266,12 +288,12 @@ class GridWorld:
         self.action_deltas = ACTION_DELTAS[actions]
 
         open_ = cells != "#"
-        self.coords = np.argwhere(open_).astype(np.int64)      # row-major, like the state numbers
+        self.coords = np.argwhere(open_).astype(np.int64)  # row-major, like the state numbers
         if self.coords.shape[0] == 0:
             raise ValueError("text must contain at least one non-wall cell, got a map of walls only")
         self._index = np.full(cells.shape, -1, dtype=np.int64)
         self._index[open_] = np.arange(self.coords.shape[0])
-        self.kinds = cells[open_]                               # the character of each state
+        self.kinds = cells[open_]  # the character of each state
         self.start_states = np.flatnonzero(self.kinds == "S")
         if self.start_states.size == 0:
             raise ValueError("text must contain at least one start cell 'S', got none")
@@ -286,13 +308,31 @@ class GridWorld:
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
-    def from_text(cls, text, *, actions=None, slip=None, rewards=None, topology=None, max_gradient=None,
-                  max_steps=DEFAULT_MAX_STEPS, name=None) -> "GridWorld":
+    def from_text(
+        cls,
+        text,
+        *,
+        actions=None,
+        slip=None,
+        rewards=None,
+        topology=None,
+        max_gradient=None,
+        max_steps=DEFAULT_MAX_STEPS,
+        name=None,
+    ) -> GridWorld:
         """Build a grid world from a text map (the same as ``GridWorld(text, ...)``)."""
-        return cls(text, actions=actions, slip=slip, rewards=rewards, topology=topology,
-                   max_gradient=max_gradient, max_steps=max_steps, name=name)
+        return cls(
+            text,
+            actions=actions,
+            slip=slip,
+            rewards=rewards,
+            topology=topology,
+            max_gradient=max_gradient,
+            max_steps=max_steps,
+            name=name,
+        )
 
-    def replace(self, **changes) -> "GridWorld":
+    def replace(self, **changes) -> GridWorld:
         """A new world with the same map and some options changed (e.g. ``slip=``, ``rewards=``).
 
         A dict given as ``rewards`` changes only the fields it names of this world's rewards;
@@ -300,8 +340,7 @@ class GridWorld:
         """
         unknown = set(changes) - set(self._options) - {"text"}
         if unknown:
-            raise TypeError(f"replace() got unknown option(s) {sorted(unknown)}; options are "
-                            f"{sorted(self._options)}")
+            raise TypeError(f"replace() got unknown option(s) {sorted(unknown)}; options are {sorted(self._options)}")
         options = dict(self._options)
         options["rewards"] = self.rewards
         if "rewards" in changes:
@@ -366,8 +405,15 @@ class GridWorld:
     # -- compilation -------------------------------------------------------------------------
     def _cell_rewards(self) -> dict:
         rw = self.rewards
-        table = {".": rw.step, "S": rw.step, "G": rw.goal, "g": rw.subgoal, "o": rw.obstacle,
-                 "A": rw.abyss, "C": rw.cliff}
+        table = {
+            ".": rw.step,
+            "S": rw.step,
+            "G": rw.goal,
+            "g": rw.subgoal,
+            "o": rw.obstacle,
+            "A": rw.abyss,
+            "C": rw.cliff,
+        }
         for arrow in _SLIDE_COMPASS:
             table[arrow] = rw.step
         return table
@@ -399,7 +445,7 @@ class GridWorld:
         gradient = np.zeros(blocked.shape)
         if self.heights is not None:
             z = self.heights
-            angle = np.arctan(z[r, c] - z[trc, tcc])        # > 0 downhill, < 0 uphill
+            angle = np.arctan(z[r, c] - z[trc, tcc])  # > 0 downhill, < 0 uphill
             if self.max_gradient is not None:
                 blocked |= np.abs(angle) > self.max_gradient + 1e-12
             gradient = self.rewards.gradient * angle
@@ -425,7 +471,7 @@ class GridWorld:
         probs = (np.array([0.0, 0.0, 1.0, 0.0, 0.0]) if self.slip is None else self.slip)[order]
         # direction[a, j]: the direction actually taken when action a slips by offset j.
         direction = (np.arange(A)[:, None] + offsets[None, :]) % A
-        nxt = move_next[:, direction]                        # (S, A, 5)
+        nxt = move_next[:, direction]  # (S, A, 5)
         rew = move_reward[:, direction]
         prob = np.broadcast_to(probs, (S, A, 5)).copy()
         # Slides: every action moves in the arrow's direction, without slip.
@@ -436,8 +482,10 @@ class GridWorld:
             d = self.action_names.index(compass)
             if np.any(move_next[slide, d] == slide):
                 bad = slide[np.flatnonzero(move_next[slide, d] == slide)[0]]
-                raise ValueError(f"text has a slide {arrow!r} at (row, col) = {self.cell_of(bad)} that points "
-                                 "into a wall (or a slope steeper than max_gradient); a slide must lead somewhere")
+                raise ValueError(
+                    f"text has a slide {arrow!r} at (row, col) = {self.cell_of(bad)} that points "
+                    "into a wall (or a slope steeper than max_gradient); a slide must lead somewhere"
+                )
             nxt[slide] = move_next[slide, d][:, None, None]
             rew[slide] = move_reward[slide, d][:, None, None]
             prob[slide] = 0.0
@@ -452,12 +500,21 @@ class GridWorld:
             prob = np.repeat(prob[..., None], n, axis=3)
             nxt[cliff] = starts
             prob[cliff] /= n
-            prob[~cliff, 1:] = 0.0                           # a non-cliff outcome keeps one copy
+            prob[~cliff, 1:] = 0.0  # a non-cliff outcome keeps one copy
             nxt, rew, prob = (x.reshape(S, A, -1) for x in (nxt, rew, prob))
         nxt, prob, rew, n_out = _merge_outcomes(nxt, prob, rew)
         names = [f"({r},{c})" for r, c in self.coords]
-        return MDP.from_outcomes(nxt, prob, rew, n_out, self.terminal.copy(), start=self.start.copy(),
-                                 max_steps=self.max_steps, name=self.name, state_names=names)
+        return MDP.from_outcomes(
+            nxt,
+            prob,
+            rew,
+            n_out,
+            self.terminal.copy(),
+            start=self.start.copy(),
+            max_steps=self.max_steps,
+            name=self.name,
+            state_names=names,
+        )
 
     # -- graph search over the compiled transitions (rlbook/worlds/graph.py) ------------------
     def _successors(self):
@@ -470,14 +527,17 @@ class GridWorld:
         # Search backwards from all terminal states: every start must reach one of them.
         terminals = np.flatnonzero(self.terminal)
         if terminals.size == 0:
-            raise ValueError("text must contain a terminal cell (one of 'G', 'g', 'A') reachable from the "
-                             "start, got none at all")
+            raise ValueError(
+                "text must contain a terminal cell (one of 'G', 'g', 'A') reachable from the start, got none at all"
+            )
         dist, _ = graph.bfs(*graph.reverse(*self._successors()), terminals)
         stuck = self.start_states[dist[self.start_states] < 0]
         if stuck.size:
-            raise ValueError(f"text must let the agent reach a terminal cell ('G', 'g' or 'A') from every "
-                             f"start, but none is reachable from the start at (row, col) = "
-                             f"{self.cell_of(stuck[0])}")
+            raise ValueError(
+                f"text must let the agent reach a terminal cell ('G', 'g' or 'A') from every "
+                f"start, but none is reachable from the start at (row, col) = "
+                f"{self.cell_of(stuck[0])}"
+            )
 
     def shortest_path(self, source=None, targets=None) -> list:
         """A shortest sequence of states from ``source`` to the nearest of ``targets``.
@@ -487,8 +547,7 @@ class GridWorld:
         terminal states if there is no ``G``). The number of steps is ``len(path) - 1``; an empty
         list if no target is reachable.
         """
-        source = int(self.start_states[0]) if source is None else check_int("source", source, 0,
-                                                                           self.n_states - 1)
+        source = int(self.start_states[0]) if source is None else check_int("source", source, 0, self.n_states - 1)
         if targets is None:
             targets = self.states_of("G")
             if targets.size == 0:
@@ -512,11 +571,12 @@ class GridWorld:
             dynamics = "deterministic"
         else:
             dynamics = "slip=[" + ", ".join(f"{100 * p:g}" for p in self.slip) + "]%"
-        topo = "" if self.heights is None else (
-            f", topology on (max_gradient={self.max_gradient!r})")
-        head = (f"GridWorld({self.name!r}: {rows}x{cols} map, {self.n_states} states, {self.n_actions} "
-                f"actions ({' '.join(self.action_names)}), {dynamics}{topo}, max_steps={self.max_steps},\n"
-                f"  {self.rewards!r})")
+        topo = "" if self.heights is None else (f", topology on (max_gradient={self.max_gradient!r})")
+        head = (
+            f"GridWorld({self.name!r}: {rows}x{cols} map, {self.n_states} states, {self.n_actions} "
+            f"actions ({' '.join(self.action_names)}), {dynamics}{topo}, max_steps={self.max_steps},\n"
+            f"  {self.rewards!r})"
+        )
         if rows * cols <= 60 * 60:
             head += "\n" + textwrap.indent(self.text, "  ")
         return head
@@ -537,9 +597,9 @@ def _merge_outcomes(nxt, prob, rew):
             same = alive[..., j] & alive[..., k] & (nxt[..., j] == nxt[..., k]) & (rew[..., j] == rew[..., k])
             prob[..., j] += np.where(same, prob[..., k], 0.0)
             alive[..., k] &= ~same
-    order = np.argsort(~alive, axis=2, kind="stable")      # live outcomes first, in slip order
+    order = np.argsort(~alive, axis=2, kind="stable")  # live outcomes first, in slip order
     n_out = alive.sum(axis=2)
-    order = order[..., :int(n_out.max())]
+    order = order[..., : int(n_out.max())]
     nxt, prob, rew, alive = (np.take_along_axis(x, order, axis=2) for x in (nxt, prob, rew, alive))
     nxt[~alive], prob[~alive], rew[~alive] = 0, 0.0, 0.0
     return nxt.astype(np.int64, copy=False), prob, rew, n_out.astype(np.int64)

@@ -21,12 +21,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import check_int, check_distribution
+from .._validate import check_distribution, check_int
 from ..greedy import first_best
 
 DEFAULT_MAX_STEPS = 10_000
-MAX_STEPS = 2**62               # the bound on max_steps: far beyond any run, safe from overflow
-MAX_DENSE_BYTES = 2**30         # the most memory dense() may ask for
+MAX_STEPS = 2**62  # the bound on max_steps: far beyond any run, safe from overflow
+MAX_DENSE_BYTES = 2**30  # the most memory dense() may ask for
 
 
 class Tables(NamedTuple):
@@ -52,12 +52,12 @@ class MDP:
     Use :meth:`from_outcomes` to build one from outcome lists directly.
     """
 
-    def __init__(self, P, R, terminal=None, *, start=0, max_steps=DEFAULT_MAX_STEPS, name="mdp",
-                 state_names=None):
+    def __init__(self, P, R, terminal=None, *, start=0, max_steps=DEFAULT_MAX_STEPS, name="mdp", state_names=None):
         P = _as_float_array("P", P)
         if P.ndim != 3 or P.shape[0] == 0 or P.shape[1] == 0 or P.shape[0] != P.shape[2]:
-            raise ValueError(f"P must have shape (n_states, n_actions, n_states) with n_states, n_actions >= 1, "
-                             f"got shape {P.shape}")
+            raise ValueError(
+                f"P must have shape (n_states, n_actions, n_states) with n_states, n_actions >= 1, got shape {P.shape}"
+            )
         n_states, n_actions, _ = P.shape
         if np.any(P < 0):
             raise ValueError("P must contain probabilities >= 0, got a negative entry")
@@ -89,8 +89,19 @@ class MDP:
         self._set_tables(next_state, prob, reward, n_outcomes, terminal, start, max_steps, name, state_names)
 
     @classmethod
-    def from_outcomes(cls, next_state, prob, reward, n_outcomes, terminal, *, start=0,
-                      max_steps=DEFAULT_MAX_STEPS, name="mdp", state_names=None):
+    def from_outcomes(
+        cls,
+        next_state,
+        prob,
+        reward,
+        n_outcomes,
+        terminal,
+        *,
+        start=0,
+        max_steps=DEFAULT_MAX_STEPS,
+        name="mdp",
+        state_names=None,
+    ):
         """Build an MDP from padded outcome tables (shapes ``(S, A, K)`` and ``(S, A)``)."""
         self = cls.__new__(cls)
         next_state = np.array(next_state, dtype=np.int64)
@@ -98,8 +109,10 @@ class MDP:
         reward = _as_float_array("reward", reward)
         n_outcomes = np.array(n_outcomes, dtype=np.int64)
         if next_state.ndim != 3 or prob.shape != next_state.shape or reward.shape != next_state.shape:
-            raise ValueError("next_state, prob and reward must share one shape (n_states, n_actions, width), "
-                             f"got {next_state.shape}, {prob.shape}, {reward.shape}")
+            raise ValueError(
+                "next_state, prob and reward must share one shape (n_states, n_actions, width), "
+                f"got {next_state.shape}, {prob.shape}, {reward.shape}"
+            )
         n_states, n_actions, width = next_state.shape
         if n_outcomes.shape != (n_states, n_actions) or n_outcomes.min() < 1 or n_outcomes.max() > width:
             raise ValueError(f"n_outcomes must have shape {(n_states, n_actions)} with entries in [1, {width}]")
@@ -109,8 +122,17 @@ class MDP:
         if np.any(prob < 0) or np.any(np.abs(np.where(valid, prob, 0).sum(axis=2) - 1) > 1e-9):
             raise ValueError("prob must be >= 0 and each state-action's outcomes must sum to 1")
         prob[~valid], reward[~valid] = 0.0, 0.0  # both are our own copies
-        self._set_tables(next_state, prob, reward, n_outcomes,
-                         _terminal_mask(terminal, n_states), start, max_steps, name, state_names)
+        self._set_tables(
+            next_state,
+            prob,
+            reward,
+            n_outcomes,
+            _terminal_mask(terminal, n_states),
+            start,
+            max_steps,
+            name,
+            state_names,
+        )
         return self
 
     def _set_tables(self, next_state, prob, reward, n_outcomes, terminal, start, max_steps, name, state_names):
@@ -136,12 +158,20 @@ class MDP:
         if np.all(terminal[self.start > 0]):
             raise ValueError("start must put probability on at least one non-terminal state")
         self.start_cum = np.cumsum(self.start)
-        self.start_cum[np.flatnonzero(self.start)[-1]:] = 1.0
+        self.start_cum[np.flatnonzero(self.start)[-1] :] = 1.0
         self.max_steps = check_int("max_steps", max_steps, 1, MAX_STEPS)
         self.name = str(name)
         self.state_names = None if state_names is None else list(state_names)
-        for arr in (self.next_state, self.prob, self.reward, self.n_outcomes, self.cum_prob,
-                    self.terminal, self.start, self.start_cum):
+        for arr in (
+            self.next_state,
+            self.prob,
+            self.reward,
+            self.n_outcomes,
+            self.cum_prob,
+            self.terminal,
+            self.start,
+            self.start_cum,
+        ):
             arr.setflags(write=False)
 
     # -- sizes and views -------------------------------------------------------------------------
@@ -153,7 +183,7 @@ class MDP:
     def n_actions(self) -> int:
         return self.next_state.shape[1]
 
-    def to_mdp(self) -> "MDP":
+    def to_mdp(self) -> MDP:
         return self
 
     def tables(self, as_lists: bool = False) -> Tables:
@@ -178,9 +208,11 @@ class MDP:
         S, A = self.n_states, self.n_actions
         need = 3 * 8 * S * S * A  # P, the reward-weighted sum and R
         if need > MAX_DENSE_BYTES:
-            raise ValueError(f"dense tables of {self.name!r} ({S} states x {A} actions x {S} states) would need "
-                             f"{need / 2**30:.1f} GiB, over the {MAX_DENSE_BYTES / 2**30:.0f} GiB limit "
-                             f"(rlbook.worlds.mdp.MAX_DENSE_BYTES); use the outcome tables (mdp.tables()) instead")
+            raise ValueError(
+                f"dense tables of {self.name!r} ({S} states x {A} actions x {S} states) would need "
+                f"{need / 2**30:.1f} GiB, over the {MAX_DENSE_BYTES / 2**30:.0f} GiB limit "
+                f"(rlbook.worlds.mdp.MAX_DENSE_BYTES); use the outcome tables (mdp.tables()) instead"
+            )
         P = np.zeros((S, A, S))
         PR = np.zeros((S, A, S))
         s_idx, a_idx = np.meshgrid(np.arange(S), np.arange(A), indexing="ij")
@@ -203,8 +235,10 @@ class MDP:
         return np.sum(self.prob * self.reward, axis=2)
 
     def __repr__(self):
-        return (f"MDP(name={self.name!r}, n_states={self.n_states}, n_actions={self.n_actions}, "
-                f"terminal={int(self.terminal.sum())}, max_steps={self.max_steps})")
+        return (
+            f"MDP(name={self.name!r}, n_states={self.n_states}, n_actions={self.n_actions}, "
+            f"terminal={int(self.terminal.sum())}, max_steps={self.max_steps})"
+        )
 
 
 def _as_float_array(name, values):
@@ -247,11 +281,14 @@ def policy_path(world, policy, *, start=None, max_steps=None) -> list:
     mdp = world.to_mdp()
     policy = np.asarray(policy)
     if policy.shape != (mdp.n_states,) or not np.issubdtype(policy.dtype, np.integer):
-        raise ValueError(f"policy must hold one integer action per state, shape ({mdp.n_states},), "
-                         f"got shape {policy.shape} and dtype {policy.dtype}")
+        raise ValueError(
+            f"policy must hold one integer action per state, shape ({mdp.n_states},), "
+            f"got shape {policy.shape} and dtype {policy.dtype}"
+        )
     if policy.min() < 0 or policy.max() >= mdp.n_actions:
-        raise ValueError(f"policy actions must be in [0, {mdp.n_actions - 1}], got values in "
-                         f"[{policy.min()}, {policy.max()}]")
+        raise ValueError(
+            f"policy actions must be in [0, {mdp.n_actions - 1}], got values in [{policy.min()}, {policy.max()}]"
+        )
     s = int(np.argmax(mdp.start)) if start is None else check_int("start", start, 0, mdp.n_states - 1)
     limit = mdp.max_steps if max_steps is None else check_int("max_steps", max_steps, 1)
     path, seen = [s], {s}

@@ -175,23 +175,22 @@ S...........
 # The registry
 # --------------------------------------------------------------------------------------------
 
-SLIP_4 = (2, 10, 76, 10, 2)     # thesis section 3.1, 4 actions
-SLIP_8 = (2, 5, 86, 5, 2)       # thesis section 4.2, 8 actions
+SLIP_4 = (2, 10, 76, 10, 2)  # thesis section 3.1, 4 actions
+SLIP_8 = (2, 5, 86, 5, 2)  # thesis section 4.2, 8 actions
 # Thesis ch. 5 says only "close to deterministic" (the numbers were lost). Any sideways slip makes
 # the edge path unsafe (20 chances of falling), so the optimal path would leave the edge, which the
 # thesis says it avoided; slipping backwards is harmless on this map, so we put 2 % there.
 SLIP_CLIFF = (1, 0, 98, 0, 1)
 
 # Thesis fig 4.7: "low reward (zero)", "high reward (1[00])", "painful (-1[0])", "a step gives -1".
-HIDDEN_GOAL_REWARDS = Rewards(goal=100.0, subgoal=0.0, step=-1.0, obstacle=-10.0, wall=-1.0,
-                              abyss=-100.0, cliff=-100.0, gradient=0.0)
+HIDDEN_GOAL_REWARDS = Rewards(
+    goal=100.0, subgoal=0.0, step=-1.0, obstacle=-10.0, wall=-1.0, abyss=-100.0, cliff=-100.0, gradient=0.0
+)
 # Fig 2.5: "goal = 1 and obstacle = -1" (penetrative obstacle states), nothing else rewarded.
-OBSTACLE_REWARDS = Rewards(goal=1.0, subgoal=0.0, step=0.0, obstacle=-1.0, wall=0.0, abyss=0.0,
-                           cliff=0.0, gradient=0.0)
+OBSTACLE_REWARDS = Rewards(goal=1.0, subgoal=0.0, step=0.0, obstacle=-1.0, wall=0.0, abyss=0.0, cliff=0.0, gradient=0.0)
 # Figs 6.7-6.8: rewards only at the bottom of the hill (a purely delayed reward): fuel 10,
 # empty drain 0, crash -10.
-HILL_REWARDS = Rewards(goal=10.0, subgoal=0.0, step=0.0, obstacle=0.0, wall=0.0, abyss=-10.0,
-                       cliff=0.0, gradient=0.0)
+HILL_REWARDS = Rewards(goal=10.0, subgoal=0.0, step=0.0, obstacle=0.0, wall=0.0, abyss=-10.0, cliff=0.0, gradient=0.0)
 
 
 def _fixed(text):
@@ -200,94 +199,152 @@ def _fixed(text):
 
 _PROBLEMS = {
     "sutton-cliff": dict(
-        map=_fixed(SUTTON_CLIFF), actions=4, slip=None, rewards=Rewards.sutton(),
+        map=_fixed(SUTTON_CLIFF),
+        actions=4,
+        slip=None,
+        rewards=Rewards.sutton(),
         description="Sutton & Barto's cliff walking (Example 6.6): 4x12, -1 a step, the cliff costs -100 "
-                    "and sends the agent back to the start.",
+        "and sends the agent back to the start.",
         figures="S&B Example 6.6; thesis fig 5.3 (offered next to the thesis's own cliff)",
-        settings=dict(gamma=1.0, alpha=0.5, epsilon=0.1)),
+        settings=dict(gamma=1.0, alpha=0.5, epsilon=0.1),
+    ),
     "sutton-dyna-maze": dict(
-        map=_fixed(SUTTON_DYNA_MAZE), actions=4, slip=None, rewards=Rewards.binary(),
+        map=_fixed(SUTTON_DYNA_MAZE),
+        actions=4,
+        slip=None,
+        rewards=Rewards.binary(),
         description="Sutton & Barto's Dyna maze (fig 8.2): 6x9, reward 1 at the goal, 0 otherwise.",
         figures="S&B fig 8.2; thesis chapter 7",
-        settings=dict(gamma=0.95, alpha=0.1, epsilon=0.1)),
+        settings=dict(gamma=0.95, alpha=0.1, epsilon=0.1),
+    ),
     "thesis-cliff": dict(
-        map=_fixed(THESIS_CLIFF), actions=4, slip=SLIP_CLIFF, rewards=Rewards.standard(),
+        map=_fixed(THESIS_CLIFF),
+        actions=4,
+        slip=SLIP_CLIFF,
+        rewards=Rewards.standard(),
         description="The thesis's cliff walk: a 20-cell edge along a terminal abyss (-100), standard "
-                    "reward, near-deterministic moves (2 % slip backwards).",
+        "reward, near-deterministic moves (2 % slip backwards).",
         figures="thesis figs 5.1-5.3",
-        settings=dict(gamma=0.99, alpha=0.2, epsilon=0.1)),
+        settings=dict(gamma=0.99, alpha=0.2, epsilon=0.1),
+    ),
     "two-path-10x10": dict(
-        map=_fixed(TWO_PATH_10X10), actions=4, slip=None, rewards=Rewards.binary(),
+        map=_fixed(TWO_PATH_10X10),
+        actions=4,
+        slip=None,
+        rewards=Rewards.binary(),
         description="A 10x10 maze with a short (13 steps) and a long (23 steps) way to the goal; binary reward.",
         figures="thesis figs 3.3, 3.4, 3.6",
-        settings=dict(gamma=(1.0, 0.9), alpha=0.5, epsilon=0.1)),
+        settings=dict(gamma=(1.0, 0.9), alpha=0.5, epsilon=0.1),
+    ),
     "maze-15x15": dict(
-        map=_fixed(MAZE_15X15), actions=8, slip=SLIP_8, rewards=Rewards.standard(),
+        map=_fixed(MAZE_15X15),
+        actions=8,
+        slip=SLIP_8,
+        rewards=Rewards.standard(),
         description="The stochastic 15x15 maze of the reward-function and exploration experiments; "
-                    "8 actions, slip [2, 5, 86, 5, 2] %, standard reward.",
+        "8 actions, slip [2, 5, 86, 5, 2] %, standard reward.",
         figures="thesis figs 3.7, 4.1-4.6, 4.9",
-        settings=dict(gamma=0.99, alpha=0.2, epsilon=0.1)),
+        settings=dict(gamma=0.99, alpha=0.2, epsilon=0.1),
+    ),
     "random-obstacles-20x20": dict(
-        map=lambda seed=None: random_maze(20, 20, density=0.2, seed=205 if seed is None else seed,
-                                          obstacle="o"),
-        actions=4, slip=None, rewards=OBSTACLE_REWARDS, random=True,
+        map=lambda seed=None: random_maze(20, 20, density=0.2, seed=205 if seed is None else seed, obstacle="o"),
+        actions=4,
+        slip=None,
+        rewards=OBSTACLE_REWARDS,
+        random=True,
         description="20x20 maze with one goal and randomly scattered penetrative obstacles (reward -1), "
-                    "goal 1; the Bellman-residual experiment.",
+        "goal 1; the Bellman-residual experiment.",
         figures="thesis figs 2.5-2.7",
-        settings=dict(gamma=0.99)),
+        settings=dict(gamma=0.99),
+    ),
     "hidden-goal": dict(
-        map=_fixed(HIDDEN_GOAL), actions=4, slip=None, rewards=HIDDEN_GOAL_REWARDS,
+        map=_fixed(HIDDEN_GOAL),
+        actions=4,
+        slip=None,
+        rewards=HIDDEN_GOAL_REWARDS,
         description="Two easy sub-optimal goals (0) and a high-reward goal (100) hidden behind painful "
-                    "penetrative obstacles (-10); a step costs -1.",
+        "penetrative obstacles (-10); a step costs -1.",
         figures="thesis figs 4.7-4.9",
-        settings=dict(gamma=0.99, alpha=0.2)),
+        settings=dict(gamma=0.99, alpha=0.2),
+    ),
     "hidden-goal-hard": dict(
-        map=_fixed(HIDDEN_GOAL_HARD), actions=4, slip=None, rewards=HIDDEN_GOAL_REWARDS,
+        map=_fixed(HIDDEN_GOAL_HARD),
+        actions=4,
+        slip=None,
+        rewards=HIDDEN_GOAL_REWARDS,
         description="The tougher hidden-goal task: a bigger start room, three painful cells in a single "
-                    "door, the high-reward goal 14 steps from the start beside a maze of dead ends.",
+        "door, the high-reward goal 14 steps from the start beside a maze of dead ends.",
         figures="thesis fig 4.10",
-        settings=dict(gamma=0.99, alpha=0.2)),
+        settings=dict(gamma=0.99, alpha=0.2),
+    ),
     "delayed-reward-hill": dict(
-        map=_fixed(DELAYED_REWARD_HILL), actions=4, slip=None, rewards=HILL_REWARDS,
+        map=_fixed(DELAYED_REWARD_HILL),
+        actions=4,
+        slip=None,
+        rewards=HILL_REWARDS,
         description="Deterministic delayed-reward hill: forward-forward slides to fuel (10), left to an "
-                    "empty drain (0), forward-right to a crash (-10); slides ignore the action.",
+        "empty drain (0), forward-right to a crash (-10); slides ignore the action.",
         figures="thesis figs 6.7-6.8",
-        settings=dict(gamma=1.0, theta=4)),
+        settings=dict(gamma=1.0, theta=4),
+    ),
     "random-10x10": dict(
         map=lambda seed=None: random_maze(10, 10, density=0.25, seed=1010 if seed is None else seed),
-        actions=4, slip=None, rewards=Rewards.binary(), random=True,
+        actions=4,
+        slip=None,
+        rewards=Rewards.binary(),
+        random=True,
         description="A random 10x10 maze (25 % walls), 4 actions, binary reward.",
         figures="thesis fig 6.10",
-        settings=dict(gamma=0.99)),
+        settings=dict(gamma=0.99),
+    ),
     "random-15x15": dict(
         map=lambda seed=None: random_maze(15, 15, density=0.25, seed=1515 if seed is None else seed),
-        actions=8, slip=SLIP_8, rewards=Rewards.standard(), random=True,
+        actions=8,
+        slip=SLIP_8,
+        rewards=Rewards.standard(),
+        random=True,
         description="A random 15x15 maze (25 % walls), 8 actions, slip [2, 5, 86, 5, 2] %, standard reward.",
         figures="thesis figs 6.6, 6.9",
-        settings=dict(gamma=0.99, alpha=0.2)),
+        settings=dict(gamma=0.99, alpha=0.2),
+    ),
     "random-100x100": dict(
         map=lambda seed=None: random_maze(100, 100, density=0.25, seed=100100 if seed is None else seed),
-        actions=8, slip=SLIP_8, rewards=Rewards.standard(), random=True, max_steps=100_000,
+        actions=8,
+        slip=SLIP_8,
+        rewards=Rewards.standard(),
+        random=True,
+        max_steps=100_000,
         description="A random 100x100 maze (25 % walls), 8 actions, slip [2, 5, 86, 5, 2] %, standard "
-                    "reward; the scaling test of directed exploration.",
+        "reward; the scaling test of directed exploration.",
         figures="thesis fig 4.11",
-        settings=dict(gamma=0.99, alpha=0.2)),
+        settings=dict(gamma=0.99, alpha=0.2),
+    ),
     "topology-12x12": dict(
-        map=_fixed(TOPOLOGY_12X12), actions=8, slip=None, rewards=Rewards.standard(),
+        map=_fixed(TOPOLOGY_12X12),
+        actions=8,
+        slip=None,
+        rewards=Rewards.standard(),
         topology=lambda: random_heights(12, 12, seed=32, levels=10, smoothness=2),
         max_gradient=math.atan(2.5),
         description="A 12x12 landscape (topology dimension on): 8 actions, downhill rewarded, uphill "
-                    "punished by arctan of the height difference, height steps above 2 impossible.",
+        "punished by arctan of the height difference, height steps above 2 impossible.",
         figures="thesis fig 3.2",
-        settings=dict(gamma=0.99, alpha=0.2)),
+        settings=dict(gamma=0.99, alpha=0.2),
+    ),
 }
 
 _EXAMPLES = {
-    "kaelbling-optimality": ("optimality_example",
-                             "Kaelbling, Littman & Moore's MDP where finite horizon, discounted and average "
-                             "reward optimality pick different branches.", "thesis fig 2.3"),
-    "batch-td-mc": ("batch_example",
-                    "The four recorded episodes of batch TD versus batch Monte Carlo.", "thesis fig 2.8"),
+    "kaelbling-optimality": (
+        "optimality_example",
+        "Kaelbling, Littman & Moore's MDP where finite horizon, discounted and average "
+        "reward optimality pick different branches.",
+        "thesis fig 2.3",
+    ),
+    "batch-td-mc": (
+        "batch_example",
+        "The four recorded episodes of batch TD versus batch Monte Carlo.",
+        "thesis fig 2.8",
+    ),
 }
 
 _OVERRIDABLE = ("actions", "slip", "rewards", "max_steps", "topology", "max_gradient", "name")
@@ -313,8 +370,9 @@ def text(name, *, seed=None) -> str:
     """The map of a grid problem as text (for a random problem: the maze its seed gives)."""
     spec = _lookup(name)
     if spec is None:
-        raise ValueError(f"name {name!r} is not a grid problem, it has no map; grid problems: "
-                         f"{', '.join(map(repr, grid_names()))}")
+        raise ValueError(
+            f"name {name!r} is not a grid problem, it has no map; grid problems: {', '.join(map(repr, grid_names()))}"
+        )
     if seed is not None and not spec.get("random"):
         raise ValueError(f"seed is only for the random problems, {name!r} has a fixed map (got seed={seed!r})")
     return spec["map"](seed).strip("\n")
@@ -325,13 +383,21 @@ def info(name) -> dict:
     spec = _lookup(name)
     if spec is None:
         fn, description, figures = _EXAMPLES[name]
-        return dict(name=name, grid=False, description=description, figures=figures,
-                    builder=f"rlbook.worlds.examples.{fn}")
+        return dict(
+            name=name, grid=False, description=description, figures=figures, builder=f"rlbook.worlds.examples.{fn}"
+        )
     defaults = {k: spec.get(k) for k in ("actions", "slip", "rewards", "max_steps", "max_gradient")}
     defaults["max_steps"] = spec.get("max_steps", 10_000)
     defaults["topology"] = spec.get("topology") is not None
-    return dict(name=name, grid=True, random=bool(spec.get("random")), description=spec["description"],
-                figures=spec["figures"], defaults=defaults, settings=dict(spec.get("settings", {})))
+    return dict(
+        name=name,
+        grid=True,
+        random=bool(spec.get("random")),
+        description=spec["description"],
+        figures=spec["figures"],
+        defaults=defaults,
+        settings=dict(spec.get("settings", {})),
+    )
 
 
 def load(name, *, seed=None, **overrides):
@@ -344,17 +410,25 @@ def load(name, *, seed=None, **overrides):
     if spec is None:
         if seed is not None:
             raise ValueError(f"seed is only for the random problems, {name!r} is fixed (got seed={seed!r})")
-        from . import examples   # written separately; imported only when asked for
+        from . import examples  # written separately; imported only when asked for
+
         return getattr(examples, _EXAMPLES[name][0])(**overrides)
     unknown = sorted(set(overrides) - set(_OVERRIDABLE))
     if unknown:
-        raise TypeError(f"load() got unknown setting(s) {unknown}; a problem's settings are "
-                        f"{', '.join(_OVERRIDABLE)} (and seed for random problems)")
+        raise TypeError(
+            f"load() got unknown setting(s) {unknown}; a problem's settings are "
+            f"{', '.join(_OVERRIDABLE)} (and seed for random problems)"
+        )
     topology = spec.get("topology")
-    options = dict(actions=spec["actions"], slip=spec["slip"], rewards=spec["rewards"],
-                   max_steps=spec.get("max_steps", 10_000), name=name,
-                   topology=topology() if callable(topology) else None,
-                   max_gradient=spec.get("max_gradient"))
+    options = dict(
+        actions=spec["actions"],
+        slip=spec["slip"],
+        rewards=spec["rewards"],
+        max_steps=spec.get("max_steps", 10_000),
+        name=name,
+        topology=topology() if callable(topology) else None,
+        max_gradient=spec.get("max_gradient"),
+    )
     if "rewards" in overrides:
         overrides["rewards"] = Rewards.of(overrides["rewards"], default=spec["rewards"])
     if "topology" in overrides:

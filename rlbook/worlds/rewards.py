@@ -85,37 +85,39 @@ class Rewards:
 
     # -- presets -----------------------------------------------------------------------------
     @classmethod
-    def binary(cls) -> "Rewards":
+    def binary(cls) -> Rewards:
         """1 for reaching the goal, 0 for everything else (thesis sections 3.2, 4.2)."""
-        return cls(goal=1.0, subgoal=0.0, step=0.0, obstacle=0.0, wall=0.0, abyss=0.0, cliff=0.0,
-                   gradient=0.0)
+        return cls(goal=1.0, subgoal=0.0, step=0.0, obstacle=0.0, wall=0.0, abyss=0.0, cliff=0.0, gradient=0.0)
 
     @classmethod
-    def standard(cls) -> "Rewards":
+    def standard(cls) -> Rewards:
         """The thesis's standard (green) reward: goal 1, step/wall/obstacle -1, abyss/cliff -100."""
         return cls()
 
     @classmethod
-    def walls_harder(cls) -> "Rewards":
+    def walls_harder(cls) -> Rewards:
         """Fig 3.7's cyan/magenta: the standard reward with walls and obstacles at -10."""
         return cls(wall=-10.0, obstacle=-10.0)
 
     @classmethod
-    def sutton(cls) -> "Rewards":
+    def sutton(cls) -> Rewards:
         """Sutton & Barto's cliff walking: -1 for every transition, -100 into the cliff."""
-        return cls(goal=-1.0, subgoal=-1.0, step=-1.0, obstacle=-1.0, wall=-1.0, abyss=-100.0,
-                   cliff=-100.0, gradient=0.0)
+        return cls(
+            goal=-1.0, subgoal=-1.0, step=-1.0, obstacle=-1.0, wall=-1.0, abyss=-100.0, cliff=-100.0, gradient=0.0
+        )
 
     @classmethod
-    def preset(cls, name: str) -> "Rewards":
+    def preset(cls, name: str) -> Rewards:
         """The preset called ``name``; one of :data:`PRESETS`."""
         if name not in PRESETS:
-            raise ValueError(f"rewards must be one of the presets {', '.join(map(repr, PRESETS))}, "
-                             f"a dict of fields or a Rewards object, got {name!r}")
+            raise ValueError(
+                f"rewards must be one of the presets {', '.join(map(repr, PRESETS))}, "
+                f"a dict of fields or a Rewards object, got {name!r}"
+            )
         return getattr(cls, PRESETS[name])()
 
     @classmethod
-    def of(cls, value, default: "Rewards | None" = None) -> "Rewards":
+    def of(cls, value, default: Rewards | None = None) -> Rewards:
         """Turn what a user passes as ``rewards=`` into a Rewards object.
 
         ``None`` gives ``default`` (the standard reward if none is given); a string names a preset;
@@ -133,10 +135,12 @@ class Rewards:
             if unknown:
                 raise ValueError(f"rewards has unknown field(s) {unknown}; the fields are {', '.join(FIELDS)}")
             return dataclasses.replace(base, **value)
-        raise TypeError(f"rewards must be None, a preset name ({', '.join(map(repr, PRESETS))}), a dict "
-                        f"or a Rewards object, got {value!r} of type {type(value).__name__}")
+        raise TypeError(
+            f"rewards must be None, a preset name ({', '.join(map(repr, PRESETS))}), a dict "
+            f"or a Rewards object, got {value!r} of type {type(value).__name__}"
+        )
 
-    def replace(self, **changes) -> "Rewards":
+    def replace(self, **changes) -> Rewards:
         """A copy with the named fields changed."""
         return Rewards.of(changes, default=self)
 
