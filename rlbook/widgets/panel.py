@@ -8,11 +8,25 @@ line data); the layout is computed on the first draw only, since matplotlib's co
 alone costs more than the 150 ms a redraw may take. The figure lives in an ipympl canvas when
 ipympl is installed; otherwise an Output widget shows a fresh inline PNG each time.
 
+Three promises every panel keeps (checked by ``tests/test_widgets.py`` and the browser test):
+
+* **A static picture.** Displayed, a panel also stores a PNG of its current figure and a one-line
+  text in the same output, so a reader without a kernel (a static viewer, a notebook opened
+  before it is run) sees the figure and not ``VBox(children=...``. A live front end shows the
+  widget instead.
+* **Errors are shown, never swallowed.** An exception in ``compute`` or ``draw`` is caught and
+  shown in the panel's status line with its type and message; the last good figure stays.
+* **No stale work.** Sliders report a new value when released or moved by a key, not on every
+  pixel of a drag (``continuous_update=False``), so a drag never queues recomputes.
+
 The chapters' panels are built from these pieces in ``ch1.py``, ``ch2.py``, ...
 """
 
 from __future__ import annotations
 
+import base64
+import html
+import io
 import time
 
 from matplotlib.figure import Figure
@@ -33,13 +47,23 @@ class LivePanel:
         self.status = w.HTML()
         self.timings = {"compute": float("nan"), "draw": float("nan")}
         self.data = None
+        self.error = None  # the message of the last failed update, shown in the status line
+        self.title = title
         self._refresh = None
         self._quiet = False  # set while update() moves sliders itself, so each move redraws once
         for control in self.controls.values():
-            control.observe(lambda change: None if self._quiet else self.update(), names="value")
+            control.observe(lambda change: None if self._quiet else self._safe_update(), names="value")
         header = [w.HTML(f"<b>{title}</b>")] if title else []
         self.widget = w.VBox(header + [w.HBox(list(self.controls.values())), self.view, self.status])
         self.update()
+
+    def _safe_update(self):
+        """A slider moved: update, and show any error in the panel (ipywidgets would only log it)."""
+        try:
+            self.update()
+        except Exception as error:  # noqa: BLE001 - shown to the student, not swallowed
+            self.error = f"{type(error).__name__}: {error}"
+            self.status.value = f'<span style="color:#b00020"><b>Error</b> {html.escape(self.error)}</span>'
 
     def values(self) -> dict:
         return {name: control.value for name, control in self.controls.items()}
@@ -67,14 +91,31 @@ class LivePanel:
         self._show()
         t2 = time.perf_counter()
         self.timings = {"compute": t1 - t0, "draw": t2 - t1}
+        self.error = None
         if self.status_of is not None:
             self.status.value = self.status_of(self.data)
         return self.data
 
-    def _ipython_display_(self):
-        from IPython.display import display
+    def png(self) -> bytes:
+        """The figure as it stands, as PNG bytes (the panel's static picture)."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-        display(self.widget)
+        buffer = io.BytesIO()
+        FigureCanvasAgg(self.figure).print_png(buffer)
+        return buffer.getvalue()
+
+    def _repr_mimebundle_(self, include=None, exclude=None):
+        # The widget for a live front end; a PNG and a line of text for everything else.
+        bundle = self.widget._repr_mimebundle_(include=include, exclude=exclude) or {}
+        if isinstance(bundle, tuple):
+            bundle = bundle[0]
+        values = ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in self.values().items())
+        bundle = dict(bundle)
+        bundle["text/plain"] = (
+            f"[live panel{': ' + self.title if self.title else ''} ({values}); run the cell to move the sliders]"
+        )
+        bundle["image/png"] = base64.b64encode(self.png()).decode("ascii")
+        return bundle
 
 
 def _figure_view(figure):
@@ -131,11 +172,16 @@ def _slider(kind, value, lo, hi, step, description, **extra):
             max=hi,
             step=step,
             description=description,
-            continuous_update=True,
             style=style,
             readout_format=".0e",
-            **extra,
+            **({"continuous_update": False} | extra),
         )
     return cls(
-        value=value, min=lo, max=hi, step=step, description=description, continuous_update=True, style=style, **extra
+        value=value,
+        min=lo,
+        max=hi,
+        step=step,
+        description=description,
+        style=style,
+        **({"continuous_update": False} | extra),
     )
