@@ -1,6 +1,8 @@
 # Two commands do all set-up on a machine that has only Python 3.11+:
-#   make lab    start JupyterLab on the chapters
+#   make lab    start JupyterLab on your working copy of the chapters and exercises (work/)
 #   make test   every unit test and every notebook, then lint (what CI runs)
+# Also: make reset-work (fresh copies, your edits backed up), make author (the tested originals),
+# make exercises (exercises/ from solutions/), make bench [RECORD=1], make execute, make format.
 #
 # Versions: the install uses constraints.txt, the exact versions of the packages the stored
 # notebook outputs and the kernels' results were produced and tested with. `make constraints`
@@ -19,7 +21,7 @@ LINTED := rlbook tests benchmarks
 # The packages constraints.txt pins: everything that changes results, outputs or the tooling.
 PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest tqdm ruff
 
-.PHONY: lab test unit notebooks lint format bench execute exercises constraints clean
+.PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -33,8 +35,31 @@ $(STAMP): pyproject.toml constraints.txt | $(BIN)/python
 # Jupyter refuses to run as root unless told; containers often are root.
 ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 
-lab: $(STAMP)
+# A student's work never dirties the course (DESIGN.md principle 10): `make lab` opens copies of
+# chapters/ and exercises/ in work/ (git-ignored), made once; `make reset-work` moves the current
+# copies to work-backups/<date-time>/ (never deleted) and makes fresh ones; `make author` opens the
+# tested originals.
+WORK := work
+
+$(WORK)/.copied:
+	mkdir -p $(WORK)
+	cp -R chapters exercises $(WORK)/
+	touch $@
+
+warm: $(STAMP)
+	@$(BIN)/python -m rlbook.fast.warm
+
+lab: $(STAMP) $(WORK)/.copied warm
+	env -u MPLBACKEND $(BIN)/jupyter lab $(ROOT_FLAG) $(WORK)/
+
+author: $(STAMP) warm
 	env -u MPLBACKEND $(BIN)/jupyter lab $(ROOT_FLAG) chapters/
+
+reset-work:
+	@if [ -d $(WORK) ]; then \
+		backup=work-backups/$$(date +%Y-%m-%d_%H%M%S); mkdir -p work-backups; mv $(WORK) $$backup; \
+		echo "your previous working copy is kept in $$backup"; fi
+	$(MAKE) --no-print-directory $(WORK)/.copied
 
 # Lint runs last, so a style error never hides a test result.
 test: unit notebooks lint
@@ -70,8 +95,9 @@ execute: $(STAMP)
 	env -u MPLBACKEND RLBOOK_PROGRESS=0 $(BIN)/jupyter nbconvert --to notebook --execute --inplace \
 		--ExecutePreprocessor.timeout=1200 chapters/*.ipynb solutions/*.ipynb
 
+# Writes work/BENCHMARKS.md; `make bench RECORD=1` updates the tracked BENCHMARKS.md instead.
 bench: $(STAMP)
-	$(BIN)/python benchmarks/run.py
+	$(BIN)/python benchmarks/run.py $(if $(RECORD),--record,)
 
 # Resolve '.[test]' afresh, as into an empty environment (nothing is installed), and pin $(PINNED).
 constraints: | $(BIN)/python
@@ -90,3 +116,4 @@ constraints: | $(BIN)/python
 # (.numba_cache/<hash>) and the per-user one that runs outside make use (~/.cache/rlbook-numba).
 clean:
 	rm -rf $(VENV) $(NUMBA_CACHE_DIR) "$${XDG_CACHE_HOME:-$$HOME/.cache}/rlbook-numba"
+# (clean never touches work/ or work-backups/: they hold a student's notebooks.)

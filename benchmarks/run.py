@@ -1,4 +1,6 @@
-"""``make bench``: measure the budgets of DESIGN.md and write BENCHMARKS.md (overwritten).
+"""``make bench``: measure the performance budgets (README, "Budgets") and write a report:
+``work/BENCHMARKS.md`` by default, the tracked ``BENCHMARKS.md`` with ``--record``
+(``make bench RECORD=1``).
 
     .venv/bin/python benchmarks/run.py            (the Makefile sets NUMBA_CACHE_DIR and MPLBACKEND)
 
@@ -31,7 +33,23 @@ import rlbook as rl
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "BENCHMARKS.md"
-C_SOURCE = ROOT.parent / "shared" / "bench" / "qlearning_cliff.c"
+C_NAME = "qlearning_cliff.c"
+
+
+def find_c_reference():
+    """The C reference program, where CI and developers have it: ``$RLBOOK_C_BENCH`` (a file or a
+    folder), else a ``shared/bench`` folder beside the checkout or one of its parents."""
+    env = os.environ.get("RLBOOK_C_BENCH")
+    candidates = [Path(env)] if env else []
+    candidates += [p / "shared" / "bench" for p in (ROOT.parent, *ROOT.parent.parents)]
+    for c in candidates:
+        path = c / C_NAME if c.is_dir() else c
+        if path.is_file():
+            return path
+    return None
+
+
+C_SOURCE = find_c_reference()
 
 C_RATIO_BUDGET = 0.5  # fast Q-learning / C, steps per second
 REFERENCE_BUDGET = 100_000  # reference one-step learners, steps per second
@@ -164,8 +182,12 @@ def section_c(repeats=5):
         "SARSA": rl.Sarsa(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1)),
     }
     gcc = shutil.which("gcc")
-    if gcc is None or not C_SOURCE.exists():
-        return {"error": "gcc not found" if gcc is None else f"{C_SOURCE} not found"}
+    if gcc is None or C_SOURCE is None:
+        return {
+            "error": "gcc not found"
+            if gcc is None
+            else f"the C reference ({C_NAME}) was not found; set RLBOOK_C_BENCH to its file or folder"
+        }
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "qlearning_cliff"
         subprocess.run([gcc, "-O2", "-march=native", "-o", str(exe), str(C_SOURCE)], check=True)
@@ -374,12 +396,15 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
     add("")
 
     # Budgets first: the headline.
-    add("## Budgets (DESIGN.md)")
+    add('## Budgets (README, "Budgets")')
     add("")
     add("| budget | target | measured | |")
     add("|---|---|---|---|")
     if "error" in c:
-        add(f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | not measured: {c['error']} | FAIL |")
+        add(
+            f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | not measured: {c['error']} "
+            "| not measured |"
+        )
     else:
         add(
             f"| fast Q-learning on sutton-cliff vs C | >= {C_RATIO_BUDGET}x | {c['ratio']:.2f}x "
@@ -462,7 +487,8 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
     else:
         q, s = c["ours"]["Q-learning"], c["ours"]["SARSA"]
         add(
-            f"`../shared/bench/qlearning_cliff.c` compiled with `gcc -O2 -march=native` into a temporary "
+            f"`{C_NAME}` (the project's C reference, found at `{C_SOURCE}`) compiled with "
+            "`gcc -O2 -march=native` into a temporary "
             f"directory and run as `qlearning_cliff {C_EPISODES} {C_RUNS}`, each run followed at once by "
             f"`rl.run(sutton-cliff, agent, episodes={C_EPISODES}, runs={C_RUNS})` (agent: QLearning or Sarsa, "
             "alpha=0.5, gamma=1, EpsilonGreedy(0.1)); the ratio is taken pair by pair and the median of the "
@@ -594,8 +620,13 @@ def main():
     if "missing" in sliders:
         log(f"  not yet available: {sliders['missing']}")
     text = report(info, learners_rows, c, python, compile_, memory, sliders, time.perf_counter() - start)
-    OUT.write_text(text)
-    log(f"wrote {OUT.relative_to(ROOT)} in {time.perf_counter() - start:.0f} s")
+    out = OUT if "--record" in sys.argv[1:] else ROOT / "work" / "BENCHMARKS.md"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    log(
+        f"wrote {out.relative_to(ROOT)} in {time.perf_counter() - start:.0f} s"
+        + ("" if out == OUT else " (make bench RECORD=1 updates the tracked BENCHMARKS.md)")
+    )
 
 
 if __name__ == "__main__":

@@ -26,3 +26,20 @@ def test_figure_writes_a_png(tmp_path, capsys):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["figure", "9.9"]) == 2
     assert "2.8" in capsys.readouterr().err
+
+
+def test_figure_to_a_missing_folder_is_a_message_not_a_traceback(tmp_path, capsys):
+    assert main(["figure", "2.8", "--out", str(tmp_path / "missing" / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot write" in err and "does not exist" in err and "Traceback" not in err
+
+
+def test_help_is_plain_text_and_figures_are_listed(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    assert "``" not in text and "rlbook figure 2.8" in text
+    assert main(["figures"]) == 0
+    assert "2.8" in capsys.readouterr().out

@@ -165,3 +165,15 @@ def test_progress_bar_only_when_asked_or_long(cliff, capsys):
     assert capsys.readouterr().err == ""
     with pytest.raises(TypeError, match="progress must be True, False or None"):
         rl.run(cliff, rl.QLearning(), episodes=2, progress="yes")
+
+
+def test_comparison_plots_the_update_count(cliff):
+    # RunResult.curves() carries every per-episode record, so an updates panel is drawn from data.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    cmp = rl.compare(cliff, {"a": rl.QLearning(), "b": rl.Sarsa()}, episodes=5, runs=2, seed=0)
+    fig = cmp.plot(panels=("updates", "cum_updates"))
+    lines = fig.axes[0].get_lines()
+    np.testing.assert_allclose(lines[0].get_ydata(), cmp["a"].mean("updates"))
+    np.testing.assert_allclose(fig.axes[1].get_lines()[0].get_ydata(), cmp["a"].mean("updates", cumulative=True))
