@@ -296,7 +296,9 @@ def compare(
         episodes, runs, seed, backend, n_jobs, max_steps, step_records
     )
     for agent in agents.values():
-        choose_backend(agent, backend)  # refuse before any agent runs
+        if choose_backend(agent, backend) == "numba":  # refuses before any agent runs
+            # Compile every agent's loop first, so that no compile happens while the bar runs.
+            _run_many(mdp, agent, 1, 1, seed, "numba", 1, 1, 0, None)
     bar = _progress(episodes * runs * len(agents), progress, "compare")
     try:
         results = {
