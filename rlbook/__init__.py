@@ -20,7 +20,17 @@ from .dp import (
     q_from_v,
     value_iteration,
 )
-from .explore import EpsilonGreedy, Greedy, Strategy, Uniform
+from .explore import (
+    Boltzmann,
+    EpsilonGreedy,
+    ErrorBased,
+    FrequencyBased,
+    Greedy,
+    MaxBoltzmann,
+    RecencyBased,
+    Strategy,
+    Uniform,
+)
 from .parts import Choice, Int, Real, register, registered
 from .results import Comparison, RunResult
 from .run import compare, run

@@ -16,8 +16,16 @@ The order of random draws (the contract both backends keep):
 * ``Uniform``: one draw, action ``floor(u * n_actions)``.
 * ``EpsilonGreedy``: one draw ``u``; if ``u < epsilon`` one more draw for a uniform action,
   otherwise ``greedy_action``.
+* ``Boltzmann``: one draw, scaled by the sum of the weights, against their running sum.
+* ``MaxBoltzmann``: one draw ``u``; if ``u < epsilon`` one more draw for a Boltzmann choice,
+  otherwise ``greedy_action``.
+* ``FrequencyBased``, ``RecencyBased``, ``ErrorBased``: ``greedy_action`` on Q_exp (while
+  exploring) or on Q; ``observe`` draws nothing.
 
-``observe`` is called after the learner's update of the real step, and before the next ``select``.
+``observe`` is called after the learner's update of the real step, and before the next ``select``
+(for SARSA, whose next action is chosen before the update, ``observe`` comes after that choice: the
+choice of ``a2`` in ``s2`` cannot see the step into ``s2``). It receives ``change``, how much the
+step moved Q(s, a). Schedules (``decay``) read ``ctx.episode``, the run's global episode index.
 
 Adding a strategy: a ``Strategy`` subclass with its parameters declared, a ``select`` function
 below, its twin in ``rlbook/fast/explore.py``, and the ``@register(select=...)`` line. The
@@ -26,10 +34,13 @@ conformance suite (``tests/test_conformance.py``) then tests it with every learn
 
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 
+import numpy as np
+
 from .greedy import greedy_action
-from .parts import Part, Real, entry, register
+from .parts import Int, Part, Real, entry, register
 
 
 class Strategy(Part):
@@ -74,7 +85,16 @@ def observe(explore, s, a, r, s2, change, ctx) -> None:
         fn(explore, s, a, r, s2, change, ctx)
 
 
-# -- the strategies ------------------------------------------------------------------------------
+# -- schedules -------------------------------------------------------------------------------------
+def annealed(value, decay, floor, episode) -> float:
+    """A parameter annealed over the run's global episode index: ``max(floor, value * decay**episode)``
+    (``decay = 1``: constant). ``math.pow`` in both backends, so the numbers agree to the bit."""
+    if decay == 1.0:
+        return value
+    return max(floor, value * math.pow(decay, episode))
+
+
+# -- undirected strategies ---------------------------------------------------------------------------
 def greedy_select(explore, Q, s, rng, ctx) -> int:
     return greedy_action(Q[s], rng)
 
@@ -84,9 +104,82 @@ def uniform_select(explore, Q, s, rng, ctx) -> int:
 
 
 def epsilon_greedy_select(explore, Q, s, rng, ctx) -> int:
-    if rng.random() < explore.epsilon:
+    epsilon = annealed(explore.epsilon, explore.decay, explore.floor, ctx.episode)
+    if rng.random() < epsilon:
         return int(rng.random() * len(Q[s]))
     return greedy_action(Q[s], rng)
+
+
+def boltzmann_action(Q_s, T, weights, rng) -> int:
+    """Sample a from P(a) = exp(Q(a)/T) / sum_b exp(Q(b)/T) with one draw (thesis sec. 4.3).
+
+    Safe for any Q and T > 0: the exponents are (Q(a) - max Q) / T <= 0, so nothing overflows, the
+    best action weighs exactly 1 and the sum is at least 1. When T is tiny the other weights
+    underflow to 0 and the choice becomes greedy among the tied best: the thesis's failure mode
+    shows up as behaviour (no exploration), not as an error. ``weights`` is scratch space.
+    """
+    best = max(Q_s)
+    total = 0.0
+    for a in range(len(Q_s)):
+        weights[a] = math.exp((Q_s[a] - best) / T)
+        total += weights[a]
+    u = rng.random() * total
+    acc = 0.0
+    for a in range(len(Q_s)):
+        acc += weights[a]
+        if u < acc:
+            return a
+    for a in range(len(Q_s) - 1, -1, -1):  # u rounded up to the total: the last action that can be chosen
+        if weights[a] > 0.0:
+            return a
+    return 0
+
+
+def boltzmann_select(explore, Q, s, rng, ctx) -> int:
+    T = annealed(explore.T, explore.decay, explore.floor, ctx.episode)
+    return boltzmann_action(Q[s], T, explore.weights, rng)
+
+
+def max_boltzmann_select(explore, Q, s, rng, ctx) -> int:
+    epsilon = annealed(explore.epsilon, explore.decay, explore.floor, ctx.episode)
+    if rng.random() < epsilon:
+        return boltzmann_action(Q[s], explore.T, explore.weights, rng)
+    return greedy_action(Q[s], rng)
+
+
+# -- directed strategies (thesis sec. 4.5, after Thrun 1992 and Wiering 1999) -----------------------
+# Each keeps an exploration value table, learnt like Q-learning with the value overwritten:
+#     Q_exp(s, a) <- R_exp(s, a) + gamma_exp * max_b Q_exp(s', b)
+# Q_exp starts at 0 and R_exp is negative for frequency and recency, so an untried pair looks
+# best. For the first ``explore_episodes`` episodes the agent acts greedily on Q_exp; after that
+# greedily on Q (the thesis never states its switch; EQUATIONS.md sec. 3 gives this reading).
+def directed_select(explore, Q, s, rng, ctx) -> int:
+    if ctx.episode < explore.explore_episodes:
+        return greedy_action(explore.Q_exp[s], rng)
+    return greedy_action(Q[s], rng)
+
+
+def _learn_exploration_value(explore, s, a, r_exp, s2) -> None:
+    explore.Q_exp[s, a] = r_exp + explore.gamma_exp * max(explore.Q_exp[s2])
+
+
+def frequency_observe(explore, s, a, r, s2, change, ctx) -> None:
+    explore.count[s, a] += 1.0
+    _learn_exploration_value(explore, s, a, -explore.count[s, a] / explore.c, s2)
+
+
+def recency_observe(explore, s, a, r, s2, change, ctx) -> None:
+    explore.clock[0] += 1
+    _learn_exploration_value(explore, s, a, -explore.clock[0] / explore.c, s2)
+
+
+def error_observe(explore, s, a, r, s2, change, ctx) -> None:
+    _learn_exploration_value(explore, s, a, change / explore.c, s2)
+
+
+# -- the parts ------------------------------------------------------------------------------------
+def _decay():
+    return Real(1.0, 0.0, 1.0, low_open=True, doc="annealing: the value of episode k is value * decay**k (1: constant)")
 
 
 @register(select=greedy_select)
@@ -105,10 +198,87 @@ class Uniform(Strategy):
 
 @register(select=epsilon_greedy_select)
 class EpsilonGreedy(Strategy):
-    """With probability ``epsilon`` a uniformly random action, otherwise the greedy one."""
+    """With probability ``epsilon`` a uniformly random action, otherwise the greedy one.
+    ``decay`` < 1 anneals epsilon over the run's episodes, down to ``floor``."""
 
     epsilon = Real(0.1, 0.0, 1.0, doc="probability of a uniformly random action")
+    decay = _decay()
+    floor = Real(0.0, 0.0, 1.0, doc="the least epsilon annealing goes down to")
     DRAWS = (1, 2)
+
+
+@register(select=boltzmann_select)
+class Boltzmann(Strategy):
+    """Boltzmann-Gibbs (softmax) selection, P(a|s) proportional to exp(Q(s, a) / T): a high
+    temperature ``T`` explores evenly, a low one is nearly greedy. ``decay`` anneals T to ``floor``."""
+
+    T = Real(1.0, 0.0, None, low_open=True, doc="temperature (> 0)")
+    decay = _decay()
+    floor = Real(1e-3, 0.0, None, low_open=True, doc="the least temperature annealing goes down to")
+    ARRAYS = ("weights",)
+    DRAWS = (1,)
+
+    def arrays(self, mdp):
+        return {"weights": np.zeros(mdp.n_actions)}
+
+
+@register(select=max_boltzmann_select)
+class MaxBoltzmann(Strategy):
+    """With probability ``epsilon`` a Boltzmann(T) choice, otherwise the greedy one (the thesis's
+    Max-Boltzmann, sec. 4.4). ``decay`` anneals epsilon to ``floor``."""
+
+    epsilon = Real(0.5, 0.0, 1.0, doc="probability of a Boltzmann choice instead of the greedy one")
+    T = Real(15.0, 0.0, None, low_open=True, doc="temperature of the Boltzmann choice (> 0)")
+    decay = _decay()
+    floor = Real(0.0, 0.0, 1.0, doc="the least epsilon annealing goes down to")
+    ARRAYS = ("weights",)
+    DRAWS = (1, 2)
+
+    def arrays(self, mdp):
+        return {"weights": np.zeros(mdp.n_actions)}
+
+
+class _Directed(Strategy):
+    """What the directed strategies share: the exploration value table and the switch."""
+
+    c = Real(1.0, 0.0, None, low_open=True, doc="scaling constant of the exploration reward (> 0)")
+    gamma_exp = Real(0.9, 0.0, 1.0, doc="discount of the exploration values: how far ahead exploration looks")
+    explore_episodes = Int(400, 0, doc="episodes of exploring by Q_exp before acting greedily on Q")
+    DRAWS = (0, 1)
+
+
+@register(select=directed_select, observe=frequency_observe)
+class FrequencyBased(_Directed):
+    """Directed exploration by counts: R_exp(s, a) = -n(s, a) / c, so the least tried pairs (and the
+    paths towards them, through gamma_exp) look best (thesis eq. 4.1)."""
+
+    ARRAYS = ("Q_exp", "count")
+
+    def arrays(self, mdp):
+        return {"Q_exp": np.zeros((mdp.n_states, mdp.n_actions)), "count": np.zeros((mdp.n_states, mdp.n_actions))}
+
+
+@register(select=directed_select, observe=recency_observe)
+class RecencyBased(_Directed):
+    """Directed exploration by recency: R_exp(s, a) = -t / c with t the run's step counter, so the
+    least recently tried pair looks best."""
+
+    ARRAYS = ("Q_exp", "clock")
+
+    def arrays(self, mdp):
+        return {"Q_exp": np.zeros((mdp.n_states, mdp.n_actions)), "clock": np.zeros(1, dtype=np.int64)}
+
+
+@register(select=directed_select, observe=error_observe)
+class ErrorBased(_Directed):
+    """Directed exploration by learning progress: R_exp(s, a) = (Q_new(s, a) - Q_old(s, a)) / c, the
+    change the real step made to its own Q value (whatever the learner), so pairs whose values
+    still rise look best."""
+
+    ARRAYS = ("Q_exp",)
+
+    def arrays(self, mdp):
+        return {"Q_exp": np.zeros((mdp.n_states, mdp.n_actions))}
 
 
 def check_strategy(explore) -> Strategy:

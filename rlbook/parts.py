@@ -84,12 +84,21 @@ class Param:
 class Real(Param):
     """A finite real number in an interval (open or closed at either end)."""
 
-    def __init__(self, default, low=None, high=None, *, low_open=False, high_open=False, doc=""):
+    def __init__(self, default, low=None, high=None, *, low_open=False, high_open=False, also=(), doc=""):
         super().__init__(default, doc)
         self.low, self.high, self.low_open, self.high_open = low, high, low_open, high_open
+        self.also = tuple(also)  # single values allowed besides the interval (0: "off")
 
     def check(self, value):
-        return check_real(self.name, value, self.low, self.high, low_open=self.low_open, high_open=self.high_open)
+        if self.also and isinstance(value, numbers.Real) and not isinstance(value, bool) and value in self.also:
+            return float(value)
+        try:
+            return check_real(self.name, value, self.low, self.high, low_open=self.low_open, high_open=self.high_open)
+        except ValueError as error:
+            if not self.also:
+                raise
+            extra = " or ".join(f"{v:g}" for v in self.also)
+            raise ValueError(f"{error} (or exactly {extra})") from None
 
     def to_kernel(self, value):
         return float(value)
@@ -98,13 +107,15 @@ class Real(Param):
         left, right = "(" if self.low_open else "[", ")" if self.high_open else "]"
         lo = "-inf" if self.low is None else f"{self.low:g}"
         hi = "inf" if self.high is None else f"{self.high:g}"
-        return f"real in {left}{lo}, {hi}{right}"
+        extra = "".join(f" or {v:g}" for v in self.also)
+        return f"real in {left}{lo}, {hi}{right}{extra}"
 
     def bad_values(self):
         """Values the check must refuse (the conformance suite tries them)."""
         bad = [math.nan, "0.5", None, True]
         if self.low is not None:
-            bad.append(self.low if self.low_open else self.low - 1.0)
+            low_bad = self.low if self.low_open else self.low - 1.0
+            bad.append(low_bad if low_bad not in self.also else self.low - 1.0)
         if self.high is not None:
             bad.append(self.high if self.high_open else self.high + 1.0)
         if self.low is None and self.high is None:

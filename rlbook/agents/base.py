@@ -17,7 +17,8 @@ from ..parts import Part, PartParam, Real
 
 class Learner(Part):
     """A tabular control learner: learning rate ``alpha``, discount ``gamma``, an exploration
-    strategy ``explore`` and the initial action value ``q0`` (optimism makes a greedy agent explore).
+    strategy ``explore``, the initial action value ``q0`` (optimism makes a greedy agent explore)
+    and ``beta`` for an annealed learning rate (``step_size`` in ``rlbook/agents/core.py``).
 
     ``EPISODE_RECORDS`` / ``STEP_RECORDS``: names of the extra series the learner writes per
     episode (``ctx.episode_extra[k]``) and per step (``record_step(ctx, k, value)``).
@@ -33,7 +34,17 @@ class Learner(Part):
         doc="how the learner chooses its actions",
     )
     q0 = Real(0.0, doc="initial action value of every non-terminal state")
+    beta = Real(
+        0.0,
+        0.5,
+        1.0,
+        low_open=True,
+        also=(0.0,),
+        doc="learning-rate annealing (Wiering 1999): the step size is alpha / n(s, a)**beta, with n the "
+        "visits of the pair in this run; 0 keeps alpha constant",
+    )
 
+    ARRAYS = ("visits",)
     EPISODE_RECORDS: tuple = ()
     STEP_RECORDS: tuple = ()
 
@@ -43,6 +54,10 @@ class Learner(Part):
         per-episode records, when every ``select`` draws once: one select per step.
         Learners that draw more (planning) override it; the conformance suite counts."""
         return int(np.sum(steps))
+
+    def arrays(self, mdp) -> dict:
+        """``visits``: per pair, how often this run has updated it (for the annealed step size)."""
+        return {"visits": np.zeros((mdp.n_states, mdp.n_actions))}
 
     def parts(self) -> tuple:
         """The learner and the parts it uses (its strategy): what must have a kernel on numba."""

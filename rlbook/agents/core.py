@@ -17,6 +17,8 @@ the run's global episode index (``ctx.episode``), the extra-records channel and 
 
 from __future__ import annotations
 
+import math
+
 from ..workers import NEXT_RUN, PROGRESS, STOP  # noqa: F401 - the control array's slots, re-exported
 
 POLL_MASK = 1023  # an episode looks at the stop flag every 1024 steps
@@ -44,6 +46,17 @@ def sample_outcome(cum_prob, s, a, u) -> int:
     while u >= cum_prob[s][a][k]:
         k += 1
     return k
+
+
+def step_size(learner, s, a) -> float:
+    """The learning rate of this update of (s, a): ``alpha``, or with annealing (``beta`` > 0)
+    ``alpha / n(s, a)**beta`` where n counts this run's updates of the pair, this one included
+    (Wiering 1999: 1/n**beta with alpha = 1; 1/2 < beta <= 1 keeps the stochastic-approximation
+    conditions, sum alpha = inf and sum alpha**2 < inf)."""
+    if learner.beta == 0.0:
+        return learner.alpha
+    learner.visits[s, a] += 1.0
+    return learner.alpha / math.pow(learner.visits[s, a], learner.beta)
 
 
 def stop_requested(ctx, t) -> bool:

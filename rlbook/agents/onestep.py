@@ -20,13 +20,13 @@ from ..explore import observe, select
 from ..greedy import max_value
 from ..parts import register
 from .base import Learner
-from .core import sample_outcome, sample_start, stop_requested
+from .core import sample_outcome, sample_start, step_size, stop_requested
 
 
 def sarsa_episode(world, learner, explore, Q, rng, ctx):
     """One SARSA episode; returns (steps, reward, updates, truncated)."""
     next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
-    alpha, gamma = learner.alpha, learner.gamma
+    gamma = learner.gamma
     s = sample_start(world, rng)
     a = select(explore, Q, s, rng, ctx)
     total, updates = 0.0, 0
@@ -36,6 +36,7 @@ def sarsa_episode(world, learner, explore, Q, rng, ctx):
         k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
         s2, r = next_state[s][a][k], reward[s][a][k]
         total += r
+        alpha = step_size(learner, s, a)  # alpha, or annealed (beta > 0)
         if terminal[s2]:
             delta = r - Q[s][a]
             Q[s][a] += alpha * delta
@@ -53,7 +54,7 @@ def sarsa_episode(world, learner, explore, Q, rng, ctx):
 def qlearning_episode(world, learner, explore, Q, rng, ctx):
     """One Q-learning episode; returns (steps, reward, updates, truncated)."""
     next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
-    alpha, gamma = learner.alpha, learner.gamma
+    gamma = learner.gamma
     s = sample_start(world, rng)
     total, updates = 0.0, 0
     for t in range(world.max_steps):
@@ -63,6 +64,7 @@ def qlearning_episode(world, learner, explore, Q, rng, ctx):
         k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
         s2, r = next_state[s][a][k], reward[s][a][k]
         total += r
+        alpha = step_size(learner, s, a)  # alpha, or annealed (beta > 0)
         if terminal[s2]:
             delta = r - Q[s][a]
             Q[s][a] += alpha * delta

@@ -11,6 +11,8 @@ that the compiler cannot see through (about 2.5x the cost of the inline draw).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
@@ -228,6 +230,14 @@ def sample_start(tables, rng):
     while u >= tables.start_cum[s]:
         s += 1
     return s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def step_size(learner, s, a):
+    if learner.beta == 0.0:
+        return learner.alpha
+    learner.visits[s, a] += 1.0
+    return learner.alpha / math.pow(learner.visits[s, a], learner.beta)
 
 
 @njit(cache=True, nogil=True, inline="always")

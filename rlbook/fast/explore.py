@@ -9,11 +9,20 @@ strategy, with no run-time dispatch left in the step.
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 from numba.extending import overload
 
-from .greedy import greedy_action
+from .greedy import greedy_action, max_value
 from .registry import kernel_of
+
+
+@njit(cache=True, nogil=True, inline="always")
+def annealed(value, decay, floor, episode):
+    if decay == 1.0:
+        return value
+    return max(floor, value * math.pow(decay, episode))
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -28,9 +37,72 @@ def uniform_select(explore, Q, s, rng, ctx):
 
 @njit(cache=True, nogil=True, inline="always")
 def epsilon_greedy_select(explore, Q, s, rng, ctx):
-    if rng.random() < explore.epsilon:
+    epsilon = annealed(explore.epsilon, explore.decay, explore.floor, ctx.episode)
+    if rng.random() < epsilon:
         return int(rng.random() * Q.shape[1])
     return greedy_action(Q[s], rng)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def boltzmann_action(Q_s, T, weights, rng):
+    best = max_value(Q_s)
+    total = 0.0
+    for a in range(Q_s.shape[0]):
+        weights[a] = math.exp((Q_s[a] - best) / T)
+        total += weights[a]
+    u = rng.random() * total
+    acc = 0.0
+    for a in range(Q_s.shape[0]):
+        acc += weights[a]
+        if u < acc:
+            return a
+    for a in range(Q_s.shape[0] - 1, -1, -1):
+        if weights[a] > 0.0:
+            return a
+    return 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def boltzmann_select(explore, Q, s, rng, ctx):
+    T = annealed(explore.T, explore.decay, explore.floor, ctx.episode)
+    return boltzmann_action(Q[s], T, explore.weights, rng)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def max_boltzmann_select(explore, Q, s, rng, ctx):
+    epsilon = annealed(explore.epsilon, explore.decay, explore.floor, ctx.episode)
+    if rng.random() < epsilon:
+        return boltzmann_action(Q[s], explore.T, explore.weights, rng)
+    return greedy_action(Q[s], rng)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def directed_select(explore, Q, s, rng, ctx):
+    if ctx.episode < explore.explore_episodes:
+        return greedy_action(explore.Q_exp[s], rng)
+    return greedy_action(Q[s], rng)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _learn_exploration_value(explore, s, a, r_exp, s2):
+    explore.Q_exp[s, a] = r_exp + explore.gamma_exp * max_value(explore.Q_exp[s2])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def frequency_observe(explore, s, a, r, s2, change, ctx):
+    explore.count[s, a] += 1.0
+    _learn_exploration_value(explore, s, a, -explore.count[s, a] / explore.c, s2)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def recency_observe(explore, s, a, r, s2, change, ctx):
+    explore.clock[0] += 1
+    _learn_exploration_value(explore, s, a, -explore.clock[0] / explore.c, s2)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def error_observe(explore, s, a, r, s2, change, ctx):
+    _learn_exploration_value(explore, s, a, change / explore.c, s2)
 
 
 # -- the generic calls ------------------------------------------------------------------------------

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from .core import sample_outcome, sample_start, stop_requested
+from .core import sample_outcome, sample_start, step_size, stop_requested
 from .explore import observe, select
 from .greedy import max_value
 
@@ -23,7 +23,7 @@ def sarsa_episode(world, learner, explore, Q, rng, ctx):
         world.n_outcomes,
         world.terminal,
     )
-    alpha, gamma = learner.alpha, learner.gamma
+    gamma = learner.gamma
     s = sample_start(world, rng)
     a = select(explore, Q, s, rng, ctx)
     total, updates = 0.0, 0
@@ -33,6 +33,7 @@ def sarsa_episode(world, learner, explore, Q, rng, ctx):
         k = 0 if n_outcomes[s, a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
         s2, r = next_state[s, a, k], reward[s, a, k]
         total += r
+        alpha = step_size(learner, s, a)  # alpha, or annealed (beta > 0)
         if terminal[s2]:
             delta = r - Q[s, a]
             Q[s, a] += alpha * delta
@@ -56,7 +57,7 @@ def qlearning_episode(world, learner, explore, Q, rng, ctx):
         world.n_outcomes,
         world.terminal,
     )
-    alpha, gamma = learner.alpha, learner.gamma
+    gamma = learner.gamma
     s = sample_start(world, rng)
     total, updates = 0.0, 0
     for t in range(world.max_steps):
@@ -66,6 +67,7 @@ def qlearning_episode(world, learner, explore, Q, rng, ctx):
         k = 0 if n_outcomes[s, a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
         s2, r = next_state[s, a, k], reward[s, a, k]
         total += r
+        alpha = step_size(learner, s, a)  # alpha, or annealed (beta > 0)
         if terminal[s2]:
             delta = r - Q[s, a]
             Q[s, a] += alpha * delta
