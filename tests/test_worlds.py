@@ -191,6 +191,8 @@ def test_slip_percentages_and_probabilities_are_the_same():
 def test_no_move_ever_jumps_two_cells():
     for name in problems.grid_names():
         w = problems.load(name)
+        if w.wind is not None or w.teleports:
+            continue  # wind and teleports move the agent further on purpose (test_wind_teleport.py)
         mdp = w.to_mdp()
         valid = np.arange(mdp.next_state.shape[2])[None, None, :] < mdp.n_outcomes[:, :, None]
         s = np.broadcast_to(np.arange(w.n_states)[:, None, None], valid.shape)[valid]
@@ -368,8 +370,9 @@ def test_every_grid_problem_loads_and_can_end():
         assert isinstance(w, GridWorld) and w.name == name
         assert isinstance(w.to_mdp(), MDP)
         for s in w.start_states:
-            assert w.shortest_path(source=int(s), targets=np.flatnonzero(w.terminal)), name
-        assert GridWorld.from_text(problems.text(name)).text == problems.text(name)
+            assert w.continuing or w.shortest_path(source=int(s), targets=np.flatnonzero(w.terminal)), name
+        again = GridWorld.from_text(problems.text(name), teleports=w.teleports or None, continuing=w.continuing)
+        assert again.text == problems.text(name)
 
 
 def test_required_problems_are_registered():

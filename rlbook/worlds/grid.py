@@ -28,6 +28,9 @@ Legend (also in :data:`LEGEND`)
         the episode goes on
 ``^ > v <``  slide (a drain downhill): whatever the agent does, it moves one cell in the arrow's
         direction, deterministically (used by the delayed-reward hill, thesis fig 6.7)
+``1-9`` teleport source (a free cell): with ``teleports={"1": ((row, col), reward), ...}`` every
+        action from it moves the agent to that cell with that reward (Sutton & Barto's Example
+        3.5: A -> A' with +10, B -> B' with +5)
 ======  =========================================================================================
 
 The map must be rectangular. The outer boundary always acts as a wall, so drawing a ``#`` border is
@@ -60,6 +63,22 @@ deterministic. Every outcome is a move to a neighbour (or staying put after a bu
 is impossible. Outcomes that lead to the same next state with the same reward are merged, so a
 deterministic world has one outcome per action, and a bump into a corner by two slip directions is
 one outcome. Slides ignore slip.
+
+Wind (Sutton & Barto's Example 6.5)
+-----------------------------------
+``wind`` gives each column an upward strength (non-negative integers, one per column, as a list or
+a string of digits such as ``"0001112210"``). After the move (and its slip), the wind of the column
+the agent started in pushes it that many cells up (north), stopping at a wall or the map's edge:
+it never goes further than the grid, as in the book. ``wind_noise=True`` is the book's stochastic
+variant (Exercise 6.10): in a windy column the push is one less, as given, or one more, a third of
+the time each. When the wind moves the agent, the step's reward is that of the cell it ends in. A
+teleport ignores the wind.
+
+Continuing tasks
+----------------
+A map needs a terminal cell reachable from every start, unless ``continuing=True`` (the 5x5 grid of
+Example 3.5 has none): then episodes end only at ``max_steps``, and dynamic programming with
+gamma < 1 gives the book's values.
 
 Topology dimension
 ------------------
@@ -104,6 +123,8 @@ LEGEND = {
 }
 
 TERMINAL_CELLS = "GgA"
+TELEPORT_CELLS = "123456789"
+LEGEND.update({d: "teleport source (free cell; see teleports=)" for d in TELEPORT_CELLS})
 
 ACTION_NAMES = {4: ("N", "E", "S", "W"), 8: ("N", "NE", "E", "SE", "S", "SW", "W", "NW")}
 ACTION_DELTAS = {
@@ -212,6 +233,66 @@ def slip_probabilities(slip) -> np.ndarray | None:
     return check_distribution("slip", arr / arr.sum(), len(SLIP_OFFSETS))
 
 
+def parse_wind(wind, n_cols) -> np.ndarray | None:
+    """Check ``wind`` and return one non-negative integer strength per column (or None)."""
+    if wind is None:
+        return None
+    if isinstance(wind, str):
+        if not wind.isdigit():
+            raise ValueError(f"wind given as text must be one digit per column, got {wind!r}")
+        wind = [int(ch) for ch in wind]
+    try:
+        values = list(wind)
+    except TypeError:
+        raise TypeError(
+            f"wind must be a sequence of {n_cols} non-negative integers (one per column), got {wind!r}"
+        ) from None
+    if len(values) != n_cols:
+        raise ValueError(f"wind must give one strength per column ({n_cols}), got {len(values)}: {wind!r}")
+    out = []
+    for c, w in enumerate(values):
+        if isinstance(w, bool) or not isinstance(w, (int, np.integer)):
+            if isinstance(w, (float, np.floating)) and float(w).is_integer():
+                w = int(w)
+            else:
+                raise ValueError(f"wind strengths must be non-negative integers, got {w!r} in column {c}")
+        if w < 0:
+            raise ValueError(f"wind strengths must be non-negative integers, got {w} in column {c}")
+        out.append(int(w))
+    arr = np.array(out, dtype=np.int64)
+    arr.setflags(write=False)
+    return arr
+
+
+def parse_teleports(teleports, cells) -> dict:
+    """Check ``teleports`` against the map's digit cells: ``{digit: ((row, col), reward)}``."""
+    digits = sorted(set(cells.ravel()) & set(TELEPORT_CELLS))
+    if teleports is None:
+        teleports = {}
+    if not isinstance(teleports, dict):
+        raise TypeError(f"teleports must be a dict {{'1': ((row, col), reward), ...}}, got {teleports!r}")
+    out = {}
+    for key, value in teleports.items():
+        key = str(key)
+        if key not in TELEPORT_CELLS:
+            raise ValueError(f"teleports keys must be the digits 1-9 marking source cells, got {key!r}")
+        if key not in digits:
+            raise ValueError(f"teleports[{key!r}] is given but the map has no cell {key!r}")
+        try:
+            (row, col), reward = value
+        except (TypeError, ValueError):
+            raise TypeError(f"teleports[{key!r}] must be ((row, col), reward), got {value!r}") from None
+        rows, cols = cells.shape
+        row, col = check_int("teleport row", row, 0, rows - 1), check_int("teleport col", col, 0, cols - 1)
+        if cells[row, col] == "#":
+            raise ValueError(f"teleports[{key!r}] leads into a wall at (row, col) = ({row}, {col})")
+        out[key] = ((row, col), check_real(f"teleports[{key!r}] reward", reward))
+    missing = [str(d) for d in digits if d not in out]
+    if missing:
+        raise ValueError(f"the map has teleport cell(s) {missing} but teleports gives no destination for them")
+    return out
+
+
 class GridWorld:
     """A grid world built from a text map (see the module docstring for the legend and rules).
 
@@ -234,6 +315,15 @@ class GridWorld:
         Every episode stops after this many steps.
     name : str
         Shown in reprs and plots.
+    wind : None, sequence of non-negative ints, or a string of digits
+        Upward push per column (Sutton & Barto's windy grid world).
+    wind_noise : bool
+        The book's stochastic wind: one less, as given or one more, a third of the time each.
+    teleports : None or dict
+        ``{"1": ((row, col), reward), ...}``: every action from a cell marked ``1`` moves to
+        (row, col) with that reward.
+    continuing : bool
+        Allow a map with no terminal cell (a continuing task; episodes end at ``max_steps``).
     """
 
     def __init__(
@@ -247,6 +337,10 @@ class GridWorld:
         max_gradient=None,
         max_steps=DEFAULT_MAX_STEPS,
         name=None,
+        wind=None,
+        wind_noise=False,
+        teleports=None,
+        continuing=False,
     ):
         cells = parse_map(text)
         heights = None if topology is None else parse_heights(topology, cells.shape)
@@ -261,6 +355,16 @@ class GridWorld:
                     f"max_gradient needs a topology (height map), got max_gradient={max_gradient!r} with topology=None"
                 )
             max_gradient = check_real("max_gradient", max_gradient, 0.0, math.pi / 2, low_open=True)
+        self.wind = parse_wind(wind, cells.shape[1])
+        if not isinstance(wind_noise, bool):
+            raise TypeError(f"wind_noise must be True or False, got {wind_noise!r}")
+        if wind_noise and self.wind is None:
+            raise ValueError("wind_noise=True needs a wind (one strength per column), got wind=None")
+        self.wind_noise = wind_noise
+        self.teleports = parse_teleports(teleports, cells)
+        if not isinstance(continuing, bool):
+            raise TypeError(f"continuing must be True or False, got {continuing!r}")
+        self.continuing = continuing
         # Kept as given, for replace(): a changed copy is checked again when it is built.
         self._options = dict(
             actions=actions,
@@ -270,6 +374,10 @@ class GridWorld:
             max_gradient=max_gradient,
             max_steps=max_steps,
             name=name,
+            wind=wind,
+            wind_noise=wind_noise,
+            teleports=teleports,
+            continuing=continuing,
         )
         self.slip = slip_probabilities(slip)
         self.rewards = Rewards.of(rewards)
@@ -319,6 +427,10 @@ class GridWorld:
         max_gradient=None,
         max_steps=DEFAULT_MAX_STEPS,
         name=None,
+        wind=None,
+        wind_noise=False,
+        teleports=None,
+        continuing=False,
     ) -> GridWorld:
         """Build a grid world from a text map (the same as ``GridWorld(text, ...)``)."""
         return cls(
@@ -330,6 +442,10 @@ class GridWorld:
             max_gradient=max_gradient,
             max_steps=max_steps,
             name=name,
+            wind=wind,
+            wind_noise=wind_noise,
+            teleports=teleports,
+            continuing=continuing,
         )
 
     def replace(self, **changes) -> GridWorld:
@@ -416,6 +532,8 @@ class GridWorld:
         }
         for arrow in _SLIDE_COMPASS:
             table[arrow] = rw.step
+        for digit in TELEPORT_CELLS:
+            table[digit] = rw.step
         return table
 
     def _moves(self):
@@ -490,6 +608,15 @@ class GridWorld:
             rew[slide] = move_reward[slide, d][:, None, None]
             prob[slide] = 0.0
             prob[slide, :, 0] = 1.0
+        if self.wind is not None:
+            nxt, rew, prob = self._blow(nxt, rew, prob)
+        # Teleports: every action from a source cell jumps to its destination, whatever the slip.
+        for digit, (dest, reward) in self.teleports.items():
+            for s in np.flatnonzero(self.kinds == digit):
+                nxt[s] = self._index[dest]
+                rew[s] = reward
+                prob[s] = 0.0
+                prob[s, :, 0] = 1.0
         # Cliffs: the agent lands on a start state (uniformly if there are several).
         cliff = nxt == -1
         if cliff.any():
@@ -516,6 +643,41 @@ class GridWorld:
             state_names=names,
         )
 
+    def _blow(self, nxt, rew, prob):
+        """The wind: push every outcome up by the strength of the column the agent started in
+        (three strengths, a third each, with wind_noise), stopping at walls and the edge."""
+        rows, _ = self.shape
+        S = self.n_states
+        # up[s]: the state above s, or s itself under a wall or the top edge.
+        r, c = self.coords[:, 0], self.coords[:, 1]
+        above = np.where(r > 0, self._index[np.maximum(r - 1, 0), c], -1)
+        up = np.where(above >= 0, above, np.arange(S))
+        strength = self.wind[c]  # per origin state
+        if self.wind_noise:
+            pushes = np.stack([np.maximum(strength - 1, 0), strength, strength + 1], axis=1)
+            weights = np.where(strength[:, None] > 0, 1.0 / 3.0, np.array([0.0, 1.0, 0.0]))
+        else:
+            pushes, weights = strength[:, None], np.ones((S, 1))
+        n = pushes.shape[1]
+        kind_reward = np.array([self._cell_rewards()[k] for k in self.kinds])
+        landing = np.repeat(nxt[..., None], n, axis=3)  # (S, A, K, n)
+        final = landing.copy()
+        live = landing >= 0  # a cliff (-1) sends the agent to the start: no wind
+        push = np.broadcast_to(pushes[:, None, None, :], final.shape)
+        for step in range(1, int(pushes.max()) + 1 if pushes.size else 1):
+            moving = live & (push >= step)
+            final[moving] = up[final[moving]]
+        moved = live & (final != landing)
+        new_rew = np.repeat(rew[..., None], n, axis=3)
+        new_rew[moved] = kind_reward[final[moved]]
+        cliff_kind = np.zeros(S, dtype=bool)
+        cliff_kind[self.kinds == "C"] = True
+        into_cliff = moved & cliff_kind[np.where(live, final, 0)]
+        final[into_cliff] = -1
+        new_prob = prob[..., None] * weights[:, None, None, :]
+        A = nxt.shape[1]
+        return final.reshape(S, A, -1), new_rew.reshape(S, A, -1), new_prob.reshape(S, A, -1)
+
     # -- graph search over the compiled transitions (rlbook/worlds/graph.py) ------------------
     def _successors(self):
         """Forward graph of the possible transitions, CSR arrays (indptr, indices), built once."""
@@ -525,10 +687,13 @@ class GridWorld:
 
     def _check_reachable(self):
         # Search backwards from all terminal states: every start must reach one of them.
+        if self.continuing:
+            return
         terminals = np.flatnonzero(self.terminal)
         if terminals.size == 0:
             raise ValueError(
-                "text must contain a terminal cell (one of 'G', 'g', 'A') reachable from the start, got none at all"
+                "text must contain a terminal cell (one of 'G', 'g', 'A') reachable from the start, got none at "
+                "all (for a continuing task without one, pass continuing=True)"
             )
         dist, _ = graph.bfs(*graph.reverse(*self._successors()), terminals)
         stuck = self.start_states[dist[self.start_states] < 0]
@@ -572,6 +737,12 @@ class GridWorld:
         else:
             dynamics = "slip=[" + ", ".join(f"{100 * p:g}" for p in self.slip) + "]%"
         topo = "" if self.heights is None else (f", topology on (max_gradient={self.max_gradient!r})")
+        if self.wind is not None:
+            topo += ", wind " + "".join(str(w) for w in self.wind) + (" (noisy)" if self.wind_noise else "")
+        if self.teleports:
+            topo += f", {len(self.teleports)} teleport(s)"
+        if self.continuing:
+            topo += ", continuing"
         head = (
             f"GridWorld({self.name!r}: {rows}x{cols} map, {self.n_states} states, {self.n_actions} "
             f"actions ({' '.join(self.action_names)}), {dynamics}{topo}, max_steps={self.max_steps},\n"

@@ -47,6 +47,25 @@ SCCCCCCCCCCG
 """
 
 #: Sutton & Barto fig 8.2 (Dyna maze): 6x9, S at (2, 0), G at (0, 8). Shortest path: 14 steps.
+SUTTON_WINDY = """
+..........
+..........
+..........
+S......G..
+..........
+..........
+..........
+"""
+
+# Sutton & Barto's Example 3.5: A (1) jumps to A' (row 4, col 1) with +10, B (2) to B' (2, 3) with +5.
+SUTTON_TELEPORT = """
+.1.2.
+.....
+.....
+.....
+.S...
+"""
+
 SUTTON_DYNA_MAZE = """
 .......#G
 ..#....#.
@@ -331,6 +350,31 @@ _PROBLEMS = {
         figures="thesis fig 3.2",
         settings=dict(gamma=0.99, alpha=0.2),
     ),
+    "sutton-windy": dict(
+        map=_fixed(SUTTON_WINDY),
+        actions=4,
+        slip=None,
+        rewards=Rewards.of({"step": -1.0, "goal": -1.0, "wall": -1.0}),
+        wind="0001112210",
+        description="Sutton & Barto's windy grid world (Example 6.5): 7x10, the wind pushes up by "
+        "0001112210 cells per column, -1 a step; the shortest path takes 15 steps. "
+        "load('sutton-windy', wind_noise=True) is the stochastic wind of Exercise 6.10.",
+        figures="S&B Example 6.5 and Exercise 6.10",
+        settings=dict(gamma=1.0, alpha=0.5, epsilon=0.1),
+    ),
+    "sutton-teleport": dict(
+        map=_fixed(SUTTON_TELEPORT),
+        actions=4,
+        slip=None,
+        rewards=Rewards.of({"step": 0.0, "wall": -1.0}),
+        teleports={"1": ((4, 1), 10.0), "2": ((2, 3), 5.0)},
+        continuing=True,
+        max_steps=1000,
+        description="Sutton & Barto's 5x5 grid (Example 3.5), a continuing task: from A (1) every action "
+        "jumps to A' with +10, from B (2) to B' with +5, a bump into the edge costs -1.",
+        figures="S&B figs 3.2 and 3.5 (values of the random and the optimal policy at gamma = 0.9)",
+        settings=dict(gamma=0.9),
+    ),
 }
 
 _EXAMPLES = {
@@ -347,7 +391,19 @@ _EXAMPLES = {
     ),
 }
 
-_OVERRIDABLE = ("actions", "slip", "rewards", "max_steps", "topology", "max_gradient", "name")
+_OVERRIDABLE = (
+    "actions",
+    "slip",
+    "rewards",
+    "max_steps",
+    "topology",
+    "max_gradient",
+    "name",
+    "wind",
+    "wind_noise",
+    "teleports",
+    "continuing",
+)
 
 
 def names() -> list:
@@ -428,6 +484,9 @@ def load(name, *, seed=None, **overrides):
         name=name,
         topology=topology() if callable(topology) else None,
         max_gradient=spec.get("max_gradient"),
+        wind=spec.get("wind"),
+        teleports=spec.get("teleports"),
+        continuing=spec.get("continuing", False),
     )
     if "rewards" in overrides:
         overrides["rewards"] = Rewards.of(overrides["rewards"], default=spec["rewards"])
