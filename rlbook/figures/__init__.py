@@ -97,10 +97,6 @@ def colours(n):
     return [mpl.colormaps["viridis"](x) for x in np.linspace(0.0, 0.9, n)]
 
 
-# The chapters, imported after the framework above (they register their recipes with it).
-from . import ch2  # noqa: E402
-from .ch2 import *  # noqa: E402,F403
-
 __all__ = [
     "FIGURES",
     "recipe",
@@ -112,5 +108,10 @@ __all__ = [
     "random_walk",
     "goal_first_order",
     "reorder_states",
-    *ch2.__all__,
 ]
+
+# The chapters, imported after the framework above (they register their recipes with it): every
+# module chN.py of this package, its public names (its __all__) becoming names of the package.
+from .._chapters import import_chapters  # noqa: E402
+
+__all__ += import_chapters(__name__, __path__, globals())

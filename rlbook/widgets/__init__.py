@@ -15,9 +15,7 @@ Chapters display panels in cells tagged ``nbval-ignore-output``: widget views ar
 reproducible, while the numbers a chapter teaches are printed by ordinary cells.
 """
 
-from . import ch1, ch2
-from .ch1 import *  # noqa: F403
-from .ch2 import *  # noqa: F403
+from .._chapters import import_chapters
 from .panel import LivePanel, _figure_view, _slider
 
-__all__ = ["LivePanel", *ch1.__all__, *ch2.__all__]
+__all__ = ["LivePanel", *import_chapters(__name__, __path__, globals())]

@@ -1,0 +1,245 @@
+"""Checks that the exercises call: a verdict per criterion that says what is wrong.
+
+A check runs the student's function on many cases against the reference and prints a short
+report, like an autograder would: a score and a reason for each criterion, never a traceback,
+never the test code, "k more checks are hidden" where some are (the instructor runs them with
+``RLBOOK_GRADING=1``), and a time limit per case, so that an endless loop gets a verdict ("did
+not return within 2 s on case 3") instead of freezing the notebook. Random learners are checked
+exactly: the student's learner and the reference run from the same seeds on the reference backend
+and must agree to the last bit.
+
+    import rlbook as rl
+    rl.check.evaluation_sweep(my_sweep)        # prints the report and returns it
+
+Layout: this module is the framework (reports, time limits, hidden cases, exercises from
+solutions); ``cases.py`` holds the worlds the checks share; ``ch1.py``, ``ch2.py``, ... hold the
+checks of each chapter's exercise. A new check is a function there that builds a ``Report`` with
+``criterion(...)`` calls and ends with ``show(report, quiet)``.
+
+Each check returns a :class:`Report` (``.passed``, ``.score``, ``.total``); its text is what the
+notebook shows. Instructors: ``python -m rlbook.check strip solutions/ exercises/`` writes the
+exercise notebooks from the solutions by replacing what lies between ``### BEGIN SOLUTION`` and
+``### END SOLUTION`` (nbgrader's markers) with a stub.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import signal
+import sys
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+
+TIME_LIMIT = 2.0  # seconds per case
+
+
+# -- reports -----------------------------------------------------------------------------------------
+@dataclass
+class Criterion:
+    name: str
+    points: int
+    passed: bool
+    reason: str = ""
+
+
+@dataclass
+class Report:
+    """The verdict of one check: one line per criterion, the score, and the hidden checks."""
+
+    title: str
+    criteria: list = field(default_factory=list)
+    hidden: int = 0
+
+    @property
+    def score(self) -> int:
+        return sum(c.points for c in self.criteria if c.passed)
+
+    @property
+    def total(self) -> int:
+        return sum(c.points for c in self.criteria)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.criteria)
+
+    def text(self) -> str:
+        lines = [f"{self.title}: {self.score}/{self.total} points"]
+        for c in self.criteria:
+            mark = "PASS" if c.passed else "FAIL"
+            lines.append(
+                f"  {mark}  {c.name} ({c.points if c.passed else 0}/{c.points})" + ("" if c.passed else f": {c.reason}")
+            )
+        if self.hidden:
+            lines.append(
+                f"  {self.hidden} more check{'s are' if self.hidden > 1 else ' is'} hidden (your instructor runs them)."
+            )
+        elif self.passed:
+            lines.append("  All checks passed.")
+        return "\n".join(lines)
+
+    def __repr__(self):
+        return self.text()
+
+
+def grading() -> bool:
+    """Whether the hidden cases run too (the instructor sets ``RLBOOK_GRADING=1``)."""
+    return os.environ.get("RLBOOK_GRADING") == "1"
+
+
+class Fail(Exception):
+    """A case failed; the message is the reason shown to the student."""
+
+
+# -- running the student's code safely -------------------------------------------------------------
+class _TimeLimit(BaseException):
+    """Raised inside the student's code when its time is up (BaseException: a bare ``except
+    Exception`` in the student's code cannot swallow it)."""
+
+
+@contextlib.contextmanager
+def _time_limit(seconds):
+    """Stop the block after ``seconds``: a SIGALRM timer in the main thread (a Jupyter cell runs
+    there), a trace function elsewhere. Either raises _TimeLimit inside the running Python code."""
+    if threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer"):
+
+        def on_alarm(signum, frame):
+            raise _TimeLimit
+
+        previous = signal.signal(signal.SIGALRM, on_alarm)
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+        try:
+            yield
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+    else:
+        import time
+
+        deadline = time.monotonic() + seconds
+
+        def tracer(frame, event, arg):
+            if time.monotonic() > deadline:
+                raise _TimeLimit
+            return tracer
+
+        old = sys.gettrace()
+        sys.settrace(tracer)
+        try:
+            yield
+        finally:
+            sys.settrace(old)
+
+
+def call(fn, args, case, limit=TIME_LIMIT):
+    """``fn(*args)``, turning a timeout or an exception into a Fail with a one-line reason."""
+    try:
+        with _time_limit(limit):
+            return fn(*args)
+    except _TimeLimit:
+        raise Fail(f"did not return within {limit:g} s on case {case} (an endless loop?)") from None
+    except NotImplementedError:
+        raise Fail("not written yet (the function raises NotImplementedError)") from None
+    except Exception as error:  # noqa: BLE001 - the student's error, reported in one line
+        raise Fail(f"raised {type(error).__name__}: {error} on case {case}") from None
+
+
+def criterion(report, name, points, cases, run_case):
+    """Run ``run_case(i, case)`` over visible cases (and hidden ones when grading); the first
+    failure is the criterion's reason."""
+    visible, hidden = cases
+    todo = list(visible) + (list(hidden) if grading() else [])
+    if not grading():
+        report.hidden += len(hidden)
+    try:
+        for i, case in enumerate(todo, start=1):
+            run_case(i, case)
+    except Fail as fail:
+        report.criteria.append(Criterion(name, points, False, str(fail)))
+        return False
+    report.criteria.append(Criterion(name, points, True))
+    return True
+
+
+def show(report, quiet):
+    if not quiet:
+        print(report.text())
+    return report
+
+
+def num(x) -> str:
+    return f"{x:.6g}"
+
+
+# -- instructors: exercises from solutions -----------------------------------------------------------
+BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
+STUB = 'raise NotImplementedError("write your code here")'
+
+
+def strip_source(source: str) -> str:
+    """The cell source with every solution block replaced by a stub at the block's indentation."""
+    out, skipping = [], False
+    for line in source.splitlines(keepends=True):
+        stripped = line.strip()
+        if stripped == BEGIN:
+            indent = line[: len(line) - len(line.lstrip())]
+            out.append(f"{indent}# YOUR CODE HERE\n{indent}{STUB}\n")
+            skipping = True
+        elif stripped == END:
+            if not skipping:
+                raise ValueError(f"{END} without {BEGIN}")
+            skipping = False
+        elif not skipping:
+            out.append(line)
+    if skipping:
+        raise ValueError(f"{BEGIN} without {END}")
+    return "".join(out)
+
+
+def strip_notebook(src, dst) -> None:
+    """Write the exercise notebook ``dst`` from the solution notebook ``src``: solution blocks
+    become stubs, outputs and execution counts are cleared, and cells tagged ``solution`` (worked
+    answers in markdown) are dropped."""
+    import nbformat
+
+    nb = nbformat.read(src, as_version=4)
+    cells = []
+    for cell in nb.cells:
+        if "solution" in cell.get("metadata", {}).get("tags", []):
+            continue
+        if cell.cell_type == "code":
+            cell.source = strip_source(cell.source)
+            cell.outputs, cell.execution_count = [], None
+        cells.append(cell)
+    nb.cells = cells
+    nbformat.write(nb, dst)
+
+
+def _main(argv=None):
+    import argparse
+    from pathlib import Path
+
+    parser = argparse.ArgumentParser(
+        prog="python -m rlbook.check", description="Write exercise notebooks from solution notebooks."
+    )
+    parser.add_argument("command", choices=["strip"])
+    parser.add_argument("solutions", type=Path)
+    parser.add_argument("exercises", type=Path)
+    args = parser.parse_args(argv)
+    args.exercises.mkdir(parents=True, exist_ok=True)
+    for src in sorted(args.solutions.glob("*.ipynb")):
+        strip_notebook(src, args.exercises / src.name)
+        print(f"{src} -> {args.exercises / src.name}")
+    return 0
+
+
+# The checks of each chapter's exercise, one module per chapter (ch1.py, ch2.py, ...), imported
+# last: they use the framework above. Their public names (__all__) are names of this package.
+from .._chapters import import_chapters  # noqa: E402
+from .cases import problem, random_mdp  # noqa: E402
+
+__all__ = ["Report", "Criterion", "grading", "strip_source", "strip_notebook", "problem", "random_mdp"]
+__all__ += import_chapters(__name__, __path__, globals())

@@ -1,0 +1,158 @@
+"""Checks of exercise 2: a policy-evaluation sweep, greedy improvement, a batch TD(0) pass."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import Fail, Report, call, criterion, num, show
+from .cases import problem, random_mdp
+
+__all__ = ["evaluation_sweep", "greedy_policy", "batch_td_pass"]
+
+
+# -- chapter 2: policy evaluation, greedy improvement, batch TD -------------------------------------
+def evaluation_sweep(fn, *, quiet=False) -> Report:
+    """Check ``fn(mdp, pi, V, gamma)``, one in-place sweep of iterative policy evaluation (eq. 2.5):
+    for every non-terminal state in order, V[s] <- sum_a pi[s, a] sum_k prob (reward + gamma V[s']),
+    reading values already updated in this sweep. ``pi`` is an (S, A) matrix of probabilities; the
+    function changes ``V`` and returns nothing."""
+    from ..dp import evaluation_sweep as reference_sweep
+    from ..dp import policy_matrix
+
+    report = Report("Exercise 2.1 - one sweep of policy evaluation")
+
+    def run_case(i, c):
+        mdp, gamma, seed = c
+        g = np.random.default_rng(seed)
+        pi = g.dirichlet(np.ones(mdp.n_actions), size=mdp.n_states)
+        deterministic = policy_matrix(g.integers(mdp.n_actions, size=mdp.n_states), mdp.n_states, mdp.n_actions)
+        rows = g.random(mdp.n_states) < 0.4  # some states follow one action only
+        pi[rows] = deterministic[rows]
+        V0 = np.round(g.normal(size=mdp.n_states), 2)
+        V0[mdp.terminal] = 0.0
+        want = V0.copy()
+        reference_sweep(mdp.next_state, mdp.prob, mdp.reward, mdp.n_outcomes, mdp.terminal, pi, gamma, want, want, 0.0)
+        mine = V0.copy()
+        out = call(fn, (mdp, pi.copy(), mine, gamma), i)
+        if out is not None and np.shape(out) == mine.shape and not np.array_equal(np.asarray(out), V0):
+            mine = np.asarray(out, dtype=float)  # returned instead of changed in place: accept
+        bad = np.flatnonzero(~np.isclose(mine, want, rtol=1e-12, atol=1e-12))
+        if bad.size:
+            s = int(bad[0])
+            hint = ""
+            jacobi = V0.copy()
+            reference_sweep(
+                mdp.next_state, mdp.prob, mdp.reward, mdp.n_outcomes, mdp.terminal, pi, gamma, jacobi, V0.copy(), 0.0
+            )
+            if np.allclose(mine, jacobi, atol=1e-12):
+                hint = (
+                    " (your sweep reads the old values everywhere; in place, states later in the sweep use "
+                    "the values already updated)"
+                )
+            elif mdp.terminal[s]:
+                hint = " (a terminal state keeps the value 0)"
+            raise Fail(
+                f"case {i} ({mdp.name}, gamma={gamma:g}): state {s}: your value is {num(mine[s])}, "
+                f"expected {num(want[s])} after one sweep{hint}"
+            )
+
+    mdps = [(random_mdp(1), 0.9, 1), (random_mdp(2), 1.0, 2), (problem("sutton-cliff").to_mdp(), 0.9, 3)]
+    hidden = [(random_mdp(5), 0.5, 4), (problem("maze-15x15").to_mdp(), 0.99, 5)]
+    criterion(report, "one in-place sweep, as the reference computes it", 2, (mdps, hidden), run_case)
+    return show(report, quiet)
+
+
+def greedy_policy(fn, *, quiet=False) -> Report:
+    """Check ``fn(Q)``, the greedy deterministic policy of an (S, A) table: per state the lowest-index
+    action among those within 1e-12 * max(1, |best|) of the best (the tie rule of ``rlbook.greedy``
+    for dynamic programming), as an (S,) integer array."""
+    from ..greedy import TIE_TOL, first_best
+
+    report = Report("Exercise 2.2 - greedy policy improvement")
+
+    def run_case(i, Q):
+        got = call(fn, (Q.copy(),), i)
+        want = first_best(Q, tol=TIE_TOL)
+        got = np.asarray(got)
+        if got.shape != want.shape:
+            raise Fail(f"case {i}: you returned shape {got.shape}, expected one action per state {want.shape}")
+        bad = np.flatnonzero(got != want)
+        if bad.size:
+            s = int(bad[0])
+            row = ", ".join(repr(float(x)) for x in Q[s])
+            hint = ""
+            if np.isclose(Q[s, got[s]], Q[s].max(), rtol=1e-9) and got[s] > want[s]:
+                hint = " (among tied best actions take the lowest index)"
+            elif Q[s, got[s]] < Q[s].max() - 1e-9:
+                hint = " (that action is not among the best)"
+            raise Fail(
+                f"case {i}: state {s} with Q = [{row}]: you chose action {int(got[s])}, expected {int(want[s])}{hint}"
+            )
+
+    g = np.random.default_rng(7)
+    untied = [g.normal(size=(6, 4)) for _ in range(2)]
+    ties = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 2.0, 2.0, -1.0], [-3.0, -3.0, -5.0, -3.0], [5.0, 1.0, 5.0, 5.0]])
+    near = np.array([[1.0, 1.0 + 1e-15, 0.0], [0.3, 0.1 + 0.2, 0.2], [-1e6, -1e6 * (1 + 1e-13), 0.0 - 2e6]])
+    criterion(report, "the best action where it is unique", 1, (untied, [g.normal(size=(9, 8))]), run_case)
+    criterion(report, "ties go to the lowest index, within the tolerance", 2, ([ties, near], [ties[::-1]]), run_case)
+    return show(report, quiet)
+
+
+def batch_td_pass(fn, *, quiet=False) -> Report:
+    """Check ``fn(V, episodes, alpha, gamma)``, one pass of batch TD(0) (Sutton & Barto sec. 6.3,
+    thesis fig. 2.8): for every step (s, r, s2) of every episode add alpha * (r + gamma V[s2] - V[s])
+    to an increment of s, with V of the episode's end taken as 0, and only after the whole pass add
+    the increments to V. Returns the new V (an array)."""
+    report = Report("Exercise 2.3 - a batch TD(0) pass")
+
+    def reference(V, episodes, alpha, gamma):
+        V = np.array(V, dtype=float)
+        inc = np.zeros_like(V)
+        for episode in episodes:
+            for t, (s, r, s2) in enumerate(episode):
+                last = t == len(episode) - 1
+                inc[s] += alpha * (r + (0.0 if last else gamma * V[s2]) - V[s])
+        return V + inc
+
+    def online(V, episodes, alpha, gamma):
+        V = np.array(V, dtype=float)
+        for episode in episodes:
+            for t, (s, r, s2) in enumerate(episode):
+                last = t == len(episode) - 1
+                V[s] += alpha * (r + (0.0 if last else gamma * V[s2]) - V[s])
+        return V
+
+    def run_case(i, c):
+        V, episodes, alpha, gamma = c
+        got = call(fn, (np.array(V, dtype=float), [list(e) for e in episodes], alpha, gamma), i)
+        want = reference(V, episodes, alpha, gamma)
+        got = np.asarray(got, dtype=float) if got is not None else None
+        if got is None or got.shape != want.shape:
+            raise Fail(
+                f"case {i}: return the new values as an array of {want.size} numbers, got "
+                f"{None if got is None else got.shape}"
+            )
+        bad = np.flatnonzero(~np.isclose(got, want, rtol=1e-12, atol=1e-12))
+        if bad.size:
+            s = int(bad[0])
+            hint = ""
+            if np.allclose(got, online(V, episodes, alpha, gamma), atol=1e-12):
+                hint = (
+                    " (you changed V during the pass; batch updating sums the increments and applies them at the end)"
+                )
+            raise Fail(
+                f"case {i} (alpha={alpha:g}, gamma={gamma:g}): state {s}: your value is {num(got[s])}, "
+                f"expected {num(want[s])} after one pass{hint}"
+            )
+
+    # Fig 2.8's episodes: s1 -> s2 -> s5 (end) with rewards 0, 0; three times s2 -> s3 -> s4 (end), rewards 1, 1.
+    fig = [[(0, 0.0, 1), (1, 0.0, 4)]] + [[(1, 1.0, 2), (2, 1.0, 3)]] * 3
+    g = np.random.default_rng(3)
+    rand = [
+        [(int(g.integers(5)), float(g.integers(-2, 3)), int(g.integers(5))) for _ in range(int(g.integers(1, 6)))]
+        for _ in range(6)
+    ]
+    visible = [([0.0] * 5, fig, 0.1, 1.0), ([0.5, 0.2, -0.1, 0.3, 0.0], fig, 0.5, 0.9)]
+    hidden = [([0.1 * k for k in range(5)], rand, 0.2, 0.8)]
+    criterion(report, "one batch pass over the recorded episodes", 2, (visible, hidden), run_case)
+    return show(report, quiet)
