@@ -63,3 +63,17 @@ BENCHMARK_DEMOS = {
     "ch2 batch TD vs MC (fig 2.8, gamma slider)": bench_td_mc,
     "ch1 Q-learning on the Dyna maze (alpha/gamma/epsilon sliders)": bench_first_agent,
 }
+
+
+def _chapter_benchmarks():
+    """Panels that chapter modules declare themselves: ``SLIDER_BENCHMARKS = {label: (make_panel,
+    [slider changes, ...])}`` in ``rlbook/widgets/chN.py``; a new chapter needs no edit here."""
+    found = {}
+    for name in dir(widgets):
+        module = getattr(widgets, name)
+        for label, (make, changes) in getattr(module, "SLIDER_BENCHMARKS", {}).items():
+            found[label] = lambda make=make, changes=changes: time_panel(make, changes)
+    return found
+
+
+BENCHMARK_DEMOS.update(_chapter_benchmarks())
