@@ -225,7 +225,7 @@ def test_strip_source_keeps_indentation_and_refuses_unbalanced_markers():
         check.strip_source("### BEGIN SOLUTION\nx = 1\n")
 
 
-@pytest.mark.parametrize("name", ["01-introduction.ipynb", "02-fundamentals.ipynb"])
+@pytest.mark.parametrize("name", sorted(p.name for p in (ROOT / "exercises").glob("*.ipynb")))
 def test_exercise_stubs_run_and_every_check_reports_a_failure(name, tmp_path):
     from nbconvert.preprocessors import ExecutePreprocessor
 
