@@ -11,6 +11,7 @@ from importlib import import_module
 from .agents.base import Learner
 from .agents.onestep import QLearning, Sarsa
 from .agents.prediction import mc_batch, monte_carlo, td0, td0_batch
+from .agents.traces import QLambda, QLambdaTheta, SarsaLambda, SarsaLambdaTheta
 from .dp import (
     average_reward,
     finite_horizon,
@@ -31,7 +32,7 @@ from .explore import (
     Strategy,
     Uniform,
 )
-from .parts import Choice, Int, Real, register, registered
+from .parts import Bool, Choice, Int, Real, register, registered
 from .results import Comparison, RunResult
 from .run import compare, run
 from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems

@@ -148,6 +148,21 @@ class Int(Param):
         return bad
 
 
+class Bool(Param):
+    """True or False."""
+
+    def check(self, value):
+        if not isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"{self.name} must be True or False, got {value!r}")
+        return bool(value)
+
+    def describe(self):
+        return "True or False"
+
+    def bad_values(self):
+        return [1, "yes", None]
+
+
 class Choice(Param):
     """One of a few named options; the workspace holds its index in ``choices``."""
 

@@ -91,7 +91,10 @@ def both_backends(world, agent, episodes, runs, seed, step_cap=0):
                 mask = (1 << 64) - 1
                 streams[r] = (st["state"] & mask, st["state"] >> 64, st["inc"] & mask, st["inc"] >> 64)
         else:
-            fast_loop.run_runs_uncached(*args)
+            from rlbook.run import _uses_outside_kernels
+
+            kernel = fast_loop.run_runs_uncached if _uses_outside_kernels(agent) else fast_loop.run_runs
+            kernel(*args)
         out[backend] = (records, Q, streams)
     return out
 
@@ -101,8 +104,15 @@ def both_backends(world, agent, episodes, runs, seed, step_cap=0):
 @pytest.mark.parametrize("learner_cls", LEARNERS, ids=lambda c: c.__name__)
 def test_backends_identical(learner_cls, strategy_cls, world_name):
     world = WORLDS[world_name]()
-    for which, seed in ((0, 0), (1, 7)):
-        agent = make(learner_cls, strategy_cls, which, q0=0.5 * which)
+    cases = [(make(learner_cls, strategy_cls, which, q0=0.5 * which), seed) for which, seed in ((0, 0), (1, 7))]
+    trace = learner_cls.param_specs().get("trace")
+    if trace is not None:  # every trace rule the learner takes
+        cases += [
+            (make(learner_cls, strategy_cls, 1, trace=rule), 3)
+            for rule in trace.choices
+            if rule != "accumulating" or learner_cls.param_specs()["trace"].__class__ is rl.Choice
+        ]
+    for agent, seed in cases:
         got = both_backends(world, agent, episodes=6, runs=2, seed=seed, step_cap=50)
         (rec_a, Q_a, st_a), (rec_b, Q_b, st_b) = got["reference"], got["numba"]
         for field in rec_a._fields:
