@@ -6,9 +6,9 @@ rule and strategy: test_conformance.py."""
 
 import numpy as np
 import pytest
+from helpers import chain
 
 import rlbook as rl
-from helpers import chain
 from rlbook.agents import credit
 from rlbook.agents.traces import normalised_sigmoid_cad, sigmoid_cad
 
