@@ -152,6 +152,8 @@ def maze(
     path_color="tab:red",
     vmin=None,
     vmax=None,
+    norm=None,
+    colorbar_label=None,
 ):
     """Draw a grid world: cell types, and optionally values, a policy and a trajectory.
 
@@ -165,6 +167,9 @@ def maze(
     path : sequence of states, drawn as a line from the first to the last
     title : str
     cmap : colormap of the heatmap
+    vmin, vmax, norm : the heatmap's colour scale (``norm``, e.g. ``LogNorm(1e-6, 1)``, in place
+        of ``vmin``/``vmax``; with a log norm, values <= 0 are left uncoloured)
+    colorbar_label : the colour bar's label (what the values are, with their unit)
 
     Returns the Axes. The artists are the Axes' usual lists: ``ax.images`` (cell image, heatmap),
     ``ax.collections`` (the policy's ``Quiver``, contour lines), ``ax.lines`` (the path).
@@ -184,10 +189,19 @@ def maze(
     show_letters = set("S^>v<")
     if values is not None:
         im = ax.imshow(
-            state_grid(world, values), cmap=cmap, interpolation="nearest", extent=extent, vmin=vmin, vmax=vmax, zorder=1
+            state_grid(world, values),
+            cmap=cmap,
+            interpolation="nearest",
+            extent=extent,
+            vmin=vmin,
+            vmax=vmax,
+            norm=norm,
+            zorder=1,
         )
         if colorbar:
-            ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.03)
+            bar = ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.03)
+            if colorbar_label is not None:
+                bar.set_label(colorbar_label)
         # Obstacles and cliffs are covered by the heatmap: outline them (one artist for all).
         for ch in "oC":
             rc = np.argwhere(world.cells == ch)
@@ -286,6 +300,27 @@ def trajectory(world, states, ax=None, **options):
 
 # -- learning curves ----------------------------------------------------------------------------
 
+#: The y-axis label of each learning-curve panel, with its unit.
+PANEL_YLABELS = {
+    "reward": "reward per episode",
+    "cum_reward": "total reward so far",
+    "steps": "steps per episode",
+    "cum_steps": "total steps so far",
+    "cpu_time": "CPU time per episode [s]",
+    "cum_cpu_time": "total CPU time so far [s]",
+    "updates": "value updates per episode",
+    "cum_updates": "total value updates so far",
+}
+
+#: Below this mean CPU time per episode (seconds) a CPU panel shows timer noise, not cost.
+CPU_NOISE = 1e-4
+
+_CPU_STAND_IN = {"cpu_time": "updates", "cum_cpu_time": "cum_updates"}
+
+
+def _has(curve, key):
+    return key in curve if isinstance(curve, dict) else hasattr(curve, key)
+
 
 def _field(curve, key, name):
     if isinstance(curve, dict):
@@ -315,6 +350,83 @@ def _moving_average(data, window):
     return out / counts
 
 
+def _cpu_stand_ins(curves, panels, cpu_noise):
+    """Which CPU panels to replace by the update count: ``{cpu panel: (stand-in, seconds)}``.
+
+    A CPU panel is replaced when the mean CPU time per episode over all curves is below
+    ``cpu_noise`` (the timer's noise, not the cost of the work) and every curve records
+    ``updates``, the deterministic cost measure. A panel whose stand-in is already shown stays.
+    """
+    cpu_panels = [p for p in panels if p in _CPU_STAND_IN]
+    if cpu_noise is None or not cpu_panels or not all(_has(c, "updates") for c in curves.values()):
+        return {}
+    seconds = float(np.mean([_field(c, "cpu_time", n).mean() for n, c in curves.items()]))
+    if not seconds < cpu_noise:
+        return {}
+    return {p: (_CPU_STAND_IN[p], seconds) for p in cpu_panels if _CPU_STAND_IN[p] not in panels}
+
+
+def _auto_title(curves, spread):
+    runs = {_runs(c, n) for n, c in curves.items()}
+    if runs == {1}:
+        return "Learning curves: one run"
+    what = f"mean of {runs.pop()} runs" if len(runs) == 1 else "mean over the runs"
+    if spread is not None:
+        what += f" (band: \u00b1 1 {'standard deviation' if spread == 'std' else 'standard error'})"
+    return f"Learning curves: {what}"
+
+
+def _runs(curve, name):
+    for key in ("reward", "steps", "updates", "cpu_time"):
+        if _has(curve, key):
+            return _field(curve, key, name).shape[0]
+    return 1
+
+
+def _mark_clip(ax, drawn, limits):
+    """Set the panel's y limits; say in the panel how much of the curves they cut off."""
+    low, high = limits
+    ax.set_ylim(low, high)
+    low, high = ax.get_ylim()
+    notes = []
+    for side, outside, edge, word in (
+        ("low", lambda y: y < low, low, "below"),
+        ("high", lambda y: y > high, high, "above"),
+    ):
+        hits = [(x[outside(y)], y[outside(y)], colour) for x, y, colour in drawn]
+        n = sum(len(xs) for xs, _, _ in hits)
+        if n == 0:
+            continue
+        for xs, _, colour in hits:
+            if len(xs):
+                ax.scatter(
+                    xs,
+                    np.full(len(xs), edge),
+                    marker="v" if side == "low" else "^",
+                    s=14,
+                    color=colour,
+                    clip_on=False,
+                    zorder=5,
+                )
+        extreme = (
+            min(y.min() for _, y, _ in hits if len(y)) if side == "low" else max(y.max() for _, y, _ in hits if len(y))
+        )
+        notes.append(f"clipped at {edge:g}: {n} point{'s' if n > 1 else ''} {word} (extreme {extreme:,.0f})")
+    if notes:
+        ax.text(
+            0.98,
+            0.03,
+            "\n".join(notes),
+            transform=ax.transAxes,
+            ha="right",
+            va="bottom",
+            fontsize="x-small",
+            color="#444444",
+            bbox=dict(facecolor="white", alpha=0.8, edgecolor="none", pad=1.5),
+        )
+    return notes
+
+
 def learning_curves(
     curves,
     axes=None,
@@ -328,6 +440,8 @@ def learning_curves(
     styles=None,
     ncols=2,
     figsize=None,
+    ylim=None,
+    cpu_noise=CPU_NOISE,
 ):
     """The thesis's six result graphs: per-episode and accumulated reward, steps and CPU time.
 
@@ -339,15 +453,26 @@ def learning_curves(
     panels : which panels, in order: "reward", "steps", "cpu_time", "updates", each optionally
         prefixed "cum_" for the accumulated version
     spread : "std" (mean +- one standard deviation over runs), "sem" (standard error) or None
-    smooth : trailing moving-average window over episodes for the per-episode panels
+    smooth : trailing moving-average window over episodes for the per-episode panels (the legend
+        says so when it is above 1)
+    title : the figure's title; by default (on a new figure) it says what the line and band are
     colors : one colour per curve (default: matplotlib's colour cycle)
-    log : the panels (of ``panels``) drawn with a logarithmic y axis
+    log : the panels (of ``panels``) drawn with a logarithmic y axis; one whose data include 0
+        gets a symmetric-log axis (linear below 1 for counts), so that the zeros stay visible
     styles : dict name -> line properties for that curve (e.g. ``{"x": {"linestyle": "--"}}``),
         applied on top of its colour
     ncols, figsize : layout of a new figure (default size: 5.2 x 2.7 inches a panel)
+    ylim : dict panel -> (low, high) y limits (``None`` for a free end). A panel whose curves
+        these limits cut off says so: a note with the count and the extreme value, and a
+        triangle on the edge for each clipped point.
+    cpu_noise : seconds. CPU panels whose mean CPU time per episode is below this show timer
+        noise rather than cost (a compiled episode takes microseconds); they are replaced by the
+        value-update panels, the deterministic cost measure, when every curve records
+        "updates" (the panel's title says so). ``None`` always draws CPU time.
 
     The line is the mean over runs in each episode; accumulated panels take the cumulative sum
-    along the episodes of each run first and then average. Returns the Figure.
+    along the episodes of each run first and then average. Every panel has a y label with its
+    unit. Returns the Figure.
     """
     if not hasattr(curves, "items") or len(curves) == 0:
         raise ValueError("curves must be a non-empty dict name -> record of arrays")
@@ -364,13 +489,17 @@ def learning_curves(
     smooth = check_int("smooth", smooth, 1)
     ncols = check_int("ncols", ncols, 1)
     styles = {} if styles is None else dict(styles)
+    ylim = {} if ylim is None else dict(ylim)
+    for p in ylim:
+        check_choice("ylim", p, panels)
+    stand_ins = _cpu_stand_ins(curves, panels, cpu_noise)
     if axes is None:
         import matplotlib.pyplot as plt
 
         ncols = min(ncols, len(panels))
         nrows = -(-len(panels) // ncols)
         if figsize is None:
-            figsize = (5.2 * ncols, 2.7 * nrows + 0.6)
+            figsize = (5.2 * ncols, 2.7 * nrows + 0.8)
         fig, grid = plt.subplots(nrows, ncols, figsize=figsize, squeeze=False, layout="constrained")
         axes = list(grid.ravel())
         for extra in axes[len(panels) :]:
@@ -387,10 +516,12 @@ def learning_curves(
 
         cycle = mpl.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
         colors = [cycle[i % len(cycle)] for i in range(len(curves))]
+    shown = [stand_ins[p][0] if p in stand_ins else p for p in panels]
+    drawn = {i: [] for i in range(len(panels))}  # per panel: (x, mean, colour) of every curve
     handles = []
     for i, (name, curve) in enumerate(curves.items()):
         color = colors[i % len(colors)]
-        for ax, panel in zip(axes, panels):
+        for j, (ax, panel) in enumerate(zip(axes, shown)):
             key = panel[4:] if panel.startswith("cum_") else panel
             data = _field(curve, key, name)
             if panel.startswith("cum_"):
@@ -400,25 +531,51 @@ def learning_curves(
             x = np.arange(1, data.shape[1] + 1)
             mean = data.mean(axis=0)
             (line,) = ax.plot(x, mean, **({"color": color, "linewidth": 1.4} | styles.get(name, {})), label=str(name))
+            low = high = mean
             if spread is not None and data.shape[0] > 1:
                 band = data.std(axis=0)
                 if spread == "sem":
                     band = band / np.sqrt(data.shape[0])
                 ax.fill_between(x, mean - band, mean + band, color=color, alpha=0.2, linewidth=0)
+                low, high = mean - band, mean + band
+            drawn[j].append((x, mean, line.get_color(), float(np.min(low)), float(np.max(high))))
         handles.append(line)
-    for ax, panel in zip(axes, panels):
-        ax.set_title(PANEL_TITLES[panel], fontsize="medium")
-        ax.set_xlabel("Episode")
+    for j, (ax, panel, shown_as) in enumerate(zip(axes, panels, shown)):
+        if panel in stand_ins:
+            seconds = stand_ins[panel][1]
+            ax.set_title(
+                f"{PANEL_TITLES[shown_as]}\n(in place of CPU time: "
+                f"{seconds * 1e6:.0f} \u00b5s an episode is timer noise)",
+                fontsize="medium",
+            )
+        else:
+            ax.set_title(PANEL_TITLES[panel], fontsize="medium")
+        ax.set_xlabel("episode")
+        ax.set_ylabel(PANEL_YLABELS[shown_as])
         ax.grid(True, alpha=0.3)
         if panel in log:
-            ax.set_yscale("log")
+            lowest = min(d[3] for d in drawn[j])
+            if lowest > 0:
+                ax.set_yscale("log")
+            else:
+                key = shown_as[4:] if shown_as.startswith("cum_") else shown_as
+                positive = [y[y > 0] for _, y, _, _, _ in drawn[j]]
+                smallest = min((float(p.min()) for p in positive if p.size), default=1.0)
+                ax.set_yscale("symlog", linthresh=1.0 if key in ("steps", "updates") else min(1.0, smallest))
+        if panel in ylim:
+            _mark_clip(ax, [(x, y, c) for x, y, c, _, _ in drawn[j]], ylim[panel])
     labels = [h.get_label() for h in handles]
     ncol = min(len(handles), max(5, 2 * ncols))  # one legend row under a wide figure
+    legend_title = None
+    if smooth > 1 and any(not p.startswith("cum_") for p in shown):
+        legend_title = f"per-episode panels: trailing mean over {smooth} episodes"
     if own_figure:
-        fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False)
+        fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False, title=legend_title)
     else:
-        fig.legend(handles, labels, loc="lower center", ncol=ncol, frameon=False)
-    if title is not None:
+        fig.legend(handles, labels, loc="lower center", ncol=ncol, frameon=False, title=legend_title)
+    if title is None and own_figure:
+        title = _auto_title(curves, spread)
+    if title:
         fig.suptitle(title)
     return fig
 

@@ -56,10 +56,10 @@ def test_update_with_values_moves_the_slider_and_recomputes_once(world):
     assert len(calls) == 1 and calls[0]["residual"] == pytest.approx(0.1)
     after = panel.data
     assert after.sweeps < before.sweeps  # a looser residual: fewer evaluation sweeps
-    # The right panel plots the new history; the status line reports the new counts.
-    value_line, policy_line = panel.figure.axes[1].lines
-    np.testing.assert_array_equal(value_line.get_ydata(), after.history["value_changes"])
-    np.testing.assert_array_equal(policy_line.get_ydata(), after.history["policy_changes"])
+    # The right panels plot the new history; the status line reports the new counts.
+    value_line, policy_line = (dp_axis(panel, key).lines[0] for key in ("values moved", "actions changed"))
+    np.testing.assert_array_equal(value_line.get_ydata(), after.value_changes)
+    np.testing.assert_array_equal(policy_line.get_ydata(), after.policy_changes)
     assert f"{after.sweeps} sweeps, {after.iterations} iterations" in panel.status.value
 
 
@@ -71,7 +71,95 @@ def test_canvas_embeds_no_broken_image(world):
     assert url is None or url.startswith("data:image/png;base64,")
 
 
-# -- chapter 2 -----------------------------------------------------------------------------------
+# -- chapter 2 (rlbook/widgets/ch2.py) ------------------------------------------------------------
+# Each slider of a chapter-2 panel must change what is on screen: the plotted data or the status line.
+
+
+def dp_axis(panel, label):
+    """The axes of a DP panel whose y label starts with ``label`` (the right-hand count plots)."""
+    (ax,) = [ax for ax in panel.figure.axes if ax.get_ylabel().startswith(label)]
+    return ax
+
+
+def sweep_view(panel):
+    """Copies of what the sweep panel shows: both heatmaps, their numbers and arrows, the status."""
+    maps = [ax for ax in panel.figure.axes if ax.images]
+    return {
+        "heat": [ax.images[1].get_array().filled(np.nan).copy() for ax in maps],
+        "numbers": [[t.get_text() for t in ax.texts if t.get_visible()] for ax in maps],
+        "arrows": [arrow_directions(ax.collections[-1]).copy() for ax in maps],
+        "titles": [ax.get_title() for ax in maps],
+        "status": panel.status.value,
+    }
+
+
+def test_sweep_panel_shows_the_values_and_greedy_actions_after_k_sweeps():
+    panel = widgets.sweep_panel(k=1)
+    assert set(panel.controls) == {"k", "in_place"} and not panel.controls["k"].continuous_update
+    grid = figures.sutton_grid()
+    maps = [ax for ax in panel.figure.axes if ax.images]
+    assert len(maps) == 2 and all(ax.images[1].colorbar.ax.get_ylabel() == "V_k(s)" for ax in maps)
+    before = sweep_view(panel)
+    calls = count_computes(panel)
+    panel.controls["k"].value = 3  # a slider move
+    assert len(calls) == 1 and calls[0] == {"k": 3, "in_place": False}
+    after = sweep_view(panel)
+    for key in ("numbers", "titles", "status"):
+        assert after[key] != before[key], key
+    for key in ("heat", "arrows"):
+        assert not _same(after[key], before[key]), key
+    # What is drawn is the library's sweeps: Sutton & Barto's -2.44 next to a corner after 3 sweeps.
+    V3 = figures.sweep_values(grid, 3)[3]
+    np.testing.assert_allclose(maps[0].images[1].get_array().compressed(), rl.plot.state_grid(grid, V3).compressed())
+    assert "-2.44" in after["numbers"][0] and after["titles"][0].endswith("k = 3")
+    assert "greedy policy optimal: yes (evaluation), yes (value iteration)" in after["status"]
+    np.testing.assert_allclose(
+        arrow_directions(maps[0].collections[-1]),
+        np.column_stack(rl.plot.greedy_arrows(grid, rl.dp.q_from_v(grid.to_mdp(), V3, 1.0))[2:]),
+    )
+
+
+def test_sweep_panel_toggle_switches_between_two_arrays_and_in_place():
+    panel = widgets.sweep_panel(k=3)
+    before = sweep_view(panel)
+    panel.controls["in_place"].value = True
+    after = sweep_view(panel)
+    assert not _same(after["heat"], before["heat"]) and after["status"] != before["status"]
+    assert "(in place)" in after["status"] and "no (evaluation)" in after["status"]
+    # At k = 0 both kinds of sweep show the zero start: the toggle then changes only the status text.
+    panel.update(k=0)
+    zero = sweep_view(panel)
+    panel.update(in_place=False)
+    assert _same(sweep_view(panel)["heat"], zero["heat"]) and sweep_view(panel)["status"] != zero["status"]
+    with pytest.raises(ValueError, match="k must be"):
+        widgets.sweep_compute(widgets.ch2._SweepCache(figures.sutton_grid(), 1.0, 5), k=6)
+
+
+def _same(a, b):
+    """Two lists of float arrays hold the same numbers (NaN where the maps have no state)."""
+    return all(np.array_equal(x, y, equal_nan=True) for x, y in zip(a, b))
+
+
+def test_policy_iteration_panel_residual_and_gamma_change_counts_and_values():
+    maze = figures.residual_world()
+    panel = widgets.dp_panel(maze, method="policy", gamma=0.99, residual=0.1)
+    assert panel.data.iterations == 8 and panel.data.first_success == 2  # the chapter's numbers
+    assert "first policy to reach the goal: iteration 2" in panel.status.value
+    value_ax, policy_ax = dp_axis(panel, "values moved by > 0.1"), dp_axis(panel, "actions changed")
+    assert value_ax is not policy_ax  # one axis each: the value counts cannot flatten the policy counts
+    assert value_ax.get_yscale() == policy_ax.get_yscale() == "symlog"
+    panel.update(residual=100.0)  # the goal reward: every evaluation is one sweep
+    assert panel.data.iterations == panel.data.sweeps == 41
+    np.testing.assert_array_equal(policy_ax.lines[0].get_ydata(), panel.data.policy_changes)
+    assert policy_ax.get_ylim()[1] < 10 * panel.data.policy_changes.max()
+    assert "41 sweeps, 41 iterations" in panel.status.value
+    heat = panel.figure.axes[0].images[1]
+    before = heat.get_array().compressed().copy()
+    panel.update(gamma=0.9)
+    assert not np.allclose(heat.get_array().compressed(), before)
+    assert heat.colorbar.ax.get_ylabel() == "V(s)"
+
+
 def test_gamma_slider_recomputes_values_and_policy(world):
     panel = widgets.dp_panel(world, gamma=0.9)
     before = panel.data
@@ -147,18 +235,117 @@ def test_control_panel_reruns_the_cliff_comparison_with_the_new_alpha(cliff):
         )
 
 
-# -- chapter 1 -----------------------------------------------------------------------------------
-def test_first_agent_panel_follows_epsilon():
-    world = rl.problems.load("sutton-dyna-maze")
-    panel = widgets.first_agent_panel(world, episodes=20, runs=4)
-    line = panel.figure.axes[0].lines[0]
-    before = line.get_ydata().copy()
-    panel.update(epsilon=1.0)  # the random walker: far more steps per episode
-    res = panel.data["result"]
-    np.testing.assert_array_equal(line.get_ydata(), res.mean("steps"))
-    assert line.get_ydata().mean() > before.mean()
-    assert panel.data["paths"] == [rl.greedy_path(world, q) for q in res.Q]
-    assert f"of {res.runs} runs end with a shortest greedy path (14 steps)" in panel.status.value
+# -- chapter 1 (owned by the chapter-1 author; rlbook/widgets/ch1.py) -----------------------------
+# Each slider of the first-agent panel must change what is on screen: the plotted data (learning
+# curve, value heatmap, greedy path) or the numbers of the status line.
+
+
+@pytest.fixture(scope="module")
+def dyna():
+    return rl.problems.load("sutton-dyna-maze")
+
+
+def first_agent_view(panel):
+    """Copies of everything the ch1 panel shows: curve, heatmap, path, title and status line."""
+    curve, board = panel.figure.axes[:2]
+    return {
+        "curve": curve.lines[0].get_ydata().copy(),
+        "heat": board.images[1].get_array().filled(np.nan).copy(),
+        "path": board.lines[0].get_xydata().copy(),
+        "title": board.get_title(),
+        "status": panel.status.value,
+    }
+
+
+def assert_view_matches_data(panel, world):
+    data = panel.data
+    curve, board = panel.figure.axes[:2]
+    np.testing.assert_array_equal(curve.lines[0].get_ydata(), data["result"].mean("steps"))
+    np.testing.assert_array_equal(
+        board.images[1].get_array().filled(np.nan), rl.plot.state_grid(world, data["values"]).filled(np.nan)
+    )
+    rc = world.coords[data["paths"][0]]
+    np.testing.assert_array_equal(board.lines[0].get_xydata(), rc[:, ::-1].astype(float))
+    assert f"V(S) = max_a Q(S, a) = {np.mean(data['v_start']):.3g}" in panel.status.value
+    assert f"V*(S) = {data['v_star']:.3g}" in panel.status.value
+
+
+def test_first_agent_panel_has_three_throttled_sliders_and_a_static_picture(dyna):
+    panel = widgets.first_agent_panel(dyna, episodes=50, runs=4)
+    assert set(panel.controls) == {"alpha", "gamma", "epsilon"}
+    assert all(not c.continuous_update for c in panel.controls.values())
+    bundle = panel._repr_mimebundle_()
+    assert bundle["image/png"] and "live panel" in bundle["text/plain"]
+    board = panel.figure.axes[1]
+    assert board.images[1].colorbar.ax.get_ylabel().startswith("V(s) = max_a Q(s, a)")
+    curve = panel.figure.axes[0]
+    assert curve.get_xlabel() == "episode" and curve.get_ylabel().startswith("steps per episode")
+    assert [line.get_ydata()[0] for line in curve.lines[1:]] == [14]  # the shortest-path line
+    assert_view_matches_data(panel, dyna)
+
+
+@pytest.mark.parametrize(
+    "slider, value, changes",
+    [
+        # epsilon changes behaviour: the curve, the greedy path and every number of the status line
+        ("epsilon", 1.0, {"curve", "heat", "status"}),
+        # alpha changes how far the goal's value travelled: the heatmap and V(S) (and the curve a little)
+        ("alpha", 1.0, {"heat", "status"}),
+        # gamma changes what the values are worth: the heatmap, V(S) and V*(S) = gamma**13
+        ("gamma", 0.5, {"heat", "status"}),
+    ],
+)
+def test_each_first_agent_slider_changes_the_picture_and_the_status(dyna, slider, value, changes):
+    panel = widgets.first_agent_panel(dyna, episodes=50, runs=4)
+    before = first_agent_view(panel)
+    calls = count_computes(panel)
+    panel.controls[slider].value = value  # what a user's slider move does
+    assert len(calls) == 1 and calls[0][slider] == value
+    assert panel.error is None
+    after = first_agent_view(panel)
+    for key in changes:
+        if isinstance(before[key], str):
+            assert after[key] != before[key], key
+        else:
+            assert not np.array_equal(after[key], before[key], equal_nan=True), key
+    assert_view_matches_data(panel, dyna)
+
+
+def test_gamma_moves_the_predicted_start_value_and_alpha_the_learned_one(dyna):
+    panel = widgets.first_agent_panel(dyna, episodes=50, runs=4)
+    v0, star0 = float(np.mean(panel.data["v_start"])), panel.data["v_star"]
+    assert star0 == pytest.approx(0.95**13)
+    panel.update(gamma=0.5)
+    assert panel.data["v_star"] == pytest.approx(0.5**13)
+    assert f"V*(S) = {0.5**13:.3g}" in panel.status.value
+    panel.update(gamma=0.95, alpha=1.0)  # deterministic maze: alpha = 1 copies each target whole
+    assert np.mean(panel.data["v_start"]) > 100 * v0
+    assert panel.data["v_star"] == pytest.approx(star0)
+
+
+def test_first_agent_panel_runs_the_library_experiment(dyna):
+    panel = widgets.first_agent_panel(dyna, episodes=50, runs=4)
+    panel.update(epsilon=0.3)
+    agent = rl.QLearning(alpha=0.1, gamma=0.95, explore=rl.EpsilonGreedy(0.3))
+    res = rl.run(dyna, agent, episodes=50, runs=4, seed=0)
+    np.testing.assert_array_equal(panel.data["result"].steps, res.steps)
+    np.testing.assert_array_equal(panel.data["result"].Q, res.Q)
+    assert panel.data["paths"] == [rl.greedy_path(dyna, q) for q in res.Q]
+    np.testing.assert_array_equal(panel.data["v_start"], res.Q[:, int(dyna.start_states[0])].max(axis=1))
+    best = sum(len(p) - 1 == 14 and bool(dyna.terminal[p[-1]]) for p in panel.data["paths"])
+    assert f"{best} of 4 runs end with a shortest greedy path (14 steps)" in panel.status.value
+
+
+def test_first_agent_panel_on_a_step_cost_world_uses_a_linear_scale(dyna):
+    step_world = dyna.replace(rewards=dict(step=-1, wall=-1, goal=0))
+    panel = widgets.first_agent_panel(step_world, episodes=50, runs=4)
+    heat = panel.figure.axes[1].images[1]
+    assert heat.norm.vmin == pytest.approx(float(panel.data["v_star_all"][~step_world.terminal].min()))
+    assert heat.norm.vmax == 0.0
+    panel.update(gamma=0.8)
+    assert heat.norm.vmin == pytest.approx(float(panel.data["v_star_all"][~step_world.terminal].min()))
+    assert panel.data["v_star"] == pytest.approx(-(1 - 0.8**13) / (1 - 0.8))
+    assert panel.error is None
 
 
 # -- the latency benchmarks (benchmarks/sliders.py, outside the package) --------------------------
