@@ -10,6 +10,7 @@ from importlib import import_module
 
 from .agents.base import Learner
 from .agents.onestep import QLearning, Sarsa
+from .agents.planning import DynaQ, PrioritizedSweeping
 from .agents.prediction import mc_batch, monte_carlo, td0, td0_batch
 from .agents.traces import QLambda, QLambdaTheta, SarsaLambda, SarsaLambdaTheta
 from .dp import (
