@@ -70,6 +70,25 @@ def learners():
     }
 
 
+def family_learners():
+    """One representative per learner family, with a representative strategy each (section 7)."""
+    eps = rl.EpsilonGreedy(0.1)
+    return {
+        "SARSA, epsilon-greedy": rl.Sarsa(alpha=0.2, gamma=0.99, explore=eps),
+        "Q-learning, Boltzmann T=1": rl.QLearning(alpha=0.2, gamma=0.99, explore=rl.Boltzmann(1.0)),
+        "Q-learning, Max-Boltzmann": rl.QLearning(alpha=0.2, gamma=0.99, explore=rl.MaxBoltzmann(0.5, 15.0)),
+        "Q-learning, frequency-based": rl.QLearning(
+            alpha=0.2, gamma=0.99, explore=rl.FrequencyBased(explore_episodes=50)
+        ),
+        "SARSA(0.9), replacing": rl.SarsaLambda(alpha=0.2, gamma=0.99, lam=0.9, explore=eps),
+        "Q(0.9), accumulating": rl.QLambda(alpha=0.2, gamma=0.99, lam=0.9, trace="accumulating", explore=eps),
+        "SARSA(-1, 4), sigmoidal": rl.SarsaLambdaTheta(alpha=0.2, gamma=0.99, lam=-1.0, theta=4.0, explore=eps),
+        "Q(-1, 4), sigmoidal": rl.QLambdaTheta(alpha=0.2, gamma=0.99, lam=-1.0, theta=4.0, explore=eps),
+        "Dyna-Q, N=10": rl.DynaQ(alpha=0.2, gamma=0.99, n_planning=10, explore=eps),
+        "Prioritized Sweeping, N=10": rl.PrioritizedSweeping(alpha=0.2, gamma=0.99, n_planning=10, explore=eps),
+    }
+
+
 def verdict(ok: bool) -> str:
     return "PASS" if ok else "FAIL"
 
@@ -166,6 +185,106 @@ def section_learners():
             rows.append((world_name, name, fast, ref))
             log(f"  {world_name:13s} {name:32s} numba {fmt_rate(fast['wall'])}/s  reference {fmt_rate(ref['wall'])}/s")
     return rows
+
+
+# -- (7) every learner family, (8) traces and lambda, (9) planning ----------------------------------
+
+FAMILY_WORLDS = ("maze-15x15", "random-100x100")
+
+
+def section_families():
+    rows = []
+    for world_name in FAMILY_WORLDS:
+        world = rl.problems.load(world_name)
+        episodes = 20 if world_name == "random-100x100" else 100
+        for name, agent in family_learners().items():
+            fast = steps_per_second(world, agent, "numba", min_seconds=0.3, repeats=2, episodes=episodes)
+            ref = steps_per_second(
+                world, agent, "reference", min_seconds=0.3, repeats=1, episodes=max(2, episodes // 10)
+            )
+            rows.append((world_name, name, fast, ref))
+            log(f"  {world_name:15s} {name:30s} numba {fmt_rate(fast['wall'])}/s  reference {fmt_rate(ref['wall'])}/s")
+    return rows
+
+
+def section_lambda():
+    """Cost per step against lambda (the active traces), in the same run as one-step SARSA."""
+    world = rl.problems.load("maze-15x15")
+    rows = []
+    base = steps_per_second(world, rl.Sarsa(alpha=0.2, gamma=0.99), "numba", min_seconds=0.3, repeats=3)
+    rows.append(("one-step SARSA", base["wall"], 1.0, base["wall"]))
+    for lam in (0.0, 0.5, 0.8, 0.9, 0.95, 0.99):
+        agent = rl.SarsaLambda(alpha=0.2, gamma=0.99, lam=lam, trace="replacing")
+        fast = steps_per_second(world, agent, "numba", min_seconds=0.3, repeats=3)
+        res = rl.run(world, agent, episodes=100, runs=4, seed=0)
+        active = float(np.average(res.episode_records["active_traces"], weights=res.steps))
+        rows.append((f"SARSA(lambda={lam:g})", fast["wall"], active, base["wall"]))
+    return rows
+
+
+def python_dyna_q(episodes, runs, n_planning, seed=0, alpha=0.1, gamma=0.95, epsilon=0.1, max_steps=10_000):
+    """Dyna-Q on Sutton & Barto's Dyna maze as one would first write it: dicts, lists, random.Random."""
+    grid = ["       #G", "  #    # ", "S #    # ", "  #      ", "     #   ", "         "]
+    rows, cols = len(grid), len(grid[0])
+    moves = [(-1, 0), (0, 1), (1, 0), (0, -1)]
+    rnd = random.Random(seed)
+    steps = 0
+    for _ in range(runs):
+        Q = {(r, c): [0.0] * 4 for r in range(rows) for c in range(cols)}
+        model, states, taken = {}, [], {}  # taken: state -> actions tried there, in order
+        for _ in range(episodes):
+            r, c = 2, 0
+            for _ in range(max_steps):
+                q = Q[(r, c)]
+                if rnd.random() < epsilon:
+                    a = rnd.randrange(4)
+                else:
+                    best = max(q)
+                    a = rnd.choice([i for i in range(4) if q[i] == best])
+                nr, nc = r + moves[a][0], c + moves[a][1]
+                if not (0 <= nr < rows and 0 <= nc < cols) or grid[nr][nc] == "#":
+                    nr, nc = r, c
+                reward = 1.0 if grid[nr][nc] == "G" else 0.0
+                done = reward == 1.0
+                q[a] += alpha * ((reward if done else reward + gamma * max(Q[(nr, nc)])) - q[a])
+                if ((r, c), a) not in model:
+                    if (r, c) not in taken:
+                        states.append((r, c))
+                        taken[(r, c)] = []
+                    taken[(r, c)].append(a)
+                model[((r, c), a)] = (reward, (nr, nc), done)
+                for _ in range(n_planning):
+                    ps = states[rnd.randrange(len(states))]
+                    pa = rnd.choice(taken[ps])
+                    pr, pn, pd = model[(ps, pa)]
+                    pq = Q[ps]
+                    pq[pa] += alpha * ((pr if pd else pr + gamma * max(Q[pn])) - pq[pa])
+                steps += 1
+                r, c = nr, nc
+                if done:
+                    break
+    return steps
+
+
+def section_planning():
+    world = rl.problems.load("sutton-dyna-maze")
+    rows = []
+    for n in (5, 10, 50):
+        for name, agent in (
+            ("Dyna-Q", rl.DynaQ(alpha=0.1, gamma=0.95, n_planning=n)),
+            ("Prioritized Sweeping", rl.PrioritizedSweeping(alpha=0.1, gamma=0.95, n_planning=n)),
+        ):
+            out = {}
+            for backend, episodes in (("numba", 50), ("reference", 5)):
+                rate = steps_per_second(world, agent, backend, min_seconds=0.3, repeats=1, episodes=episodes)
+                res = rl.run(world, agent, episodes=episodes, runs=2, seed=0, backend=backend)
+                planned = float(res.episode_records["planning_updates"].sum()) / max(1, int(res.steps.sum()))
+                out[backend] = (rate["wall"], rate["wall"] * planned)
+            rows.append((name, n, out))
+    t0 = time.perf_counter()
+    steps = python_dyna_q(episodes=50, runs=2, n_planning=50)
+    python_rate = steps / (time.perf_counter() - t0)
+    return {"rows": rows, "python_dyna50": python_rate}
 
 
 # -- (2) against the C reference -------------------------------------------------------------------
@@ -376,7 +495,64 @@ def section_sliders(repeats=5):
 # -- report ----------------------------------------------------------------------------------------
 
 
-def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -> str:
+def report_more(families, lambdas, planning) -> list:
+    lines = []
+    add = lines.append
+    add("## 7. Every learner family, both backends")
+    add("")
+    add(
+        "`rl.run` wall-clock steps per second (numba: 100 episodes on the 15x15 maze, 20 on the 100x100 maze, "
+        "runs grown to 0.3 s; reference: a tenth of the episodes). alpha 0.2, gamma 0.99."
+    )
+    add("")
+    add("| world | learner | numba | reference | numba / reference |")
+    add("|---|---|---:|---:|---:|")
+    for world, name, fast, ref in families:
+        add(
+            f"| {world} | {name} | {fmt_rate(fast['wall'])} | {fmt_rate(ref['wall'])} "
+            f"| {fast['wall'] / ref['wall']:.0f}x |"
+        )
+    add("")
+    add("## 8. Trace cost against lambda")
+    add("")
+    add(
+        "SARSA(lambda), replacing traces, maze-15x15, numba, against one-step SARSA in the same run. "
+        "*active traces*: the mean number of traces a step updates (`episode_records['active_traces']`, "
+        "weighted by steps; cutoff 1e-8)."
+    )
+    add("")
+    add("| learner | steps/s | active traces | cost per step vs one-step SARSA |")
+    add("|---|---:|---:|---:|")
+    for name, rate, active, base in lambdas:
+        add(f"| {name} | {fmt_rate(rate)} | {active:.1f} | {base / rate:.1f}x |")
+    add("")
+    add("## 9. Planning")
+    add("")
+    add(
+        "Sutton & Barto's Dyna maze, alpha 0.1, gamma 0.95, epsilon-greedy 0.1: real steps per second and "
+        "planning updates per second (numba 50 episodes, reference 5)."
+    )
+    add("")
+    add(
+        "| learner | N | numba real steps/s | numba planning updates/s | reference real steps/s | "
+        "reference planning updates/s |"
+    )
+    add("|---|---:|---:|---:|---:|---:|")
+    for name, n, out in planning["rows"]:
+        (fr, fp), (rr, rp) = out["numba"], out["reference"]
+        add(f"| {name} | {n} | {fmt_rate(fr)} | {fmt_rate(fp)} | {fmt_rate(rr)} | {fmt_rate(rp)} |")
+    add("")
+    dyna50 = next(out["numba"][0] for name, n, out in planning["rows"] if name == "Dyna-Q" and n == 50)
+    add(
+        f"Dyna-Q with N = 50 written in plain Python (`python_dyna_q`: dicts, `random.Random`): "
+        f"{fmt_rate(planning['python_dyna50'])} real steps/s; the numba Dyna-Q is "
+        f"{dyna50 / planning['python_dyna50']:.0f}x faster in the same run."
+    )
+    add("")
+    return lines
+
+
+def report(info, learners_rows, c, python, compile_, memory, sliders, seconds, more=()) -> str:
     lines = []
     add = lines.append
     add("# Benchmarks")
@@ -594,6 +770,7 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds) -
                 f"{verdict(comp < RECOMPUTE_BUDGET and draw < REDRAW_BUDGET)} |"
             )
     add("")
+    lines.extend(more)
     return "\n".join(lines)
 
 
@@ -619,7 +796,14 @@ def main():
     sliders = section_sliders()
     if "missing" in sliders:
         log(f"  not yet available: {sliders['missing']}")
-    text = report(info, learners_rows, c, python, compile_, memory, sliders, time.perf_counter() - start)
+    log("(7) every learner family")
+    families = section_families()
+    log("(8) traces against lambda")
+    lambdas = section_lambda()
+    log("(9) planning")
+    planning = section_planning()
+    more = report_more(families, lambdas, planning)
+    text = report(info, learners_rows, c, python, compile_, memory, sliders, time.perf_counter() - start, more)
     out = OUT if "--record" in sys.argv[1:] else ROOT / "work" / "BENCHMARKS.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)
