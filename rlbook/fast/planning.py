@@ -29,7 +29,10 @@ def note_taken(learner, s, a) -> None:
         learner.n_taken[s] += 1
 
 
-@njit(cache=True, nogil=True, inline="always")
+# Not inlined at numba's IR level: inlined there, the second copy of step_size (the first is in
+# the episode) skipped its visit count, so annealed step sizes went wrong (found by the
+# conformance suite: DynaQ with beta > 0 disagreed with the reference). LLVM still inlines it.
+@njit(cache=True, nogil=True)
 def model_update(learner, Q, terminal, s, a) -> float:
     s2, r = learner.model_next[s, a], learner.model_reward[s, a]
     target = r if terminal[s2] else r + learner.gamma * max_value(Q[s2])
