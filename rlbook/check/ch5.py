@@ -1,0 +1,331 @@
+"""Checks of exercise 5: the SARSA and Q-learning updates on the cliff, alone and inside a run.
+
+The student writes two functions with the same signature,
+
+    sarsa_update(Q, s, a, r, s2, a2, done, alpha, gamma)       -> the new Q[s][a]
+    q_learning_update(Q, s, a, r, s2, a2, done, alpha, gamma)  -> the new Q[s][a]
+
+where ``a2`` is the action the agent will take next in ``s2`` (``None`` after a terminal step,
+``done``: there is no next action). The cases are real transitions of the two cliffs, with Q
+tables learnt for a few episodes: steps whose next action is greedy, steps after which the agent
+explores, steps into the terminal abyss or the goal, and falls off Sutton & Barto's cliff (back to
+the start: not terminal). ``on_off_episodes`` then runs both inside the learners' episode loop and
+compares them with ``rl.Sarsa`` and ``rl.QLearning`` seed for seed.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+
+from . import TIME_LIMIT, Fail, Report, call, criterion, num, show
+from .cases import problem
+
+__all__ = ["sarsa_update", "q_learning_update", "on_off_episodes", "student_learners"]
+
+MAX_STEPS = 1000  # the episode bound of the worlds the checks use
+
+_TABLES: dict = {}
+
+
+def _learnt(name, seed, episodes=8):
+    """A Q table learnt on ``name`` by a few episodes of SARSA (reference backend: no compiling)."""
+    key = (name, seed, episodes)
+    if key not in _TABLES:
+        from ..agents.onestep import Sarsa
+        from ..explore import EpsilonGreedy
+        from ..run import run
+
+        world = problem(name, max_steps=MAX_STEPS)
+        agent = Sarsa(alpha=0.5, gamma=0.99, explore=EpsilonGreedy(0.2))
+        Q = run(world, agent, episodes=episodes, seed=seed, backend="reference", progress=False).Q[0]
+        _TABLES[key] = (world, Q)
+    return _TABLES[key]
+
+
+def _transitions(world, Q, kind, rng, n):
+    """``n`` cases ``(name, Q, s, a, r, s2, a2, done, alpha, gamma)`` of one kind, from the world's
+    tables: "greedy" (s2 not terminal, a2 its unique best action), "explore" (a2 worse than the
+    best), "terminal" (s2 the abyss or the goal, a2 None, Q[s][a] != r), "fall" (Sutton & Barto's
+    cliff: reward of the cliff, s2 the start, not terminal)."""
+    mdp = world.to_mdp()
+    out = []
+    alive = np.flatnonzero(~mdp.terminal & ~np.isin(world.kinds, list("C")))
+    tries = 0
+    while len(out) < n and tries < 100000:
+        tries += 1
+        s = int(rng.choice(alive))
+        a = int(rng.integers(mdp.n_actions))
+        k = int(rng.integers(mdp.n_outcomes[s, a]))
+        s2, r = int(mdp.next_state[s, a, k]), float(mdp.reward[s, a, k])
+        done = bool(mdp.terminal[s2])
+        fall = not done and world.kind_of(s2) in "S." and r == world.rewards.cliff and "C" in world.text
+        row = Q[s2]
+        best = np.flatnonzero(row == row.max())
+        if kind == "terminal":
+            if not done or math.isclose(Q[s, a], r):
+                continue
+            a2 = None
+        elif done or (kind == "fall") != fall:
+            continue
+        elif kind == "greedy" or (kind == "fall" and rng.random() < 0.5):
+            if best.size != 1:
+                continue
+            a2 = int(best[0])
+        else:  # explore: an action worse than the best
+            worse = np.flatnonzero(row < row.max())
+            if worse.size == 0:
+                continue
+            a2 = int(rng.choice(worse))
+        alpha = float(rng.choice([0.1, 0.2, 0.5]))
+        gamma = float(rng.choice([0.9, 0.99, 1.0] if kind != "greedy" else [0.9, 0.99]))
+        out.append((world.name, Q, s, a, r, s2, a2, done, alpha, gamma))
+    return out
+
+
+def _case_sets(kind, seed):
+    rng = np.random.default_rng(seed)
+    if kind == "fall":
+        tables = [_learnt("sutton-cliff", 1), _learnt("sutton-cliff", 2)]
+    else:
+        tables = [_learnt("thesis-cliff", 1), _learnt("sutton-cliff", 1), _learnt("thesis-cliff", 2)]
+    visible, hidden = [], []
+    for i, (world, Q) in enumerate(tables):
+        cases = _transitions(world, Q, kind, rng, 4)
+        if i < 2:  # two visible and two hidden cases from each of the first two tables
+            visible += cases[:2]
+            hidden += cases[2:]
+        else:
+            hidden += cases
+    return visible, hidden
+
+
+def _new_value(Q, s, a, r, s2, a2, done, alpha, gamma, rule):
+    """The reference: Q[s][a] + alpha * (target - Q[s][a]) with SARSA's or Q-learning's target."""
+    if done:
+        target = r
+    elif rule == "sarsa":
+        target = r + gamma * Q[s2][a2]
+    else:
+        target = r + gamma * max(Q[s2])
+    return Q[s][a] + alpha * (target - Q[s][a])
+
+
+def _close(x, y):
+    return math.isclose(x, y, rel_tol=1e-12, abs_tol=1e-12)
+
+
+def _update_check(fn, rule, title, quiet):
+    report = Report(title)
+    other = "q" if rule == "sarsa" else "sarsa"
+
+    def run_case(i, c):
+        name, Q, s, a, r, s2, a2, done, alpha, gamma = c
+        given = [list(map(float, row)) for row in Q]
+        got = call(fn, (given, s, a, r, s2, a2, done, alpha, gamma), i)
+        want = _new_value(Q, s, a, r, s2, a2, done, alpha, gamma, rule)
+        if isinstance(got, (np.ndarray, list, tuple)) or not isinstance(got, (int, float, np.floating, np.integer)):
+            raise Fail(f"case {i}: you returned {got!r}; return the new value of Q[s][a], one number")
+        got = float(got)
+        if _close(got, want):
+            return
+        hint = ""
+        q = Q[s][a]
+        if done and _close(got, r) and alpha != 1.0:
+            hint = " (at a terminal step the target is r, but Q still moves only alpha of the way)"
+        elif not done and _close(got, _new_value(Q, s, a, r, s2, a2, done, alpha, gamma, other)):
+            hint = (
+                " (SARSA's target uses Q(s2, a2), the value of the action it will take next, not the "
+                "max over s2: that is Q-learning's target)"
+                if rule == "sarsa"
+                else " (Q-learning's target uses max_b Q(s2, b), whatever the agent does next; the "
+                "next action a2 is SARSA's target)"
+            )
+        elif not done and _close(got, q + alpha * (r - q)):
+            hint = (
+                " (falling off Sutton & Barto's cliff does not end the episode: the agent is back at "
+                "the start, so the target still adds gamma times the value of s2)"
+                if r == -100.0
+                else " (s2 is not terminal: the target adds gamma times the value of s2)"
+            )
+        elif not done and _close(got, _new_value(Q, s, a, r, s2, a2, done, alpha, 1.0, rule)):
+            hint = " (the value of s2 must be discounted by gamma)"
+        elif not done and _close(got, r + gamma * (Q[s2][a2] if rule == "sarsa" else max(Q[s2]))):
+            hint = " (that is the target itself; Q moves only alpha of the way towards it)"
+        row = "[" + ", ".join(num(x) for x in Q[s2]) + "]"
+        raise Fail(
+            f"case {i} ({name}): Q[s][a]={num(q)}, r={r:g}, s2={s2} with Q[s2]={row}, a2={a2}, "
+            f"done={done}, alpha={alpha:g}, gamma={gamma:g}: you returned {num(got)}, expected {num(want)}{hint}"
+        )
+
+    criterion(report, "a step whose next action is the greedy one", 1, _case_sets("greedy", 51), run_case)
+    criterion(report, "a step after which the agent explores", 2, _case_sets("explore", 52), run_case)
+    criterion(report, "a step into the abyss or the goal (terminal)", 1, _case_sets("terminal", 53), run_case)
+    criterion(report, "a fall off Sutton & Barto's cliff (back to the start)", 1, _case_sets("fall", 54), run_case)
+    return show(report, quiet)
+
+
+def sarsa_update(fn, *, quiet=False) -> Report:
+    """Check ``fn(Q, s, a, r, s2, a2, done, alpha, gamma)``: the new Q[s][a] after one SARSA step,
+    Q + alpha * (r + gamma * Q[s2][a2] - Q), the bracketed future left out when ``done``."""
+    return _update_check(fn, "sarsa", "Exercise 5.1 - the SARSA update", quiet)
+
+
+def q_learning_update(fn, *, quiet=False) -> Report:
+    """Check ``fn(Q, s, a, r, s2, a2, done, alpha, gamma)``: the new Q[s][a] after one Q-learning
+    step, Q + alpha * (r + gamma * max_b Q[s2][b] - Q), whatever ``a2`` is; only r when ``done``."""
+    return _update_check(fn, "q", "Exercise 5.2 - the Q-learning update", quiet)
+
+
+# -- both inside the learners' episode loop --------------------------------------------------------
+_CLASSES: dict = {}
+
+
+def _sarsa_episode(update):
+    """The library's SARSA episode (``rlbook.agents.onestep.sarsa_episode``) around ``update``."""
+    from ..agents.core import sample_outcome, sample_start, step_size, stop_requested
+    from ..explore import observe, select
+
+    def episode(world, learner, explore, Q, rng, ctx):
+        next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
+        s = sample_start(world, rng)
+        a = select(explore, Q, s, rng, ctx)
+        total, updates = 0.0, 0
+        for t in range(world.max_steps):
+            if stop_requested(ctx, t):
+                break
+            k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+            s2, r = next_state[s][a][k], reward[s][a][k]
+            total += r
+            alpha = step_size(learner, s, a)
+            done = terminal[s2]
+            a2 = None if done else select(explore, Q, s2, rng, ctx)
+            old = Q[s][a]
+            Q[s][a] = float(update(Q, s, a, r, s2, a2, done, alpha, learner.gamma))
+            updates += 1
+            observe(explore, s, a, r, s2, Q[s][a] - old, ctx)
+            if done:
+                return t + 1, total, updates, False
+            s, a = s2, a2
+        return world.max_steps, total, updates, True
+
+    return episode
+
+
+def _q_learning_episode(update):
+    """The library's Q-learning episode around ``update``, which also sees the next action (a
+    correct Q-learning update ignores it)."""
+    from ..agents.core import sample_outcome, sample_start, step_size, stop_requested
+    from ..explore import observe, select
+
+    def episode(world, learner, explore, Q, rng, ctx):
+        next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
+        s = sample_start(world, rng)
+        a = select(explore, Q, s, rng, ctx)
+        total, updates = 0.0, 0
+        for t in range(world.max_steps):
+            if stop_requested(ctx, t):
+                break
+            k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+            s2, r = next_state[s][a][k], reward[s][a][k]
+            total += r
+            alpha = step_size(learner, s, a)
+            done = terminal[s2]
+            # Q-learning chooses its next action after the update (``qlearning_episode``). That
+            # choice reads only Q[s2], which the update of (s, a) changes only when s2 == s: then
+            # the update is shown a peek (the same choice on a copy of the stream) and the real
+            # choice follows the update. The draws stay where the library makes them.
+            if done:
+                a2 = None
+            elif s2 != s:
+                a2 = select(explore, Q, s2, rng, ctx)
+            else:
+                a2 = select(explore, Q, s2, copy.deepcopy(rng), ctx)
+            old = Q[s][a]
+            Q[s][a] = float(update(Q, s, a, r, s2, a2, done, alpha, learner.gamma))
+            updates += 1
+            observe(explore, s, a, r, s2, Q[s][a] - old, ctx)
+            if done:
+                return t + 1, total, updates, False
+            if s2 == s:
+                a2 = select(explore, Q, s2, rng, ctx)
+            s, a = s2, a2
+        return world.max_steps, total, updates, True
+
+    return episode
+
+
+def student_learners(sarsa_update, q_learning_update):
+    """Two learner classes, ``YourSarsa`` and ``YourQLearning`` (reference backend only), whose
+    episodes are the library's loops around the student's two update functions."""
+    from ..agents.base import Learner
+    from ..parts import register
+
+    if not _CLASSES:
+        _CLASSES["sarsa"] = type("YourSarsa", (Learner,), {"__doc__": "SARSA with your update."})
+        _CLASSES["q"] = type("YourQLearning", (Learner,), {"__doc__": "Q-learning with your update."})
+    sarsa = register(episode=_sarsa_episode(sarsa_update), kernel=None)(_CLASSES["sarsa"])
+    q = register(episode=_q_learning_episode(q_learning_update), kernel=None)(_CLASSES["q"])
+    return sarsa, q
+
+
+def on_off_episodes(sarsa_update, q_learning_update, *, quiet=False) -> Report:
+    """Check both updates inside the learners' episode loop: SARSA built on ``sarsa_update`` and
+    Q-learning built on ``q_learning_update`` must give the same episodes (steps, rewards, updates)
+    as ``rl.Sarsa`` and ``rl.QLearning`` from the same seeds, and the same Q tables."""
+    from ..agents.onestep import QLearning, Sarsa
+    from ..explore import EpsilonGreedy, MaxBoltzmann
+    from ..run import run
+
+    report = Report("Exercise 5.3 - both updates inside a run, seed for seed")
+    yours = dict(zip(("sarsa", "q"), student_learners(sarsa_update, q_learning_update)))
+    library = {"sarsa": Sarsa, "q": QLearning}
+    visible = [
+        ("thesis-cliff", 0.2, 0.99, EpsilonGreedy(0.1), 4, 0),
+        ("sutton-cliff", 0.5, 1.0, EpsilonGreedy(0.1), 6, 1),
+    ]
+    hidden = [
+        ("thesis-cliff", 0.5, 0.9, MaxBoltzmann(0.6, 15.0), 3, 2),
+        ("sutton-cliff", 0.1, 0.95, EpsilonGreedy(0.3), 4, 3),
+    ]
+
+    def run_case(rule):
+        label = "SARSA" if rule == "sarsa" else "Q-learning"
+
+        def case(i, c):
+            name, alpha, gamma, explore, episodes, seed = c
+            world = problem(name, max_steps=MAX_STEPS)
+            options = dict(episodes=episodes, seed=seed, backend="reference", progress=False)
+            mine = call(
+                lambda: run(world, yours[rule](alpha=alpha, gamma=gamma, explore=explore), **options),
+                (),
+                i,
+                limit=5 * TIME_LIMIT,
+            )
+            ref = run(world, library[rule](alpha=alpha, gamma=gamma, explore=explore), **options)
+            where = f"case {i} ({label}, {name}, alpha={alpha:g}, gamma={gamma:g}, {explore!r}, seed {seed})"
+            for e in range(episodes):
+                for field, unit in (("steps", "steps"), ("reward", "total reward")):
+                    got, want = getattr(mine, field)[0, e], getattr(ref, field)[0, e]
+                    if got != want:
+                        raise Fail(
+                            f"{where}: episode {e + 1} has {num(got)} {unit}, expected {num(want)} "
+                            "(run the update checks above first)"
+                        )
+            bad = np.argwhere(~np.isclose(mine.Q[0], ref.Q[0], rtol=1e-9, atol=1e-9))
+            if bad.size:
+                s, a = bad[0]
+                raise Fail(
+                    f"{where}: after {episodes} episodes Q[{s}, {a}] = {num(mine.Q[0, s, a])}, "
+                    f"expected {num(ref.Q[0, s, a])} (run the update checks above first)"
+                )
+
+        return case
+
+    criterion(report, "SARSA with your update, seed for seed with rl.Sarsa", 1, (visible, hidden), run_case("sarsa"))
+    criterion(
+        report, "Q-learning with your update, seed for seed with rl.QLearning", 1, (visible, hidden), run_case("q")
+    )
+    return show(report, quiet)
