@@ -26,7 +26,7 @@ def _close_figures():
 
 @pytest.fixture(scope="module")
 def maze():
-    return problems.load("random-obstacles-20x20")
+    return figures.residual_world()  # the chapter's reading: the goal pays 100
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +63,7 @@ def test_policy_runner_solves_and_truncates(maze):
     runner = figures.PolicyRunner(maze, max_steps=500)
     best = rl.value_iteration(maze, gamma=0.99, residual=1e-10).policy
     steps, reward, reached = runner(best)
-    assert reached and steps == len(maze.shortest_path()) - 1 and reward == 1.0
+    assert reached and steps == len(maze.shortest_path()) - 1 and reward == figures.GOAL_REWARD
     path = runner.path(best)
     assert path[-1] in maze.states_of("G") and len(path) - 1 == steps
     steps, reward, reached = runner(np.zeros(maze.n_states, dtype=np.int64))  # north into the wall
@@ -87,6 +87,13 @@ def test_every_residual_converges_to_the_optimal_policy(experiment):
         assert run.reached[run.iterations - 1 :].all()  # solved from the last iteration on
 
 
+def test_the_residual_world_is_the_obstacle_maze_with_the_goal_read_as_100(maze):
+    plain = problems.load("random-obstacles-20x20")
+    assert maze.rewards.goal == 100.0 and maze.rewards.obstacle == plain.rewards.obstacle == -1.0
+    assert np.array_equal(maze.cells, plain.cells)
+    assert figures.residual_world(goal=1.0).rewards == plain.rewards
+
+
 def test_one_sweep_means_one_sweep_per_iteration(experiment, maze):
     run = experiment["one sweep (res=inf)"]
     assert np.all(run.sweeps == 1)
@@ -106,6 +113,74 @@ def test_no_updates_after_convergence(experiment):
     for run in experiment.values():
         assert np.all(run.updates_per_episode[run.iterations :] == 0)
         assert run.updates_per_episode[: run.iterations].sum() == run.updates.sum()
+
+
+def test_thesis_protocol_from_north_is_the_library_policy_iteration(maze):
+    # With a residual at or below 0.1 and the library's start policy, the thesis's protocol is
+    # rl.policy_iteration, iteration for iteration.
+    mdp = maze.to_mdp()
+    for residual in (0.1, 1e-3):
+        mine = figures.thesis_policy_iteration(mdp, residual=residual, start="north")
+        lib = rl.policy_iteration(mdp, gamma=0.99, residual=residual, change_threshold=0.1, record_policies=True)
+        np.testing.assert_array_equal(mine["policy"], lib.history["policy"])
+        for key in ("sweeps", "updates", "value_changes", "policy_changes"):
+            np.testing.assert_array_equal(mine[key], lib.history[key])
+        np.testing.assert_array_equal(mine["V"], lib.V)
+
+
+def test_large_residuals_wait_until_no_value_moves_by_more_than_0_1_for_two_iterations(experiment):
+    run = experiment["one sweep (res=inf)"]
+    assert run.policy_changes[-1] == 0 and np.all(run.value_changes[-2:] == 0)
+    # The policy stood still earlier too, while values were still moving: the policy alone
+    # would have stopped too soon.
+    early = np.flatnonzero(run.policy_changes[:-2] == 0)
+    assert early.size and np.all(run.value_changes[early] > 0)
+
+
+def test_the_chosen_reading_pins_the_chapters_numbers(experiment):
+    # goal = 100, start from the random policy, maze skipped in the first two episodes.
+    one, small = experiment["one sweep (res=inf)"], experiment["res=0.01"]
+    assert (one.iterations, one.first_success, one.first_optimal) == (41, 10, 30)
+    assert (small.iterations, small.first_success) == (8, 2)
+    assert small.failed_episodes == 0 and not small.attempted[:2].any() and small.attempted[2:].all()
+    assert small.reward[:2].sum() == 0 and small.best_reward == 100.0
+    assert one.start == small.start == "random" and one.skip == 2
+
+
+@pytest.fixture(scope="module")
+def readings():
+    return {(row["goal"], row["start"]): row for row in figures.residual_readings()}
+
+
+def test_readings_of_the_goal_reward_and_the_start_policy(readings):
+    every = {key: all(row["matches"].values()) for key, row in readings.items()}
+    # The chapter's reading reproduces all four findings; so does a goal of 1000 (the notebook
+    # prefers 100 for the scale of the thesis's reward axis); nothing else does.
+    assert {key for key, ok in every.items() if ok} == {(100.0, "random"), (1000.0, "random")}
+    chosen = readings[(100.0, "random")]
+    assert (chosen["res=0.1 iterations"], chosen["res=0.1 first_success"]) == (8, 2)
+    assert (chosen["one sweep (res=inf) iterations"], chosen["one sweep (res=inf) first_optimal"]) == (41, 30)
+    # The old reading (goal 1 as printed, start from north everywhere): a slow first success.
+    old = readings[(1.0, "north")]
+    assert (old["res=0.1 iterations"], old["res=0.1 first_success"]) == (25, 24)
+    assert not old["matches"]["runs reach the goal from episode 3"]
+    # Goal 1 from the random policy: the goal is reached early, but the residual 0.1 takes 13
+    # iterations and leaves a policy that is not optimal everywhere (its value errors outweigh 1).
+    literal = readings[(1.0, "random")]
+    assert literal["res=0.1 iterations"] == 13 and literal["res=0.1 first_success"] == 3
+    assert not literal["res=0.1 optimal"]
+    # Starting from north everywhere, no goal reward reaches the goal before iteration 12.
+    for goal in (10.0, 100.0, 1000.0):
+        assert readings[(goal, "north")]["res=0.1 first_success"] == 12
+
+
+def test_the_reading_holds_on_other_mazes():
+    robust = figures.residual_robustness(seeds=range(1, 4))
+    for row in robust.values():
+        assert row["one sweep (res=inf)"][0] == 41
+        iterations, first, optimal = row["res=0.1"]
+        assert iterations <= 10 and first <= 3 and optimal
+        assert all(optimal for _, _, optimal in row.values())
 
 
 def test_describe_steps_run_length_encodes():
@@ -129,6 +204,11 @@ def test_describe_steps_run_length_encodes():
     assert figures.describe_steps(run) == "1-2: truncated, 3-4: 5"
 
 
+def test_fig_2_6_can_draw_the_thesiss_cpu_panels(experiment):
+    fig = figures.fig_2_6(experiment, cpu=True)
+    assert [ax.get_title() for ax in fig.axes] == [rl.plot.PANEL_TITLES[p] for p in figures.ch2.CPU_PANELS]
+
+
 # -- fig 2.7 -----------------------------------------------------------------------------------
 def test_value_iteration_needs_fewer_updates_than_policy_iteration(comparison):
     vi, pi = comparison["value iteration"], comparison["policy iteration"]
@@ -141,6 +221,43 @@ def test_goal_first_sweeps_let_value_iteration_solve_the_maze_at_once(comparison
     assert vi.first_success == 1 and vi.reached.all()
     assert vi.iterations < comparison["value iteration"].iterations / 3
     assert vi.reward.sum() > comparison["policy iteration, goal-first sweep"].reward.sum()
+
+
+# -- sweep by sweep (Sutton & Barto's Example 4.1 and Fig 4.1) ------------------------------------
+def test_two_array_sweeps_give_sutton_and_bartos_fig_4_1():
+    grid = figures.sutton_grid()
+    V = figures.sweep_values(grid, 3, method="evaluation")
+    live = ~grid.terminal
+    assert np.all(V[0] == 0) and np.all(V[1][live] == -1.0)
+    state = grid.state_of
+    assert V[2][state(0, 1)] == -1.75 and V[2][state(1, 1)] == -2.0  # by hand in the chapter
+    assert (V[3][state(0, 1)], V[3][state(0, 2)], V[3][state(0, 3)]) == (-2.4375, -2.9375, -3.0)
+    limit = figures.sweep_limit(grid)
+    np.testing.assert_allclose([limit[state(0, 1)], limit[state(0, 3)], limit[state(1, 1)]], [-14, -22, -18])
+    # Value iteration: V_k = -min(k, distance to the nearest corner).
+    Vv = figures.sweep_values(grid, 3, method="value")
+    assert (Vv[3][state(0, 1)], Vv[3][state(1, 1)], Vv[3][state(0, 3)]) == (-1.0, -2.0, -3.0)
+    # Greedy on V_3 is already optimal with two arrays, not yet in place.
+    assert figures.greedy_is_optimal(grid, V[3])
+    assert not figures.greedy_is_optimal(grid, figures.sweep_values(grid, 3, in_place=True)[3])
+
+
+def test_in_place_sweeps_read_the_values_written_earlier_in_the_sweep():
+    grid = figures.sutton_grid()
+    V1 = figures.sweep_values(grid, 1, in_place=True)[1]
+    state = grid.state_of
+    assert (V1[state(0, 1)], V1[state(0, 2)], V1[state(0, 3)]) == (-1.0, -1.25, -1.3125)
+    with pytest.raises(ValueError, match="method must be one of"):
+        figures.sweep_values(grid, 1, method="policy")
+
+
+def test_fig_sweeps_draws_every_k_with_labelled_colour_bars():
+    fig = figures.fig_sweeps(ks=(0, 1, math.inf))
+    maps = [ax for ax in fig.axes if ax.get_title()]
+    assert [ax.get_title() for ax in maps] == ["k = 0", "k = 1", "k = inf"] * 2
+    bars = [ax for ax in fig.axes if not ax.get_title()]
+    assert len(bars) == 2 and all(bar.get_ylabel() == "V_k(s)" for bar in bars)
+    assert len(maps[1].texts) >= 14  # the numbers of the 14 states
 
 
 # -- eq 2.6 ------------------------------------------------------------------------------------
@@ -192,6 +309,7 @@ def test_q_learning_takes_the_edge_and_sarsa_the_safe_way():
 
 # -- the recipes draw --------------------------------------------------------------------------
 def test_recipes_return_figures(experiment, comparison):
+    assert fig_2_5_labels(figures.fig_2_5(experiment))
     assert len(figures.fig_2_5(experiment).axes) == 3
     assert len(figures.fig_2_6(experiment).axes) == 6
     assert len(figures.fig_2_7(comparison).axes) == 6
@@ -200,10 +318,16 @@ def test_recipes_return_figures(experiment, comparison):
     assert len(figures.fig_learning_rate_weights().axes) == 1
 
 
+def fig_2_5_labels(fig):
+    return all(ax.get_ylabel() and ax.get_xlabel() for ax in fig.axes)
+
+
 def test_fig_2_5_plots_each_runs_counts_per_iteration(experiment):
     fig = figures.fig_2_5(experiment)
+    # the thesis's last iterations (7 and 42) are marked for comparison
+    assert sorted({line.get_xdata()[0] for line in fig.axes[0].lines if line.get_linestyle() == ":"}) == [7, 42]
     for ax, key in zip(fig.axes, ("updates", "value_changes", "policy_changes")):
-        lines = ax.lines[::2]  # each run: its line, then the dot on its last iteration
+        lines = [line for line in ax.lines if line.get_label() in experiment]  # not the dots and markers
         assert [line.get_label() for line in lines] == list(experiment)
         for line, run in zip(lines, experiment.values()):
             np.testing.assert_array_equal(line.get_ydata(), getattr(run, key))
@@ -219,9 +343,14 @@ def test_fig_2_6_draws_the_episode_records_with_the_learning_curve_panels(experi
         np.testing.assert_array_equal(line.get_ydata(), run.reward)
     for line, run in zip(by_title["Accumulated value updates"].lines, experiment.values()):
         np.testing.assert_array_equal(line.get_ydata(), np.cumsum(run.updates_per_episode))
-    assert {ax.get_title() for ax in fig.axes if ax.get_yscale() == "log"} == {
+    assert {ax.get_title() for ax in fig.axes if ax.get_yscale() in ("log", "symlog")} == {
         rl.plot.PANEL_TITLES[p] for p in figures.ch2.LOG_PANELS
     }
+    assert all(ax.get_ylabel() for ax in fig.axes)  # every panel says what it counts
+    assert fig.get_suptitle().startswith("Fig 2.6")
+    # The last DP iteration is marked on the accumulated updates.
+    dots = by_title["Accumulated value updates"].collections[-1].get_offsets()
+    np.testing.assert_array_equal(dots[:, 0], [run.iterations for run in experiment.values()][-1:])
     (legend,) = fig.legends
     assert [t.get_text() for t in legend.get_texts()] == list(experiment)
 
@@ -237,7 +366,8 @@ def test_fig_2_7_dashes_the_goal_first_sweeps_and_colours_by_method(comparison):
 
 # -- the registry ------------------------------------------------------------------------------
 def test_figure_registry():
-    assert set(figures.FIGURES) == {"2.3", "2.5", "2.6", "2.7", "2.8"}
+    # Chapter 2's recipes (other chapters' modules register theirs in the same registry).
+    assert {key for key in figures.FIGURES if key.startswith("2.")} == {"2.3", "2.5", "2.6", "2.7", "2.8"}
     assert figures.FIGURES["2.5"] is figures.fig_2_5
     assert len(figures.figure("2.8").axes) == 3  # what `rlbook figure 2.8` draws
     with pytest.raises(ValueError, match="2.5"):
@@ -259,7 +389,9 @@ def test_recipe_registers_and_refuses_a_second_recipe_for_a_number(monkeypatch):
     with pytest.raises(ValueError, match="already has a recipe"):
         figures.recipe("10.2")(lambda: None)
     listed = figures.listing()
-    assert list(listed)[-2:] == ["2.8", "10.2"]  # thesis order, not string order
+    keys = list(listed)
+    assert keys[-1] == "10.2"  # thesis order, not string order ("10.2" < "2.8" as strings)
+    assert keys == sorted(keys, key=lambda k: tuple(int(p) for p in k.split(".")))
     assert listed["10.2"] == "Fig 10.2: a test recipe over two lines."
 
 

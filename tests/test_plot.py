@@ -202,6 +202,66 @@ def test_learning_curve_errors():
         plot.learning_curves(_curves(), smooth=0)
 
 
+def test_learning_curves_label_every_axis_and_say_what_the_line_is():
+    fig = plot.learning_curves(_curves())
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_ylabel() for ax in axes] == [plot.PANEL_YLABELS[p] for p in plot.PANELS]
+    assert all(ax.get_xlabel() == "episode" for ax in axes)
+    assert fig.get_suptitle() == "Learning curves: mean of 4 runs (band: \u00b1 1 standard deviation)"
+    assert plot.learning_curves(_curves(), spread="sem", title="mine").get_suptitle() == "mine"
+
+
+def test_learning_curves_put_the_smoothing_window_in_the_legend():
+    (legend,) = plot.learning_curves(_curves(), smooth=10).legends
+    assert legend.get_title().get_text() == "per-episode panels: trailing mean over 10 episodes"
+    (legend,) = plot.learning_curves(_curves()).legends
+    assert legend.get_title().get_text() == ""
+
+
+def test_learning_curves_say_when_a_panel_is_clipped():
+    curves = {"a": dict(reward=np.array([[-900.0, -400.0, -120.0, -20.0, -15.0]]))}
+    fig = plot.learning_curves(curves, panels=("reward",), ylim={"reward": (-150, 0)})
+    ax = fig.axes[0]
+    assert ax.get_ylim() == (-150, 0)
+    (note,) = ax.texts
+    assert note.get_text() == "clipped at -150: 2 points below (extreme -900)"
+    np.testing.assert_array_equal(ax.collections[-1].get_offsets(), [[1, -150], [2, -150]])
+    unclipped = plot.learning_curves(curves, panels=("reward",), ylim={"reward": (-1000, 0)})
+    assert not unclipped.axes[0].texts
+    with pytest.raises(ValueError, match="ylim must be one of"):
+        plot.learning_curves(curves, panels=("reward",), ylim={"steps": (0, 1)})
+
+
+def test_cpu_panels_that_show_timer_noise_become_update_counts():
+    rng = np.random.default_rng(0)
+    noisy = {
+        "fast": dict(
+            reward=np.zeros((2, 20)),
+            steps=np.full((2, 20), 30),
+            cpu_time=rng.random((2, 20)) * 2e-5,
+            updates=np.full((2, 20), 30),
+        )
+    }
+    fig = plot.learning_curves(noisy)
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert axes[4].get_title().startswith("Value updates per episode\n(in place of CPU time:")
+    assert axes[5].get_title().startswith("Accumulated value updates")
+    assert axes[4].get_ylabel() == "value updates per episode"
+    np.testing.assert_allclose(axes[5].lines[0].get_ydata(), np.arange(1, 21) * 30)
+    # Real CPU times, or no update counts to show instead, or cpu_noise=None: CPU time it is.
+    slow = {"slow": dict(noisy["fast"], cpu_time=np.full((2, 20), 0.01))}
+    assert plot.learning_curves(slow).axes[4].get_title() == "CPU time per episode [s]"
+    bare = {"bare": {k: v for k, v in noisy["fast"].items() if k != "updates"}}
+    assert plot.learning_curves(bare).axes[4].get_title() == "CPU time per episode [s]"
+    assert plot.learning_curves(noisy, cpu_noise=None).axes[4].get_title() == "CPU time per episode [s]"
+
+
+def test_a_log_panel_with_zeros_gets_a_symlog_axis():
+    curves = {"a": dict(updates=np.array([[400.0, 400.0, 0.0, 0.0]]), steps=np.array([[10.0, 20.0, 30.0, 40.0]]))}
+    fig = plot.learning_curves(curves, panels=("updates", "steps"), log=("updates", "steps"))
+    assert [ax.get_yscale() for ax in fig.axes] == ["symlog", "log"]
+
+
 def test_credit_assignment_curves():
     lam = 0.9
     n = np.arange(1, 21)

@@ -33,8 +33,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import dp, plot
+from .._validate import check_choice
 from ..agents import prediction
 from ..dp import exact_values
+from ..greedy import TIE_TOL, tied_best
 from ..worlds import problems
 from ..worlds.examples import OPTIMALITY_BRANCHES, batch_example, optimality_example, random_walk
 from ..worlds.graph import goal_first_order, reorder_states
@@ -45,6 +47,24 @@ __all__ = [
     "BRANCH_LABELS",
     "optimality_choices",
     "fig_2_3",
+    "SUTTON_4X4",
+    "sutton_grid",
+    "sweep_values",
+    "sweep_limit",
+    "greedy_is_optimal",
+    "draw_sweep",
+    "fig_sweeps",
+    "SWEEP_METHODS",
+    "GOAL_REWARD",
+    "START",
+    "SKIP",
+    "GOALS",
+    "STARTS",
+    "THESIS_RESIDUAL",
+    "residual_world",
+    "thesis_policy_iteration",
+    "residual_readings",
+    "reading_matches",
     "PolicyRunner",
     "DPRun",
     "RESIDUALS",
@@ -180,8 +200,215 @@ def fig_2_3(*, horizon=4, gamma=0.9, horizons=range(1, 31), gammas=None):
 
 
 # =============================================================================================
+# Sweep by sweep (section 2.5): Sutton & Barto's 4x4 grid (Example 4.1, Fig 4.1)
+# =============================================================================================
+#: Sutton & Barto's Example 4.1: 14 states between two terminal corners, every move costs 1
+#: (also the move into a corner and a bump into the edge), gamma = 1. The start cell S is only
+#: there because a grid world needs one; dynamic programming ignores it.
+SUTTON_4X4 = """
+G...
+....
+....
+S..G
+"""
+
+
+def sutton_grid():
+    """Sutton & Barto's 4x4 grid (Example 4.1) as a grid world: reward -1 for every move."""
+    from ..worlds.grid import GridWorld
+    from ..worlds.rewards import Rewards
+
+    return GridWorld.from_text(SUTTON_4X4, actions=4, rewards=Rewards.sutton(), name="sutton-4x4")
+
+
+SWEEP_METHODS = ("evaluation", "value")
+
+
+def sweep_values(world, sweeps, *, method="evaluation", policy=None, gamma=1.0, in_place=False) -> np.ndarray:
+    """The values after k = 0, 1, ..., ``sweeps`` sweeps from V = 0: an array (sweeps + 1, S).
+
+    ``method="evaluation"``: policy evaluation (eq. 2.5) of ``policy`` ((S,) actions or (S, A)
+    probabilities; default the equiprobable random policy); ``"value"``: value iteration
+    (eq. 2.7). Each sweep is the library's reference sweep (``dp.evaluation_sweep``,
+    ``dp.optimal_sweep``), in place (``in_place=True``, the thesis's way) or from a copy of the
+    previous sweep's values (two arrays, Sutton & Barto's Fig 4.1).
+    """
+    check_choice("method", method, SWEEP_METHODS)
+    mdp = world.to_mdp()
+    pi = _policy_or_random(mdp, policy)
+    tables = (mdp.next_state, mdp.prob, mdp.reward, mdp.n_outcomes, mdp.terminal)
+    V = np.zeros(mdp.n_states)
+    greedy = np.zeros(mdp.n_states, dtype=np.int64)
+    q = np.zeros(mdp.n_actions)
+    out = [V.copy()]
+    for _ in range(int(sweeps)):
+        V_read = V if in_place else V.copy()
+        if method == "evaluation":
+            dp.evaluation_sweep(*tables, pi, gamma, V, V_read, 0.0)
+        else:
+            dp.optimal_sweep(*tables, gamma, V, V_read, greedy, 0.0, TIE_TOL, q)
+        out.append(V.copy())
+    return np.array(out)
+
+
+def sweep_limit(world, *, method="evaluation", policy=None, gamma=1.0) -> np.ndarray:
+    """V^pi (``method="evaluation"``) or V* (``"value"``): what the sweeps converge to (k = inf)."""
+    check_choice("method", method, SWEEP_METHODS)
+    mdp = world.to_mdp()
+    if method == "evaluation":
+        return dp.policy_evaluation(mdp, _policy_or_random(mdp, policy), gamma=gamma, residual=1e-12).V
+    return dp.value_iteration(mdp, gamma=gamma, residual=1e-12).V
+
+
+def _policy_or_random(mdp, policy):
+    if policy is None:
+        return np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions)
+    return dp.policy_matrix(policy, mdp.n_states, mdp.n_actions)
+
+
+def greedy_is_optimal(world, V, *, gamma=1.0, V_star=None) -> bool:
+    """Is every greedy action of ``V`` (all ties included) an optimal action? ``V_star`` (the
+    optimal values) is computed when not given."""
+    mdp = world.to_mdp()
+    V_star = sweep_limit(world, method="value", gamma=gamma) if V_star is None else V_star
+    optimal = tied_best(dp.q_from_v(mdp, V_star, gamma))
+    mine = tied_best(dp.q_from_v(mdp, V, gamma))
+    live = ~mdp.terminal
+    return bool(np.all(~mine[live] | optimal[live]))
+
+
+def _number(v):
+    return f"{v:.2f}" if abs(v) < 10 else f"{v:.1f}"
+
+
+def _greedy_quiver(ax, world, Q):
+    """Every greedy action of the Q table as an arrow from the cell's centre (one Quiver)."""
+    x, y, u, v = plot.greedy_arrows(world, Q)
+    rows, cols = world.shape
+    return ax.quiver(
+        x,
+        y,
+        u,
+        v,
+        angles="xy",
+        scale_units="xy",
+        scale=2.4,
+        pivot="tail",
+        color="black",
+        width=0.004 * 10 / max(10, min(rows, cols)) ** 0.5,
+        headwidth=4,
+        headlength=4,
+        headaxislength=3.5,
+        zorder=3,
+    )
+
+
+def draw_sweep(
+    ax, world, V, *, gamma=1.0, vmin=None, vmax=None, numbers=None, colorbar=False, title=None, drawn=None
+) -> dict:
+    """One small multiple of Fig 4.1: the values (colour, and numbers on a small grid) and every
+    greedy action of them (arrows; ties all drawn).
+
+    Returns the artists ``{"heat", "arrows", "numbers", "states"}``; pass them back as ``drawn``
+    to show other values in the same axes (the heatmap and numbers are updated in place, the
+    arrows redrawn: their number changes with the ties)."""
+    Q = dp.q_from_v(world.to_mdp(), V, gamma)
+    if drawn is not None:
+        drawn["heat"].set_data(plot.state_grid(world, V))
+        for text, s in zip(drawn["numbers"], drawn["states"]):
+            text.set_text(_number(V[s]))
+        drawn["arrows"].remove()
+        drawn["arrows"] = _greedy_quiver(ax, world, Q)
+        return drawn
+    plot.maze(world, ax=ax, values=V, legend=False, colorbar=False, vmin=vmin, vmax=vmax, title=title)
+    heat = ax.images[1]
+    if colorbar:
+        ax.figure.colorbar(heat, ax=ax, fraction=0.046, pad=0.03, label="V_k(s)")
+    arrows = _greedy_quiver(ax, world, Q)
+    numbers = world.n_states <= 36 if numbers is None else numbers
+    if numbers:  # a small grid: the numbers say it all; the start letter would only clutter it
+        for text in ax.texts:
+            text.set_visible(False)
+    states = np.flatnonzero(~np.asarray(world.terminal)) if numbers else np.zeros(0, dtype=np.int64)
+    texts = []
+    for s in states:
+        r, c = world.coords[s]
+        texts.append(
+            ax.text(  # in the cell's top-left corner, where no arrow reaches
+                c - 0.46,
+                r - 0.44,
+                _number(V[s]),
+                ha="left",
+                va="top",
+                fontsize=7,
+                zorder=6,
+                bbox=dict(facecolor="white", alpha=0.7, edgecolor="none", pad=0.5),
+            )
+        )
+    return {"heat": heat, "arrows": arrows, "numbers": texts, "states": states}
+
+
+def fig_sweeps(world=None, *, ks=(0, 1, 2, 3, 10, math.inf), gamma=1.0, in_place=False, methods=SWEEP_METHODS):
+    """Sutton & Barto's Fig 4.1 for policy evaluation of the random policy and for value
+    iteration: the values after k sweeps and their greedy actions, k = 0, 1, 2, 3, 10 and the limit.
+    ``world`` defaults to Sutton & Barto's 4x4 grid."""
+    world = sutton_grid() if world is None else world
+    finite = [k for k in ks if not math.isinf(k)]
+    fig, axes = new_figure(len(methods), len(ks), figsize=(2.05 * len(ks) + 1.2, 2.25 * len(methods) + 0.5))
+    axes = np.atleast_2d(axes)
+    names = {"evaluation": "policy evaluation,\nrandom policy", "value": "value iteration"}
+    for row, method in zip(axes, methods):
+        history = sweep_values(world, max(finite, default=0), method=method, gamma=gamma, in_place=in_place)
+        limit = sweep_limit(world, method=method, gamma=gamma)
+        live = ~np.asarray(world.terminal)
+        vmin = float(min(limit[live].min(), history[:, live].min()))
+        vmax = float(max(limit[live].max(), history[:, live].max(), 0.0))
+        for ax, k in zip(row, ks):
+            V = limit if math.isinf(k) else history[int(k)]
+            heat = draw_sweep(
+                ax, world, V, gamma=gamma, vmin=vmin, vmax=vmax, title="k = inf" if math.isinf(k) else f"k = {k}"
+            )["heat"]
+        row[0].set_ylabel(names[method], fontsize="medium")
+        fig.colorbar(heat, ax=list(row), fraction=0.025, pad=0.02, label="V_k(s)")
+    order = "in place (the thesis's way)" if in_place else "two arrays (as in Sutton & Barto's Fig 4.1)"
+    fig.suptitle(
+        f"Sweep by sweep on {world.name}, gamma={gamma:g}, sweeps {order}: values (colour, numbers) "
+        "and every greedy action of them (arrows)",
+        fontsize="medium",
+    )
+    return fig
+
+
+# =============================================================================================
 # Figs 2.5-2.7: policy iteration, value iteration and the Bellman residual (section 2.5, pp.13-17)
 # =============================================================================================
+#: The readings of the residual experiment that the chapter tests and keeps (thesis pp.14-16; the
+#: text lost its zeros). The goal pays 100 ("goal = 1"); policy iteration starts from the
+#: equiprobable random policy (not stated; Sutton & Barto's starting point) and carries its
+#: values from iteration to iteration; the maze is not run in the first SKIP episodes, as the
+#: thesis says. ``residual_readings`` runs the alternatives.
+GOAL_REWARD = 100.0
+START = "random"
+SKIP = 2
+GOALS = (1.0, 10.0, 100.0, 1000.0)
+STARTS = ("random", "north")
+
+#: What the thesis reports for figs 2.5-2.6 (p.15 and the labels of fig 2.5), to compare with.
+THESIS_RESIDUAL = {
+    "res 0.1: last iteration": 7,  # fig 2.5: "res:.1 Episode 7"
+    "largest residual: near-optimal from": 23,  # p.15: "near-optimality around the 23th episode"
+    "largest residual: optimal from": 32,  # p.15: "does not converge ... before episode 32"
+    "largest residual: last iteration": 42,  # fig 2.5: "res:1 Episode 42"; "detected 1[0] episodes later"
+    "maze runs skipped": 2,  # p.15: "does not try to solve the maze in the two initial episodes"
+}
+
+
+def residual_world(*, goal=GOAL_REWARD, seed=None):
+    """The maze of figs 2.5-2.7: ``random-obstacles-20x20`` (obstacles -1, every other move 0),
+    its goal paying ``goal`` (default: the chapter's reading, 100). ``seed`` draws another maze."""
+    return problems.load("random-obstacles-20x20", seed=seed, rewards={"goal": float(goal)})
+
+
 class PolicyRunner:
     """Solve the maze with a fixed deterministic policy, as the thesis does after every DP iteration.
 
@@ -219,18 +446,100 @@ class PolicyRunner:
         return policy_path(self._mdp, np.asarray(policy, dtype=np.int64), max_steps=self.max_steps)
 
 
+def _start_policy(mdp, start):
+    """(pi as an (S, A) matrix, the deterministic policy or None) to start policy iteration from."""
+    check_choice("start", start, STARTS)
+    if start == "random":  # the equiprobable random policy
+        return np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions), None
+    policy = np.zeros(mdp.n_states, dtype=np.int64)  # action 0 (north) everywhere: rl.policy_iteration's
+    return policy, policy
+
+
+def thesis_policy_iteration(
+    mdp, *, residual, gamma=0.99, start=START, change_threshold=0.1, patience=2, max_iterations=1000
+) -> dict:
+    """Policy iteration as the thesis's residual experiment runs it (pp.14-15), iteration by iteration.
+
+    Starts from V = 0 and the policy ``start`` ("random": equiprobable; "north": action 0
+    everywhere, ``rl.policy_iteration``'s default). Each iteration evaluates the policy in place
+    from the previous iteration's values until a sweep changes no value by ``residual`` or more
+    (``math.inf``: one sweep), then improves it greedily (ties: keep the current action, else the
+    lowest index). It stops when an improvement changes no action and, for a residual above
+    ``change_threshold`` (0.1, the thesis's), no update moved a value by more than 0.1 in the last
+    ``patience`` (2) iterations either ("we also need to see no changes > .1 in values for 2
+    iterations"). With a residual at or below 0.1 this is ``rl.policy_iteration``'s own rule,
+    and from ``start="north"`` the two give the same iterations.
+
+    Returns a dict of per-iteration arrays (``policy`` (iterations, S), ``sweeps``, ``updates``,
+    ``value_changes``, ``policy_changes``, ``cpu_time``) plus the final ``V`` and ``converged``.
+    The first improvement of the random policy counts every non-terminal state as changed.
+    """
+    pi, policy = _start_policy(mdp, start)
+    n_live = int((~mdp.terminal).sum())
+    V = np.zeros(mdp.n_states)
+    log = {key: [] for key in ("policy", "sweeps", "updates", "value_changes", "policy_changes", "cpu_time")}
+    converged = False
+    for _ in range(int(max_iterations)):
+        t0 = time.thread_time()
+        ev = dp.policy_evaluation(mdp, pi, gamma=gamma, residual=residual, V0=V, change_threshold=change_threshold)
+        V = ev.V
+        new = dp.policy_improvement(mdp, V, gamma=gamma, policy=policy)
+        changes = n_live if policy is None else int(np.count_nonzero(new != policy))
+        for key, value in (
+            ("policy", new),
+            ("sweeps", ev.sweeps),
+            ("updates", ev.updates),
+            ("value_changes", int(ev.history["value_changes"][0])),
+            ("policy_changes", changes),
+            ("cpu_time", time.thread_time() - t0),
+        ):
+            log[key].append(value)
+        policy = pi = new
+        recent = log["value_changes"][-patience:]
+        quiet = len(recent) == patience and not any(recent)
+        if changes == 0 and (residual <= change_threshold or quiet):
+            converged = True
+            break
+    out = {key: np.array(values) for key, values in log.items()}
+    out.update(V=V, converged=converged)
+    return out
+
+
+def _value_iteration_log(mdp, *, residual, gamma, change_threshold):
+    """Value iteration sweep by sweep, in the shape of ``thesis_policy_iteration``'s result."""
+    result = dp.value_iteration(
+        mdp, gamma=gamma, residual=residual, change_threshold=change_threshold, record_policies=True
+    )
+    h = result.history
+    n = len(h["policy"])
+    return {
+        "policy": h["policy"],
+        "sweeps": np.ones(n, dtype=np.int64),
+        "updates": np.full(n, int((~mdp.terminal).sum())),
+        "value_changes": h["value_changes"],
+        "policy_changes": h["policy_changes"],
+        "cpu_time": h["cpu_time"],
+        "V": result.V,
+        "converged": bool(result.converged),
+    }
+
+
 @dataclass
 class DPRun:
     """One DP agent of figs 2.5-2.7, iteration by iteration and episode by episode.
 
     An *iteration* is one policy evaluation plus one improvement (policy iteration) or one sweep
     (value iteration); *episode* ``e`` first runs iteration ``e`` (if the agent has not stopped) and
-    then solves the maze with the resulting greedy policy. Per iteration: ``sweeps``, ``updates``
-    (state values written), ``value_changes`` (updates that moved a value by more than
-    ``change_threshold``), ``policy_changes``, ``policies``. Per episode: ``steps``, ``reward``,
-    ``reached`` (the run ended in the goal), ``updates_per_episode`` and ``cpu_time`` (seconds:
-    the DP iteration plus the maze run; not reproducible). ``optimal`` says whether the final
-    policy has the optimal value in every state (checked by a linear solve).
+    then solves the maze with the resulting greedy policy, except in the first ``skip`` episodes,
+    where the thesis did not run the maze. Per iteration: ``sweeps``, ``updates`` (state values
+    written), ``value_changes`` (updates that moved a value by more than ``change_threshold``),
+    ``policy_changes``, ``policies``. Per episode: ``steps``, ``reward`` (0 where the maze was not
+    run), ``updates_per_episode``, ``cpu_time`` (seconds: the DP iteration plus the maze run; not
+    reproducible), ``attempted`` (the maze was run), and what the episode's policy does in the
+    maze whether or not it was run: ``run_steps``, ``run_reward``, ``reached`` (ends in the goal).
+    ``best_reward`` is what an optimal policy's run earns; ``optimal`` says whether the final
+    policy has the optimal value in every state (checked by a linear solve); ``V`` the final values
+    (in the numbering of the MDP that was swept).
     """
 
     label: str
@@ -249,6 +558,13 @@ class DPRun:
     updates_per_episode: np.ndarray
     cpu_time: np.ndarray
     optimal: bool = False
+    start: str = START
+    skip: int = 0
+    attempted: np.ndarray | None = None
+    run_steps: np.ndarray | None = None
+    run_reward: np.ndarray | None = None
+    best_reward: float = math.nan
+    V: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
 
     @property
@@ -261,9 +577,23 @@ class DPRun:
 
     @property
     def first_success(self):
-        """The first episode (1-based) whose run reaches the goal, or None."""
+        """The first episode (1-based) whose policy reaches the goal, or None."""
         hits = np.flatnonzero(self.reached)
         return int(hits[0]) + 1 if hits.size else None
+
+    @property
+    def first_optimal(self):
+        """The first episode (1-based) whose policy's run earns what an optimal run earns, or None."""
+        if self.run_reward is None:
+            return None
+        hits = np.flatnonzero(self.reached & np.isclose(self.run_reward, self.best_reward))
+        return int(hits[0]) + 1 if hits.size else None
+
+    @property
+    def failed_episodes(self) -> int:
+        """Episodes whose maze run was made and ended without the goal (truncated)."""
+        attempted = np.ones(self.episodes, dtype=bool) if self.attempted is None else self.attempted
+        return int((attempted & ~self.reached).sum())
 
     def curves(self) -> dict:
         """The per-episode records under the names ``rlbook.plot.learning_curves`` reads."""
@@ -282,7 +612,8 @@ class DPRun:
             "updates": int(self.updates.sum()),
             "policy_changes": int(self.policy_changes.sum()),
             "first_success": self.first_success,
-            "failed_episodes": int((~self.reached).sum()),
+            "first_optimal": self.first_optimal,
+            "failed_episodes": self.failed_episodes,
             "total_reward": float(self.reward.sum()),
             "maze_steps": int(self.steps.sum()),
             "converged": self.converged,
@@ -301,36 +632,43 @@ def _warm_up():
     dp.value_iteration(tiny, gamma=0.9, max_sweeps=1, record_policies=True)
 
 
-def _episodes(mdp, runner, label, method, residual, order, result, episodes, V_star, gamma, per_iteration):
-    """Turn a DP result with per-iteration policies into the per-episode records of the thesis."""
-    h = result.history
-    policies = h["policy"]
+def _episodes(mdp, runner, it, *, label, method, residual, order, start, episodes, skip, gamma, check_optimal=True):
+    """Turn a DP log (``thesis_policy_iteration``'s shape) into the per-episode records of the thesis."""
+    policies = it["policy"]
     n_iter = len(policies)
+    episodes = n_iter if episodes is None else int(episodes)
+    V_star = dp.value_iteration(mdp, gamma=gamma, residual=1e-12).V
+    best = runner(dp.policy_improvement(mdp, V_star, gamma=gamma))
     steps = np.zeros(episodes, dtype=np.int64)
     reward = np.zeros(episodes)
     reached = np.zeros(episodes, dtype=bool)
+    attempted = np.arange(episodes) >= skip
+    run_steps = np.zeros(episodes, dtype=np.int64)
+    run_reward = np.zeros(episodes)
     cpu = np.zeros(episodes)
     upd = np.zeros(episodes, dtype=np.int64)
     for e in range(episodes):
         policy = policies[min(e, n_iter - 1)]
         t0 = time.thread_time()
-        steps[e], reward[e], reached[e] = runner(policy)
-        cpu[e] = time.thread_time() - t0
+        run_steps[e], run_reward[e], reached[e] = runner(policy)
+        if attempted[e]:
+            cpu[e] = time.thread_time() - t0
+            steps[e], reward[e] = run_steps[e], run_reward[e]
         if e < n_iter:  # the DP iteration of this episode (none once it stopped)
-            cpu[e] += h["cpu_time"][e]
-            upd[e] = per_iteration["updates"][e]
+            cpu[e] += it["cpu_time"][e]
+            upd[e] = it["updates"][e]
     final = policies[-1]
-    optimal = bool(np.max(np.abs(exact_values(mdp, final, gamma) - V_star)) < 1e-8)
+    optimal = check_optimal and bool(np.max(np.abs(exact_values(mdp, final, gamma) - V_star)) < 1e-8)
     return DPRun(
         label=label,
         method=method,
         residual=residual,
         order=order,
-        converged=bool(result.converged),
-        sweeps=np.asarray(per_iteration["sweeps"]),
-        updates=np.asarray(per_iteration["updates"]),
-        value_changes=np.asarray(h["value_changes"]),
-        policy_changes=np.asarray(h["policy_changes"]),
+        converged=bool(it["converged"]),
+        sweeps=np.asarray(it["sweeps"]),
+        updates=np.asarray(it["updates"]),
+        value_changes=np.asarray(it["value_changes"]),
+        policy_changes=np.asarray(it["policy_changes"]),
         policies=np.asarray(policies),
         steps=steps,
         reward=reward,
@@ -338,6 +676,13 @@ def _episodes(mdp, runner, label, method, residual, order, result, episodes, V_s
         updates_per_episode=upd,
         cpu_time=cpu,
         optimal=optimal,
+        start=start,
+        skip=int(skip),
+        attempted=attempted,
+        run_steps=run_steps,
+        run_reward=run_reward,
+        best_reward=float(best[1]),
+        V=np.asarray(it["V"]),
     )
 
 
@@ -351,59 +696,73 @@ def _prepare(world, order):
 
 
 def run_policy_iteration(
-    world, *, residual, gamma=0.99, episodes=100, max_steps=None, order="state", change_threshold=0.1, label=None
+    world,
+    *,
+    residual,
+    gamma=0.99,
+    episodes=100,
+    max_steps=None,
+    order="state",
+    change_threshold=0.1,
+    start=START,
+    skip=SKIP,
+    label=None,
+    check_optimal=True,
 ) -> DPRun:
     """Policy iteration episode by episode (figs 2.5-2.6): iteration e evaluates to ``residual``
-    (``math.inf``: one sweep), improves, and the maze is solved with the new policy."""
+    (``math.inf``: one sweep), improves, and the maze is solved with the new policy
+    (``thesis_policy_iteration``). ``episodes=None``: one episode per iteration.
+    ``check_optimal=False`` skips the linear solve behind ``DPRun.optimal`` (then False)."""
     mdp = _prepare(world, order)
     _warm_up()
     runner = PolicyRunner(mdp, max_steps=max_steps)
-    V_star = dp.value_iteration(mdp, gamma=gamma, residual=1e-12).V
-    result = dp.policy_iteration(
-        mdp, gamma=gamma, residual=residual, change_threshold=change_threshold, record_policies=True
-    )
-    h = result.history
+    it = thesis_policy_iteration(mdp, residual=residual, gamma=gamma, start=start, change_threshold=change_threshold)
     return _episodes(
         mdp,
         runner,
-        label or residual_label(residual),
-        "policy",
-        residual,
-        order,
-        result,
-        episodes,
-        V_star,
-        gamma,
-        {"sweeps": h["sweeps"], "updates": h["updates"]},
+        it,
+        label=label or residual_label(residual),
+        method="policy",
+        residual=residual,
+        order=order,
+        start=start,
+        episodes=episodes,
+        skip=skip,
+        gamma=gamma,
+        check_optimal=check_optimal,
     )
 
 
 def run_value_iteration(
-    world, *, residual=1e-6, gamma=0.99, episodes=100, max_steps=None, order="state", change_threshold=0.1, label=None
+    world,
+    *,
+    residual=1e-6,
+    gamma=0.99,
+    episodes=100,
+    max_steps=None,
+    order="state",
+    change_threshold=0.1,
+    skip=SKIP,
+    label=None,
 ) -> DPRun:
-    """Value iteration episode by episode (fig 2.7): one sweep (greedy actions found in place), then
-    the maze is solved with the greedy policy of the sweep."""
+    """Value iteration episode by episode (fig 2.7): one sweep from V = 0 (greedy actions found in
+    place), then the maze is solved with the greedy policy of the sweep."""
     mdp = _prepare(world, order)
     _warm_up()
     runner = PolicyRunner(mdp, max_steps=max_steps)
-    V_star = dp.value_iteration(mdp, gamma=gamma, residual=1e-12).V
-    result = dp.value_iteration(
-        mdp, gamma=gamma, residual=residual, change_threshold=change_threshold, record_policies=True
-    )
-    n = len(result.history["policy"])
-    n_live = int((~mdp.terminal).sum())
+    it = _value_iteration_log(mdp, residual=residual, gamma=gamma, change_threshold=change_threshold)
     return _episodes(
         mdp,
         runner,
-        label or "value iteration",
-        "value",
-        residual,
-        order,
-        result,
-        episodes,
-        V_star,
-        gamma,
-        {"sweeps": np.ones(n, dtype=np.int64), "updates": np.full(n, n_live)},
+        it,
+        label=label or "value iteration",
+        method="value",
+        residual=residual,
+        order=order,
+        start="zero values",
+        episodes=episodes,
+        skip=skip,
+        gamma=gamma,
     )
 
 
@@ -411,14 +770,23 @@ RESIDUALS = (math.inf, 1.0, 0.1, 0.01, 0.001, 1e-6)
 
 
 def residual_experiment(
-    world=None, *, residuals=RESIDUALS, gamma=0.99, episodes=100, max_steps=None, order="state", change_threshold=0.1
+    world=None,
+    *,
+    residuals=RESIDUALS,
+    gamma=0.99,
+    episodes=100,
+    max_steps=None,
+    order="state",
+    change_threshold=0.1,
+    start=START,
+    skip=SKIP,
 ) -> dict:
     """Figs 2.5-2.6: one policy-iteration agent per Bellman residual on the 20x20 obstacle maze.
 
-    Returns ``{label: DPRun}``. ``max_steps`` bounds each maze run (default: the world's bound,
-    10,000 steps for ``random-obstacles-20x20``).
+    Returns ``{label: DPRun}``. ``world`` defaults to ``residual_world()`` (the goal pays 100);
+    ``max_steps`` bounds each maze run (default: the world's bound, 10,000 steps).
     """
-    world = problems.load("random-obstacles-20x20") if world is None else world
+    world = residual_world() if world is None else world
     return {
         residual_label(r): run_policy_iteration(
             world,
@@ -428,18 +796,87 @@ def residual_experiment(
             max_steps=max_steps,
             order=order,
             change_threshold=change_threshold,
+            start=start,
+            skip=skip,
         )
         for r in residuals
     }
 
 
+def residual_readings(
+    *, goals=GOALS, starts=STARTS, residuals=(0.1, math.inf), gamma=0.99, seed=None, world=None
+) -> list:
+    """The sensitivity run behind the chapter's readings of figs 2.5-2.6: the residual experiment
+    for each goal reward and each initial policy, on the chapter's maze (or ``seed``'s).
+
+    Returns one dict per (goal, start): ``goal``, ``start`` and, per residual label, the DPRun's
+    ``iterations``, ``first_success``, ``first_optimal`` and ``optimal`` under keys such as
+    ``"res=0.1 iterations"``; plus ``matches``, the thesis findings it reproduces
+    (``reading_matches``). Maze runs are bounded by the number of states (a deterministic
+    policy that reaches the goal at all does so in fewer steps).
+    """
+    rows = []
+    for goal in goals:
+        if world is None:
+            maze = residual_world(goal=goal, seed=seed)
+        else:
+            maze = world.replace(rewards={"goal": float(goal)})
+        for start in starts:
+            row = {"goal": float(goal), "start": start}
+            for r in residuals:
+                run = run_policy_iteration(
+                    maze, residual=r, gamma=gamma, episodes=None, max_steps=maze.n_states, start=start
+                )
+                label = residual_label(r)
+                row[f"{label} iterations"] = run.iterations
+                row[f"{label} first_success"] = run.first_success
+                row[f"{label} first_optimal"] = run.first_optimal
+                row[f"{label} optimal"] = run.optimal
+            row["matches"] = reading_matches(row)
+            rows.append(row)
+    return rows
+
+
+def reading_matches(row) -> dict:
+    """Which of the thesis's findings for figs 2.5-2.6 a row of ``residual_readings`` reproduces:
+
+    * ``"res 0.1 stops near 7"``: the residual 0.1 stops within 2 iterations of episode 7;
+    * ``"runs reach the goal from episode 3"``: with the residual 0.1 the first policy that
+      reaches the goal comes by episode 3 (the thesis skipped only two maze runs);
+    * ``"one sweep optimal near 32"``: one sweep first earns the optimal reward within 5 episodes
+      of episode 32;
+    * ``"one sweep stops near 42"``: one sweep stops within 3 iterations of episode 42.
+    """
+    t = THESIS_RESIDUAL
+    near = lambda value, target, tol: value is not None and abs(value - target) <= tol  # noqa: E731
+    first = row.get("res=0.1 first_success")
+    return {
+        "res 0.1 stops near 7": near(row.get("res=0.1 iterations"), t["res 0.1: last iteration"], 2),
+        "runs reach the goal from episode 3": first is not None and first <= t["maze runs skipped"] + 1,
+        "one sweep optimal near 32": near(
+            row.get("one sweep (res=inf) first_optimal"), t["largest residual: optimal from"], 5
+        ),
+        "one sweep stops near 42": near(
+            row.get("one sweep (res=inf) iterations"), t["largest residual: last iteration"], 3
+        ),
+    }
+
+
 def dp_comparison(
-    world=None, *, residual=1e-6, gamma=0.99, episodes=100, max_steps=None, orders=("state", "goal-first")
+    world=None,
+    *,
+    residual=1e-6,
+    gamma=0.99,
+    episodes=100,
+    max_steps=None,
+    orders=("state", "goal-first"),
+    start=START,
+    skip=SKIP,
 ) -> dict:
     """Fig 2.7: value iteration against policy iteration, both stopped by the same residual, for each
     sweep order (``"state"``: the library's row-major numbering, from the start corner to the goal;
     ``"goal-first"``: states sorted by distance to the goal). Returns ``{label: DPRun}``."""
-    world = problems.load("random-obstacles-20x20") if world is None else world
+    world = residual_world() if world is None else world
     out = {}
     for order in orders:
         suffix = "" if order == "state" else ", goal-first sweep"
@@ -450,6 +887,7 @@ def dp_comparison(
             episodes=episodes,
             max_steps=max_steps,
             order=order,
+            skip=skip,
             label=f"value iteration{suffix}",
         )
         out[f"policy iteration{suffix}"] = run_policy_iteration(
@@ -459,37 +897,44 @@ def dp_comparison(
             episodes=episodes,
             max_steps=max_steps,
             order=order,
+            start=start,
+            skip=skip,
             label=f"policy iteration{suffix}",
         )
     return out
 
 
-def residual_robustness(seeds=range(1, 13), *, residuals=RESIDUALS, gamma=0.99) -> dict:
-    """The residual experiment on other random 20x20 obstacle mazes (``seed=`` of the problem):
-    for each seed the first episode whose policy reaches the goal, per residual, or None for a
+def residual_robustness(seeds=range(1, 13), *, residuals=RESIDUALS, gamma=0.99, goal=GOAL_REWARD, start=START) -> dict:
+    """The residual experiment on other random 20x20 obstacle mazes (``seed=`` of the problem).
+
+    Returns ``{seed: {label: (iterations, first_success, optimal)}}``, or ``{seed: None}`` for a
     maze where the optimal policy does not go to the goal at all (from the start every route
-    crosses an obstacle, and its -1 outweighs the discounted goal reward)."""
+    crosses obstacles whose cost outweighs the discounted goal reward).
+    """
     out = {}
     for seed in seeds:
-        world = problems.load("random-obstacles-20x20", seed=seed)
+        world = residual_world(goal=goal, seed=seed)
         mdp = world.to_mdp()
-        runner = PolicyRunner(mdp, max_steps=mdp.n_states)  # a deterministic path to the goal is shorter
+        runner = PolicyRunner(mdp, max_steps=mdp.n_states)
         if not runner(dp.value_iteration(mdp, gamma=gamma, residual=1e-10).policy)[2]:
             out[seed] = None
             continue
         row = {}
         for r in residuals:
-            policies = dp.policy_iteration(mdp, gamma=gamma, residual=r, record_policies=True).history["policy"]
-            row[residual_label(r)] = next(i + 1 for i, p in enumerate(policies) if runner(p)[2])
+            run = run_policy_iteration(
+                world, residual=r, gamma=gamma, episodes=None, max_steps=mdp.n_states, start=start
+            )
+            row[residual_label(r)] = (run.iterations, run.first_success, run.optimal)
         out[seed] = row
     return out
 
 
 def describe_steps(run: DPRun) -> str:
-    """The steps of each iteration's maze run, run-length encoded: '1-22: truncated, 23-25: 38'."""
+    """The length of each iteration's maze run, run-length encoded: '1-22: truncated, 23-25: 38'.
+    Episodes whose run was skipped are described by what their policy would do."""
+    steps = run.steps if run.run_steps is None else run.run_steps
     values = [
-        "truncated" if not ok else str(int(s))
-        for s, ok in zip(run.steps[: run.iterations], run.reached[: run.iterations])
+        "truncated" if not ok else str(int(s)) for s, ok in zip(steps[: run.iterations], run.reached[: run.iterations])
     ]
     parts, i = [], 0
     while i < len(values):
@@ -502,18 +947,18 @@ def describe_steps(run: DPRun) -> str:
 
 
 @recipe("2.5")
-def fig_2_5(experiment=None, **kwargs):
+def fig_2_5(experiment=None, *, thesis=True, **kwargs):
     """Fig 2.5: per policy-iteration iteration, the value updates, the updates that moved a value by
     more than 0.1, and the policy changes, one line per residual (a dot marks the last iteration)."""
     experiment = residual_experiment(**kwargs) if experiment is None else experiment
-    fig, axes = new_figure(1, 3, figsize=(13, 3.8))
+    fig, axes = new_figure(1, 3, figsize=(13, 4.0))
     palette = colours(len(experiment))
     panels = (
-        ("updates", "value updates per iteration"),
-        ("value_changes", "updates that moved a value by > 0.1"),
-        ("policy_changes", "policy changes per iteration"),
+        ("updates", "value updates per iteration", "state values written"),
+        ("value_changes", "updates that moved a value by > 0.1", "updates moving a value > 0.1"),
+        ("policy_changes", "policy changes per iteration", "actions changed"),
     )
-    for ax, (key, title) in zip(axes, panels):
+    for ax, (key, title, ylabel) in zip(axes, panels):
         for colour, (label, run) in zip(palette, experiment.items()):
             y = getattr(run, key).astype(float)
             x = np.arange(1, len(y) + 1)
@@ -521,43 +966,78 @@ def fig_2_5(experiment=None, **kwargs):
             ax.plot(x[-1], max(y[-1], 0.5), "o", color=colour, ms=5)
         ax.set_yscale("symlog", linthresh=1)
         ax.set_xlabel("policy-iteration iteration (= episode)")
+        ax.set_ylabel(f"{ylabel} (symlog scale)")
         ax.set_title(title, fontsize="medium")
         ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("count (symlog scale)")
+        if thesis:
+            for x, text in (
+                (THESIS_RESIDUAL["res 0.1: last iteration"], "thesis: res .1 stops"),
+                (THESIS_RESIDUAL["largest residual: last iteration"], "thesis: largest res. stops"),
+            ):
+                ax.axvline(x, color="gray", ls=":", lw=1)
+                ax.text(
+                    x,
+                    0.98,
+                    f" {text} ({x})",
+                    transform=ax.get_xaxis_transform(),
+                    fontsize=7,
+                    color="gray",
+                    va="top",
+                    rotation=90,
+                    ha="right",
+                )
     axes[0].legend(fontsize="small", title="Bellman residual", title_fontsize="small")
-    fig.suptitle("Fig 2.5: policy iteration on the 20x20 obstacle maze, gamma=0.99 (dot: last iteration)")
+    run = next(iter(experiment.values()))
+    fig.suptitle(
+        f"Fig 2.5: policy iteration on the 20x20 obstacle maze, gamma=0.99, start: the {run.start} policy "
+        "(dot: last iteration)"
+    )
     return fig
 
 
-# The six panels of figs 2.6 and 2.7, after the thesis's simulator (log scales where the counts
-# span decades).
-EPISODE_PANELS = ("reward", "cum_reward", "steps", "cpu_time", "cum_cpu_time", "cum_updates")
-LOG_PANELS = ("steps", "cpu_time", "cum_updates")
+# The panels of figs 2.6 and 2.7. The thesis plots CPU time; here a compiled sweep over 400
+# states takes microseconds, so CPU time per episode is mostly timer noise, and the value-update
+# count (deterministic) shows the cost instead. ``cpu=True`` draws the thesis's CPU panels.
+EPISODE_PANELS = ("reward", "cum_reward", "steps", "updates", "cum_updates", "cum_steps")
+LOG_PANELS = ("steps", "updates", "cum_updates", "cum_steps")
+CPU_PANELS = ("reward", "cum_reward", "cpu_time", "cum_cpu_time")
 
 
-def _episode_panels(runs, title, colors, styles=None):
-    return plot.learning_curves(
+def _episode_panels(runs, title, colors, styles=None, cpu=False):
+    panels, log = (CPU_PANELS, ("cpu_time", "cum_cpu_time")) if cpu else (EPISODE_PANELS, LOG_PANELS)
+    fig = plot.learning_curves(
         {label: run.curves() for label, run in runs.items()},
-        panels=EPISODE_PANELS,
+        panels=panels,
         spread=None,
         title=title,
         colors=colors,
         styles=styles,
-        log=LOG_PANELS,
-        ncols=3,
-        figsize=(13, 6.4),
+        log=log,
+        ncols=len(panels) // 2 if cpu else 3,
+        figsize=(11, 6.0) if cpu else (13, 6.6),
+        cpu_noise=None,
     )
+    if not cpu:
+        # Mark the last DP iteration on the accumulated updates: after it the policy is only run.
+        ax = fig.axes[panels.index("cum_updates")]
+        for colour, run in zip(colors, runs.values()):
+            ax.scatter([run.iterations], [run.updates.sum()], s=22, color=colour, edgecolor="black", zorder=4)
+    return fig
 
 
 @recipe("2.6")
-def fig_2_6(experiment=None, **kwargs):
-    """Fig 2.6: reward and CPU time per episode and accumulated, for each Bellman residual."""
+def fig_2_6(experiment=None, *, cpu=False, **kwargs):
+    """Fig 2.6: reward and cost per episode and accumulated, for each Bellman residual (the cost as
+    value updates and maze steps; ``cpu=True``: as measured CPU time, like the thesis)."""
     experiment = residual_experiment(**kwargs) if experiment is None else experiment
+    run = next(iter(experiment.values()))
+    what = "measured CPU time (varies from run to run)" if cpu else "dot: the last policy-iteration iteration"
     return _episode_panels(
         experiment,
-        "Fig 2.6: what the residual costs and earns, episode by episode "
-        "(CPU times are measured: they vary from run to run)",
+        f"Fig 2.6: what the residual costs and earns, episode by episode (goal pays {run.best_reward:g}; "
+        f"maze not run in the first {run.skip} episodes; {what})",
         colours(len(experiment)),
+        cpu=cpu,
     )
 
 
@@ -568,7 +1048,7 @@ def fig_2_5_2_6(experiment=None, **kwargs):
 
 
 @recipe("2.7")
-def fig_2_7(comparison=None, **kwargs):
+def fig_2_7(comparison=None, *, cpu=False, **kwargs):
     """Fig 2.7: value iteration against policy iteration (same residual), in both sweep orders."""
     comparison = dp_comparison(**kwargs) if comparison is None else comparison
     colors = ["tab:red" if label.startswith("value") else "tab:blue" for label in comparison]
@@ -576,10 +1056,11 @@ def fig_2_7(comparison=None, **kwargs):
     residual = next(iter(comparison.values())).residual
     return _episode_panels(
         comparison,
-        f"Fig 2.7: value iteration against policy iteration (both stopped at "
-        f"residual {residual:g}); dashed: sweeps that start at the goal",
+        f"Fig 2.7: value iteration against policy iteration (both stopped at residual {residual:g}); "
+        "dashed: sweeps that start at the goal; dot: the last DP iteration",
         colors,
         styles,
+        cpu=cpu,
     )
 
 

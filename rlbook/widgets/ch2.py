@@ -1,12 +1,23 @@
-"""Chapter 2's live panels: dynamic programming, the optimality models, batch TD against batch
-Monte Carlo, SARSA against Q-learning.
+"""Chapter 2's live panels: sweep by sweep, dynamic programming, the optimality models, batch TD
+against batch Monte Carlo, SARSA against Q-learning.
 
 Each panel is a ``*_compute`` (the numbers, from the library or from the chapter's figure
 recipes, so the panel and the figure cannot disagree), a ``*_draw`` (the figure, with a
-``refresh`` that updates it in place) and a ``*_panel`` that ties them to sliders.
+``refresh`` that updates it in place) and a ``*_panel`` that ties them to sliders. What each
+control changes on screen:
+
+* ``sweep_panel``: ``k`` the values (colours, numbers), the greedy arrows and the distances to the
+  limit in the status line; ``sweep`` (two arrays / in place) the same, from k = 1 on;
+* ``dp_panel``: ``gamma`` the values and the greedy policy; ``residual`` the per-iteration counts
+  on the right and the sweep and iteration counts in the status line (and the values a little);
+* ``optimality_panel``: ``horizon`` the finite-horizon bars, ``gamma`` the discounted bars;
+* ``td_mc_panel``: ``gamma`` the two estimates of V(s1) and V(s2);
+* ``control_panel``: ``alpha``, ``gamma``, ``epsilon`` the learning curves and the greedy paths.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -15,6 +26,10 @@ from ..worlds.mdp import greedy_path
 from .panel import LivePanel, _slider
 
 __all__ = [
+    "sweep_compute",
+    "sweep_draw",
+    "sweep_panel",
+    "DPView",
     "dp_compute",
     "dp_draw",
     "dp_panel",
@@ -28,63 +43,231 @@ __all__ = [
     "control_panel",
 ]
 
+# Slider-latency benchmarks of this chapter's panels (benchmarks/sliders.py finds them here).
+SLIDER_BENCHMARKS = {
+    "ch2 sweep by sweep (4x4 grid, k slider)": (
+        lambda: sweep_panel(),
+        [{"k": k} for k in (0, 1, 2, 3, 10)] + [{"in_place": True}],
+    ),
+}
+
+
+# -- sweep by sweep (section 2.5; Sutton & Barto's Fig 4.1) --------------------------------------
+
+_SWEEP_TITLES = {"evaluation": "policy evaluation, random policy", "value": "value iteration"}
+
+
+class _SweepCache:
+    """The values after every sweep, computed once per sweep kind (the slider only looks them up)."""
+
+    def __init__(self, world, gamma, k_max):
+        self.world, self.gamma, self.k_max = world, gamma, k_max
+        self.limits = {m: figures.sweep_limit(world, method=m, gamma=gamma) for m in figures.SWEEP_METHODS}
+        self._histories = {}
+
+    def history(self, method, in_place):
+        key = (method, bool(in_place))
+        if key not in self._histories:
+            self._histories[key] = figures.sweep_values(
+                self.world, self.k_max, method=method, gamma=self.gamma, in_place=in_place
+            )
+        return self._histories[key]
+
+    def colour_range(self, method):
+        live = ~np.asarray(self.world.terminal)
+        values = np.concatenate([self.history(method, p)[:, live].ravel() for p in (False, True)])
+        values = np.concatenate([values, self.limits[method][live]])
+        return float(values.min()), float(max(values.max(), 0.0))
+
+
+def sweep_compute(cache, *, k=1, in_place=False):
+    """The values after ``k`` sweeps of both methods, how far they are from their limits and
+    whether their greedy policies are already optimal."""
+    k = int(k)
+    if not 0 <= k <= cache.k_max:
+        raise ValueError(f"k must be an integer in [0, {cache.k_max}], got {k}")
+    V_star = cache.limits["value"]
+    out = {"k": k, "in_place": bool(in_place), "values": {}, "error": {}, "optimal": {}}
+    for method in figures.SWEEP_METHODS:
+        V = cache.history(method, in_place)[k]
+        out["values"][method] = V
+        out["error"][method] = float(np.abs(V - cache.limits[method]).max())
+        out["optimal"][method] = figures.greedy_is_optimal(cache.world, V, gamma=cache.gamma, V_star=V_star)
+    return out
+
+
+def sweep_draw(fig, cache, data):
+    axes = fig.subplots(1, 2)
+    drawn = {}
+    for ax, method in zip(axes, figures.SWEEP_METHODS):
+        vmin, vmax = cache.colour_range(method)
+        drawn[method] = figures.draw_sweep(
+            ax, cache.world, data["values"][method], gamma=cache.gamma, vmin=vmin, vmax=vmax, colorbar=True
+        )
+
+    def refresh(data):
+        for ax, method in zip(axes, figures.SWEEP_METHODS):
+            figures.draw_sweep(ax, cache.world, data["values"][method], gamma=cache.gamma, drawn=drawn[method])
+            ax.set_title(f"{_SWEEP_TITLES[method]}: k = {data['k']}", fontsize="medium")
+
+    refresh(data)
+    return refresh
+
+
+def sweep_panel(world=None, *, k=1, in_place=False, gamma=1.0, k_max=20):
+    """A slider over the sweep k (and a toggle between two-array and in-place sweeps): the values
+    of policy evaluation (random policy) and value iteration after k sweeps, and their greedy
+    actions, as in Sutton & Barto's Fig 4.1. ``world`` defaults to their 4x4 grid."""
+    import ipywidgets as w
+
+    world = figures.sutton_grid() if world is None else world
+    cache = _SweepCache(world, gamma, int(k_max))
+    controls = {
+        "k": _slider("int", k, 0, int(k_max), 1, "sweeps k"),
+        "in_place": w.ToggleButtons(
+            options=[("two arrays (S&B)", False), ("in place (thesis)", True)],
+            value=bool(in_place),
+            description="sweep",
+            style={"description_width": "initial", "button_width": "11em"},
+        ),
+    }
+
+    def status(d):
+        yes = {True: "yes", False: "no"}
+        return (
+            f"after k = {d['k']} sweeps ({'in place' if d['in_place'] else 'two arrays'}): "
+            f"largest distance to the limit {d['error']['evaluation']:.3f} (evaluation), "
+            f"{d['error']['value']:.3f} (value iteration); greedy policy optimal: "
+            f"{yes[d['optimal']['evaluation']]} (evaluation), {yes[d['optimal']['value']]} (value iteration)"
+        )
+
+    return LivePanel(
+        controls,
+        lambda **v: sweep_compute(cache, **v),
+        lambda fig, d: sweep_draw(fig, cache, d),
+        figsize=(9.4, 4.0),
+        status=status,
+        title=f"Sweep by sweep on {world.name}, gamma = {gamma:g}: V_k (colour, numbers) and its greedy actions",
+    )
+
 
 # -- dynamic programming (section 2.5) -----------------------------------------------------------
 
+CHANGE_THRESHOLD = 0.1  # the thesis's: a value "change" is a move by more than 0.1
 
-def dp_compute(world, *, method="value", gamma=0.9, residual=1e-3, eval_sweeps=None):
-    """Value or policy iteration with the given discount and Bellman residual."""
+
+@dataclass
+class DPView:
+    """What the DP panel shows: the final values and policy, and per iteration (policy iteration)
+    or per sweep (value iteration) the value and policy changes."""
+
+    V: np.ndarray
+    policy: np.ndarray
+    value_changes: np.ndarray
+    policy_changes: np.ndarray
+    sweeps: int
+    iterations: int
+    updates: int
+    converged: bool
+    first_success: int | None = None
+
+
+def dp_compute(world, *, method="value", gamma=0.9, residual=1e-3, start=figures.START):
+    """Value iteration (``method="value"``), or policy iteration as the residual experiment runs it
+    (``"policy"``: from the ``start`` policy, values carried over, ``figures.run_policy_iteration``)."""
     if method == "value":
-        return dp.value_iteration(world, gamma=gamma, residual=residual)
-    return dp.policy_iteration(world, gamma=gamma, residual=residual, eval_sweeps=eval_sweeps)
+        res = dp.value_iteration(world, gamma=gamma, residual=residual, change_threshold=CHANGE_THRESHOLD)
+        return DPView(
+            V=res.V,
+            policy=res.policy,
+            value_changes=res.history["value_changes"],
+            policy_changes=res.history["policy_changes"],
+            sweeps=res.sweeps,
+            iterations=res.iterations,
+            updates=res.updates,
+            converged=res.converged,
+        )
+    run = figures.run_policy_iteration(
+        world,
+        residual=residual,
+        gamma=gamma,
+        episodes=None,
+        max_steps=world.n_states,
+        start=start,
+        skip=0,
+        change_threshold=CHANGE_THRESHOLD,
+        check_optimal=False,
+    )
+    return DPView(
+        V=run.V,
+        policy=run.policies[-1],
+        value_changes=run.value_changes,
+        policy_changes=run.policy_changes,
+        sweeps=int(run.sweeps.sum()),
+        iterations=run.iterations,
+        updates=int(run.updates.sum()),
+        converged=run.converged,
+        first_success=run.first_success,
+    )
 
 
-def dp_draw(fig, world, result, method):
-    left, right = fig.subplots(1, 2, width_ratios=(1.25, 1))
-    plot.maze(world, ax=left, values=result.V, policy=result.policy, legend=False, title="greedy policy on V")
+def dp_draw(fig, world, view, method):
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.25, 1))
+    left = fig.add_subplot(grid[:, 0])
+    plot.maze(world, ax=left, values=view.V, policy=view.policy, legend=False, title="V and its greedy policy")
     heat, arrows = left.images[1], left.collections[-1]
-    lines = []
-    for key, style in (("value_changes", "o-"), ("policy_changes", "s-")):
-        lines += right.plot(*_history(result, key), style, ms=3, label=key.replace("_", " "))
-    right.set_xlabel("sweep" if method == "value" else "policy-iteration iteration")
-    right.set_ylabel("states")
-    right.legend(fontsize="small")
-    right.set_title("changes per " + ("sweep" if method == "value" else "iteration"))
+    heat.colorbar.set_label("V(s)")
+    unit = "sweep" if method == "value" else "policy-iteration iteration"
+    # One axis each: a single large count of value changes would flatten the policy changes.
+    rights = {}
+    for row, (key, label) in enumerate(
+        (("value_changes", f"values moved by > {CHANGE_THRESHOLD:g}"), ("policy_changes", "actions changed"))
+    ):
+        ax = fig.add_subplot(grid[row, 1])
+        (line,) = ax.plot(*_history(view, key), "o-" if row == 0 else "s-", ms=3, color=f"C{row}")
+        ax.set_yscale("symlog", linthresh=1)
+        ax.set_ylabel(f"{label}\n(symlog)", fontsize="small")
+        ax.set_title(f"{label} per {unit.split()[-1]}", fontsize="small")
+        ax.grid(True, alpha=0.3)
+        rights[key] = (ax, line)
+    rights["policy_changes"][0].set_xlabel(unit)
 
-    def refresh(result):
-        heat.set_data(plot.state_grid(world, result.V))
+    def refresh(view):
+        heat.set_data(plot.state_grid(world, view.V))
         heat.autoscale()
-        arrows.set_UVC(*plot.greedy_arrows(world, result.policy)[2:])
-        for line, key in zip(lines, ("value_changes", "policy_changes")):
-            line.set_data(*_history(result, key))
-        right.relim()
-        right.autoscale_view()
+        arrows.set_UVC(*plot.greedy_arrows(world, view.policy)[2:])
+        for key, (ax, line) in rights.items():
+            line.set_data(*_history(view, key))
+            ax.relim()
+            ax.autoscale_view()
 
     return refresh
 
 
-def _history(result, key):
-    y = result.history[key]
+def _history(view, key):
+    y = np.asarray(getattr(view, key))
     return np.arange(1, len(y) + 1), y
 
 
-def dp_panel(world, *, method="value", gamma=0.9, residual=1e-3):
+def dp_panel(world, *, method="value", gamma=0.9, residual=1e-3, start=figures.START):
     """gamma and residual sliders over value iteration (``method="value"``) or policy iteration."""
     controls = {
         "gamma": _slider("float", gamma, 0.0, 0.999, 0.001, "gamma", readout_format=".3f"),
         "residual": _slider("log", residual, -6, 2, 0.25, "residual"),
     }
 
-    def status(res):
-        return (
-            f"{res.sweeps} sweeps, {res.iterations} iterations, {res.updates} state updates, converged: {res.converged}"
-        )
+    def status(v):
+        text = f"{v.sweeps} sweeps, {v.iterations} iterations, {v.updates:,} value updates, converged: {v.converged}"
+        if method == "policy":
+            first = "never" if v.first_success is None else f"iteration {v.first_success}"
+            text += f"; first policy to reach the goal: {first}"
+        return text
 
     return LivePanel(
         controls,
-        lambda **v: dp_compute(world, method=method, **v),
+        lambda **v: dp_compute(world, method=method, start=start, **v),
         lambda fig, res: dp_draw(fig, world, res, method),
-        figsize=(8.6, 3.7),
+        figsize=(8.8, 4.0),
         status=status,
         title=f"{'Value' if method == 'value' else 'Policy'} iteration on {world.name}",
     )
