@@ -146,7 +146,8 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
     Q[:] = agent.initial_q(mdp.n_states, mdp.n_actions, mdp.terminal)
     records = new_records(runs, episodes, agent, step_cap)
     learner0, explore0 = agent.workspace(mdp), agent.explore.workspace(mdp)
-    workers = 1 if backend == "reference" else min(runs, (os.cpu_count() or 1) if n_jobs == -1 else n_jobs)
+    cores = max(2, os.cpu_count() or 1)  # the worker pool's size (rlbook/workers.py)
+    workers = 1 if backend == "reference" else min(runs, cores if n_jobs == -1 else min(n_jobs, cores))
     control = new_control(workers)
 
     def copy(ws):  # each worker its own workspace, restored from the pristine one at every run start

@@ -11,7 +11,9 @@ kernel compiles takes effect when it starts.
 
 from __future__ import annotations
 
+import os
 import threading
+from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 
 import numpy as np
 
@@ -29,40 +31,44 @@ def progress(control) -> int:
     return int(control[PROGRESS:].sum())
 
 
+_POOL = None
+_POOL_LOCK = threading.Lock()
+
+
+def _pool() -> ThreadPoolExecutor:
+    """One pool of worker threads for the process, made on first use: starting a thread per call
+    cost milliseconds on a loaded machine, as much as a small DP solve."""
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 1), thread_name_prefix="rlbook-worker")
+        return _POOL
+
+
 def run_workers(jobs, control, on_poll=None):
-    """Run each callable of ``jobs`` on its own thread until all return; stoppable by SIGINT.
+    """Run each callable of ``jobs`` on a worker thread until all return; stoppable by SIGINT.
 
     ``on_poll()`` is called every ``POLL_SECONDS`` while they run (the progress bar). The first
     exception a worker raises stops the others and is raised here."""
-    errors = []
-
-    def work(job):
-        try:
-            job()
-        except BaseException as error:  # noqa: BLE001 - handed to the calling thread
-            errors.append(error)
-            control[STOP] = 1
-
-    threads = [
-        threading.Thread(target=work, args=(job,), daemon=True, name=f"rlbook-worker-{i}") for i, job in enumerate(jobs)
-    ]
-    for thread in threads:
-        thread.start()
+    pool = _pool()
+    if len(jobs) > pool._max_workers:  # more jobs than threads: never wait on a queued job
+        raise ValueError(f"at most {pool._max_workers} jobs at once, got {len(jobs)}")
+    futures = [pool.submit(job) for job in jobs]
     try:
-        for thread in threads:
-            while thread.is_alive():
-                thread.join(POLL_SECONDS)
-                if on_poll is not None:
-                    on_poll()
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=POLL_SECONDS, return_when=FIRST_EXCEPTION)
+            if on_poll is not None:
+                on_poll()
+            if any(f.exception() is not None for f in done):
+                control[STOP] = 1
     except KeyboardInterrupt:
         control[STOP] = 1
-        for thread in threads:
-            thread.join()
+        wait(futures)
         raise
-    if errors:
-        raise errors[0]
-    if on_poll is not None:
-        on_poll()
+    for future in futures:
+        if future.exception() is not None:
+            raise future.exception()
 
 
 def call_stoppable(fn, *args, control):

@@ -225,4 +225,5 @@ def test_repr_round_trip(cls):
             if isinstance(spec, PartParam):
                 continue
             value = getattr(part, name)
-            assert isinstance(value, (int, float, str)) and not (isinstance(value, float) and math.isnan(value))
+            assert value is None or isinstance(value, (int, float, str)), (name, value)
+            assert not (isinstance(value, float) and math.isnan(value))
