@@ -1,0 +1,355 @@
+"""Chapter 3: the findings of its figures that are robust (seeded), the fig 3.5 table exactly, the
+checks of exercise 3 (they accept the solution and name the mistakes below), and the live panels
+(every slider changes what is plotted or the status line)."""
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import nbformat  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import rlbook as rl  # noqa: E402
+from rlbook import check, figures  # noqa: E402
+from rlbook.figures import ch3  # noqa: E402
+from rlbook.widgets import ch3 as panels  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+# -- fig 3.1: every DP agent finds an optimal policy ------------------------------------------------
+def test_the_three_dp_agents_are_optimal_everywhere():
+    world = rl.problems.load("random-obstacles-20x20")
+    agents = ch3.dp_policies(world)
+    assert len(agents) == 3
+    for agent in agents.values():
+        assert agent.optimal, agent.label
+        assert agent.steps == len(world.shortest_path()) - 1 == 38
+        assert world.terminal[agent.path[-1]]
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_dp_agents_are_optimal_on_other_obstacle_mazes(seed):
+    world = rl.problems.load("random-obstacles-20x20", seed=seed)
+    assert all(agent.optimal for agent in ch3.dp_policies(world).values())
+
+
+# -- fig 3.2: the landscape changes the best path; Q-learning finds it ---------------------------------
+def test_topology_makes_the_optimal_path_longer_and_q_learning_finds_it():
+    data = ch3.topology_experiment()
+    assert len(data.flat_path) - 1 == 11  # the diagonal, landscape off
+    assert len(data.dp_path) - 1 == 13  # a steep step blocks the diagonal
+    assert data.optimal_runs("Q-learning") >= 18
+    assert data.optimal_runs("SARSA") >= 12
+    for res in data.comparison.results.values():
+        assert res.steps[:, -100:].mean() < 20  # both learn to solve the maze
+
+
+# -- figs 3.3, 3.4, 3.6: gamma = 1 against gamma = 0.9 ---------------------------------------------------
+def test_the_two_ways_have_13_and_23_steps_and_gamma_one_values_every_way_the_same():
+    world = rl.problems.load("two-path-10x10")
+    short, long_ = ch3.two_ways(world)
+    assert (len(short) - 1, len(long_) - 1) == (ch3.SHORT_WAY, ch3.LONG_WAY) == (13, 23)
+    v1 = rl.value_iteration(world, gamma=1.0, residual=1e-12).V
+    assert np.allclose(v1[~world.terminal], 1.0)  # every way to the goal is worth the same
+    v9 = rl.value_iteration(world, gamma=0.9, residual=1e-12).V
+    assert v9[short[1]] > v9[long_[1]]  # gamma < 1 prefers the short way
+
+
+@pytest.fixture(scope="module")
+def discount():
+    return ch3.discount_experiment(episodes=3000, runs=10, checkpoints=(100, 1000))
+
+
+def test_gamma_one_learns_exactly_like_gamma_0_9_at_first(discount):
+    one, nine = discount.comparison["gamma=1"].steps, discount.comparison["gamma=0.9"].steps
+    first = ch3.first_difference(one, nine)
+    assert np.all(first > 1000)  # identical step records for the first thousand episodes, every run
+    k = list(discount.checkpoints).index(1000)
+    assert discount.short["gamma=1"][k] == discount.short["gamma=0.9"][k] == 1.0
+
+
+def test_in_the_long_run_gamma_one_loses_its_preference(discount):
+    one, nine = discount.comparison["gamma=1"], discount.comparison["gamma=0.9"]
+    assert discount.short["gamma=1"][-1] == 0.0 and discount.short["gamma=0.9"][-1] == 1.0
+    assert discount.flat["gamma=1"][-1] > 0.1 and discount.flat["gamma=0.9"][-1] == 0.0
+    assert one.steps[:, -500:].mean() > 100 > 20 > nine.steps[:, -500:].mean()
+    assert np.all(discount.gap["gamma=1"][-1] == 0.0)  # Q(S, N) == Q(S, S) exactly
+
+
+def test_a_small_alpha_keeps_gamma_one_on_the_short_way_longer():
+    data = ch3.discount_experiment(alpha=0.1, episodes=3000, runs=5, checkpoints=())
+    assert np.array_equal(data.comparison["gamma=1"].steps, data.comparison["gamma=0.9"].steps)
+
+
+# -- fig 3.5: the table, exactly ---------------------------------------------------------------------------
+def test_the_table_of_fig_3_5_exactly():
+    # alpha = 1/2: every value is a dyadic fraction, so floating point is exact here.
+    table = ch3.chain_table(0.5, 4)
+    np.testing.assert_array_equal(table, [[0.5, 0, 0], [0.75, 0.25, 0], [0.875, 0.5, 0.125], [0.9375, 0.6875, 0.3125]])
+    for n in (6, 25):
+        np.testing.assert_array_equal(ch3.chain_table(0.5, n), ch3.thesis_chain_table(0.5, n))
+        np.testing.assert_array_equal(ch3.chain_table(0.5, n), ch3.chain_closed_form(0.5, n))
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.37, 0.9])
+def test_the_thesis_rows_and_the_closed_form_match_the_updates(alpha):
+    a, r = alpha, 2.0
+    table = ch3.chain_table(a, 40, r=r)
+    np.testing.assert_allclose(table, ch3.thesis_chain_table(a, 40, r=r), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(ch3.chain_table(a, 40, k=9, r=r), ch3.chain_closed_form(a, 40, k=9, r=r), atol=1e-13)
+    # The printed rows 2-4 of the thesis's table.
+    x = 1 - a
+    np.testing.assert_allclose(table[1], [x * a * r + a * r, a**2 * r, 0.0], atol=1e-15)
+    np.testing.assert_allclose(table[2], [(x**2 + x + 1) * a * r, 2 * x * a**2 * r + a**2 * r, a**3 * r], atol=1e-15)
+    np.testing.assert_allclose(
+        table[3],
+        [(x**3 + x**2 + x + 1) * a * r, (3 * x**2 + 2 * x + 1) * a**2 * r, 3 * x * a**3 * r + a**3 * r],
+        atol=1e-15,
+    )
+
+
+def test_the_update_polynomials_are_the_binomial_tails():
+    polys = ch3.chain_polynomials(12, k=5)
+    for n in range(1, 13):
+        for k in range(1, 6):
+            coef = polys[n - 1][k - 1]
+            tail = ch3.binomial_tail_polynomial(n, k)
+            assert coef[: len(tail)] == tail and not any(coef[len(tail) :])
+    assert ch3.format_polynomial(polys[1][0]) == "2a - a^2"
+
+
+def test_equations_md_numbers_and_the_library_td0_agree():
+    np.testing.assert_allclose(
+        ch3.chain_table(0.5, 10)[[2, 4, 9]],
+        [[0.875, 0.5, 0.125], [0.969, 0.813, 0.5], [0.999, 0.989, 0.945]],
+        atol=6e-4,
+    )
+    np.testing.assert_allclose(
+        ch3.chain_table(0.1, 60)[[9, 59]], [[0.651, 0.264, 0.070], [0.998, 0.986, 0.947]], atol=6e-4
+    )
+    world = rl.GridWorld.from_text("S..G", rewards="binary")
+    east = np.full(world.n_states, world.action_names.index("E"))
+    res = rl.td0(world, east, alpha=0.37, gamma=1.0, episodes=30, seed=0)
+    np.testing.assert_array_equal(res.history[1:, [2, 1, 0]], ch3.chain_table(0.37, 30))
+
+
+def test_floating_point_ends_the_learning_rate_discount_only_for_large_alpha():
+    assert ch3.first_exact_one(0.5, 13) == 104
+    assert ch3.first_exact_one(0.9, 13) < ch3.first_exact_one(0.5, 13)
+    assert ch3.first_exact_one(0.1, 13, max_episodes=5000) is None
+
+
+# -- fig 3.7: five reward functions ---------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def rewards():
+    return ch3.reward_experiment()
+
+
+def test_punishing_walls_harder_does_not_help(rewards):
+    total = {label.split(":")[0]: res.steps.sum(axis=1).mean() for label, res in rewards.items()}
+    assert total["cyan"] > 5 * total["green"]
+    assert total["magenta"] > total["blue"]
+
+
+def test_discounting_slows_a_little_and_step_punishment_speeds_the_first_episodes(rewards):
+    res = {label.split(":")[0]: r for label, r in rewards.items()}
+    green, blue, red = (res[c].steps.sum(axis=1) for c in ("green", "blue", "red"))
+    se = np.hypot(green.std(), blue.std()) / np.sqrt(green.size)
+    assert 0 < green.mean() - blue.mean() < 0.05 * blue.mean() and green.mean() - blue.mean() > 3 * se
+    assert res["red"].steps[:, :10].sum(axis=1).mean() > 1.5 * res["green"].steps[:, :10].sum(axis=1).mean()
+    assert red.mean() < green.mean()  # ... and yet the binary reward catches up and ends ahead
+
+
+def test_step_punishment_leaves_holes_in_the_greedy_policy(rewards):
+    steps = {label.split(":")[0]: s for label, s in ch3.greedy_policy_steps(rewards).items()}
+    holes = {c: int(np.sum(~np.isfinite(s))) for c, s in steps.items()}
+    assert holes["green"] > 10 and holes["blue"] > 10 and holes["red"] < 10
+    optima = ch3.reward_optima()
+    assert all(20 < v < 30 for v in optima.values())  # every reward asks for a short way
+
+
+def test_steps_to_goal_finds_loops():
+    world = rl.problems.load("two-path-10x10")
+    best = rl.value_iteration(world, gamma=0.9, residual=1e-12)
+    assert ch3.steps_to_goal(world, best.policy) == 13
+    north = np.zeros(world.n_states, dtype=np.int64)
+    assert math.isinf(ch3.steps_to_goal(world, north))
+
+
+# -- the recipes are registered and draw ------------------------------------------------------------------
+def test_every_chapter_3_figure_has_a_recipe_that_draws(rewards, discount):
+    for number in ("3.1", "3.2", "3.3", "3.4", "3.5", "3.6", "3.7"):
+        assert number in figures.FIGURES
+    assert isinstance(ch3.fig_3_4(discount), matplotlib.figure.Figure)
+    assert isinstance(ch3.fig_3_6(discount), matplotlib.figure.Figure)
+    assert isinstance(ch3.fig_3_7(rewards), matplotlib.figure.Figure)
+    for number in ("3.1", "3.2", "3.3", "3.5"):
+        fig = figures.figure(number)
+        assert fig.axes
+        for ax in fig.axes:  # every axis with ticks is labelled (maze views and tables have none)
+            if ax.axison and len(ax.get_xticks()) and ax.get_label() != "<colorbar>":
+                assert ax.get_xlabel() and ax.get_ylabel(), (number, ax.get_title())
+            if ax.get_label() == "<colorbar>":
+                assert ax.get_ylabel(), (number, "colour bar without a label")
+
+
+# -- exercise 3: the checks ---------------------------------------------------------------------------------
+def solution_functions():
+    namespace = {"np": np, "rl": rl, "math": math}
+    nb = nbformat.read(ROOT / "solutions" / "03-simulator.ipynb", as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code" and cell.source.lstrip().startswith("def "):
+            exec(cell.source, namespace)
+    return namespace
+
+
+EX3 = solution_functions()
+
+
+def verdict(fn, student):
+    report = fn(student, quiet=True)
+    return report.passed, report.text()
+
+
+def _chain(update, order="far-first"):
+    def table(alpha, episodes, k=3, r=1.0):
+        V = [0.0] * k
+        out = np.zeros((episodes, k))
+        states = list(range(k - 1, -1, -1)) if order == "far-first" else list(range(k))
+        for n in range(episodes):
+            for j in states:
+                V[j] = update(V[j], r if j == 0 else V[j - 1], alpha)
+            out[n] = V
+        return out
+
+    return table
+
+
+def test_table_check_accepts_the_solution_and_names_the_mistakes():
+    assert verdict(check.learning_rate_table, EX3["my_chain_table"])[0]
+    # S_1 updated first: S_2 reads the successor's value of the same episode, not the previous one.
+    same_episode = _chain(lambda v, t, a: (1 - a) * v + a * t, order="near-first")
+    # The (1 - alpha) forgotten: the values grow past r.
+    forgets_one_minus_alpha = _chain(lambda v, t, a: v + a * t)
+    # The old value dropped altogether.
+    replaces_the_value = _chain(lambda v, t, a: a * t)
+
+    def one_episode_late(alpha, episodes, k=3, r=1.0):
+        return np.vstack([np.zeros((1, k)), EX3["my_chain_table"](alpha, episodes, k, r)[:-1]])
+
+    ok, text = verdict(check.learning_rate_table, same_episode)
+    assert not ok and "successor's value from the previous episode" in text
+    ok, text = verdict(check.learning_rate_table, forgets_one_minus_alpha)
+    assert not ok and "without taking away alpha * V(S_k)" in text
+    ok, text = verdict(check.learning_rate_table, replaces_the_value)
+    assert not ok and "the old value must stay" in text
+    ok, text = verdict(check.learning_rate_table, one_episode_late)
+    assert not ok and "one episode late" in text
+    ok, text = verdict(check.learning_rate_table, lambda alpha, episodes, k=3, r=1.0: np.zeros((k, episodes)))
+    assert not ok and "shape" in text and "Traceback" not in text
+
+
+def test_closed_form_check_accepts_the_solution_and_names_the_mistakes():
+    assert verdict(check.learning_rate_closed_form, EX3["my_closed_form"])[0]
+    solution = EX3["my_closed_form"]
+
+    def strictly_more(alpha, n, k, r=1.0):  # P[B > k]
+        return solution(alpha, n, k + 1, r)
+
+    def leading_term(alpha, n, k, r=1.0):
+        return r * math.comb(n, k) * alpha**k if k <= n else 0.0
+
+    def exactly_k(alpha, n, k, r=1.0):
+        return r * math.comb(n, k) * alpha**k * (1 - alpha) ** (n - k) if k <= n else 0.0
+
+    ok, text = verdict(check.learning_rate_closed_form, strictly_more)
+    assert not ok and "that is P[B > k]" in text
+    ok, text = verdict(check.learning_rate_closed_form, leading_term)
+    assert not ok and "only the leading term" in text
+    ok, text = verdict(check.learning_rate_closed_form, exactly_k)
+    assert not ok and "P[B = k] only" in text
+
+
+def test_stubs_get_a_failing_verdict():
+    def stub(*args):
+        raise NotImplementedError("write your code here")
+
+    for fn in (check.learning_rate_table, check.learning_rate_closed_form):
+        ok, text = verdict(fn, stub)
+        assert not ok and "not written yet" in text
+
+
+def test_hidden_cases_pass_for_the_solution_when_grading(monkeypatch):
+    monkeypatch.setenv("RLBOOK_GRADING", "1")
+    for fn, student in (
+        (check.learning_rate_table, EX3["my_chain_table"]),
+        (check.learning_rate_closed_form, EX3["my_closed_form"]),
+    ):
+        report = fn(student, quiet=True)
+        assert report.passed and report.hidden == 0, report.text()
+
+
+# -- the live panels: every slider changes the picture ----------------------------------------------------------
+def _lines(ax):
+    return [np.array(line.get_ydata(), dtype=float).copy() for line in ax.lines]
+
+
+def test_discount_panel_alpha_and_gamma_change_the_panel():
+    panel = panels.discount_panel()
+    curve, maze_one, maze_two = panel.figure.axes[0], panel.figure.axes[1], panel.figure.axes[2]
+    before, status = _lines(curve), panel.status.value
+    heat_one = maze_one.images[1].get_array().copy()
+    panel.update(alpha=0.9)  # gamma = 1 evens out within the panel's episodes
+    assert not np.allclose(_lines(curve)[0], before[0])
+    assert panel.status.value != status and "0/8 runs prefer the short way" in panel.status.value
+    assert not np.allclose(maze_one.images[1].get_array(), heat_one)
+    heat_two = maze_two.images[1].get_array().copy()
+    panel.update(gamma=0.7)
+    assert not np.allclose(maze_two.images[1].get_array(), heat_two)
+    assert "gamma=0.7" in panel.status.value and maze_two.get_title() == "gamma=0.7"
+
+
+def test_chain_panel_alpha_and_episodes_change_the_bars():
+    panel = panels.chain_panel()
+    left = panel.figure.axes[0]
+    heights = [rect.get_height() for rect in left.patches]
+    panel.update(alpha=0.2)
+    after = [rect.get_height() for rect in left.patches]
+    assert not np.allclose(heights, after)
+    np.testing.assert_allclose(after, ch3.chain_closed_form(0.2, 10, k=25)[-1], atol=1e-12)
+    status = panel.status.value
+    panel.update(episodes=40)
+    assert not np.allclose([rect.get_height() for rect in left.patches], after)
+    assert panel.status.value != status
+
+
+@pytest.mark.parametrize("change", [{"wall": -10.0}, {"step": -0.3}, {"gamma": 0.9}])
+def test_reward_panel_sliders_change_the_curve_values_and_status(change):
+    panel = panels.reward_panel()
+    curve, maze = panel.figure.axes[0], panel.figure.axes[1]
+    line = curve.lines[1]
+    before, heat, status = line.get_ydata().copy(), maze.images[1].get_array().copy(), panel.status.value
+    panel.update(**change)
+    assert not np.allclose(line.get_ydata(), before)
+    assert not np.allclose(maze.images[1].get_array(), heat)
+    assert panel.status.value != status
+
+
+def test_slider_benchmarks_build_and_move_their_panels():
+    assert len(panels.SLIDER_BENCHMARKS) >= 3
+    for make, changes in panels.SLIDER_BENCHMARKS.values():
+        panel = make()
+        panel.update(**changes[0])
+        assert panel.error is None and panel.timings["compute"] >= 0
