@@ -8,6 +8,7 @@ import pkgutil
 import re
 from importlib import import_module
 
+PER_MODULE = {"SLIDER_BENCHMARKS"}  # names every chapter module may define for itself
 _CHAPTER = re.compile(r"ch(\d+)$")
 
 
@@ -22,6 +23,13 @@ def import_chapters(package: str, path, namespace: dict) -> list:
         module = import_module(f"{package}.{name}")
         namespace[name] = module
         for attr in getattr(module, "__all__", ()):
+            if attr in PER_MODULE:
+                continue  # read from each chapter module, never from the package
+            if attr in exported:
+                raise ImportError(
+                    f"{package}.{name} exports {attr!r}, which an earlier chapter module of "
+                    f"{package} exports too: rename one of them"
+                )
             namespace[attr] = getattr(module, attr)
             exported.append(attr)
     return exported
