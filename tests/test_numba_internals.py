@@ -341,8 +341,12 @@ def test_source_hash_follows_every_source_byte(tmp_path):
     helper.write_bytes(bytes(data))
     changed = fast.source_hash(copy)
     assert changed != original
-    (copy / "new_module.py").write_text("")
+    (copy / "agents" / "new_learner.py").write_text("")
     assert fast.source_hash(copy) not in (changed, original)
+    # A chapter module holds no kernel code: editing it keeps the cache.
+    before = fast.source_hash(copy)
+    (copy / "figures" / "ch99.py").write_text("x = 1\n")
+    assert fast.source_hash(copy) == before
 
 
 def test_cache_base_from_the_environment(monkeypatch, tmp_path):

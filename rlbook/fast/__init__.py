@@ -21,8 +21,9 @@ cost of a step. A kernel inlined into it must not allocate.
 The on-disk cache is keyed by the package's sources. numba checks only the file that defines a
 cached function, but the kernels inline helpers from other files (``core.py``, ``explore.py``),
 so after a pull an edited helper could still run from a stale cached kernel. Importing this
-package (which Python does before any ``rlbook.fast`` submodule) therefore hashes every
-``rlbook/**/*.py`` (path and bytes, sorted by path) with numba's version, and points numba at
+package (which Python does before any ``rlbook.fast`` submodule) therefore hashes the sources a
+kernel can depend on (``KERNEL_SOURCES``: path and bytes, sorted by path) with numba's version,
+and points numba at
 ``<base>/<hash>``: ``base`` is ``$NUMBA_CACHE_DIR`` when set (the Makefile sets ``.numba_cache``),
 else ``$XDG_CACHE_HOME/rlbook-numba`` or ``~/.cache/rlbook-numba``. Any change to any source file
 is a new folder and a full recompile; old folders are not deleted (``make clean`` removes the
@@ -46,14 +47,28 @@ PACKAGE_ROOT = Path(__file__).resolve().parent.parent  # the rlbook/ folder
 _HASH_NAME = re.compile(r"[0-9a-f]{16}")
 
 
+# What a compiled kernel can depend on: the kernels themselves, the reference modules whose
+# registrations pick the kernels (the registry is read at compile time), and the helpers they
+# import. Chapter modules (figures/, widgets/, check/), worlds, plots and results hold no kernel
+# code, so editing them does not force a recompile.
+KERNEL_SOURCES = ("fast/", "agents/", "explore.py", "greedy.py", "parts.py", "workers.py", "_validate.py")
+
+
+def _kernel_source(relative: str) -> bool:
+    return any(relative == k or (k.endswith("/") and relative.startswith(k)) for k in KERNEL_SOURCES)
+
+
 def source_hash(root: str | os.PathLike = PACKAGE_ROOT) -> str:
-    """16 hex digits of sha256 over every ``*.py`` under ``root`` (relative path and bytes, sorted
-    by path) and numba's version: the name of this source tree's cache folder."""
+    """16 hex digits of sha256 over every kernel-relevant ``*.py`` under ``root`` (``KERNEL_SOURCES``:
+    relative path and bytes, sorted by path) and numba's version: this tree's cache folder."""
     root = Path(root)
     digest = hashlib.sha256(f"numba {numba.__version__}\n".encode())
     for path in sorted(root.rglob("*.py"), key=lambda p: p.relative_to(root).as_posix()):
+        relative = path.relative_to(root).as_posix()
+        if not _kernel_source(relative):
+            continue
         data = path.read_bytes()
-        digest.update(f"{path.relative_to(root).as_posix()}\n{len(data)}\n".encode())
+        digest.update(f"{relative}\n{len(data)}\n".encode())
         digest.update(data)
     return digest.hexdigest()[:16]
 
