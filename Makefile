@@ -19,9 +19,9 @@ export MPLBACKEND := Agg
 # What lint and format look at (notebooks are excluded in pyproject.toml's [tool.ruff]).
 LINTED := rlbook tests benchmarks
 # The packages constraints.txt pins: everything that changes results, outputs or the tooling.
-PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest tqdm ruff
+PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest tqdm ruff selenium
 
-.PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean
+.PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean browser
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -66,6 +66,20 @@ test: unit notebooks lint
 
 unit: $(STAMP)
 	$(BIN)/python -m pytest -q tests
+
+# Debian's Chromium and its driver, for tests/test_browser.py (part of `make unit`): installed with
+# apt (sudo when not root) only when missing; the test itself never downloads anything. Without
+# them the browser test is skipped with a message (under CI=true it fails instead).
+browser:
+	@if [ -x /usr/bin/chromium ] && [ -x /usr/bin/chromedriver ]; then \
+		echo "browser: /usr/bin/chromium and /usr/bin/chromedriver are installed"; \
+	elif ! command -v apt-get >/dev/null; then \
+		echo "browser: no apt-get here; install Chromium and a matching chromedriver at /usr/bin yourself" >&2; exit 1; \
+	else \
+		sudo=""; if [ "$$(id -u)" != 0 ]; then \
+			command -v sudo >/dev/null || { echo "browser: run as root, or install sudo" >&2; exit 1; }; sudo=sudo; fi; \
+		$$sudo apt-get update && $$sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y chromium chromium-driver; \
+	fi
 
 # Strict nbval: every stored text output must be reproduced; see tests/nbval_sanitize.cfg.
 notebooks: $(STAMP)

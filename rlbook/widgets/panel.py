@@ -101,11 +101,22 @@ class LivePanel:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
 
         buffer = io.BytesIO()
-        FigureCanvasAgg(self.figure).print_png(buffer)
+        canvas = self.figure.canvas
+        try:
+            FigureCanvasAgg(self.figure).print_png(buffer)
+        finally:
+            # A new canvas takes the figure over; give it back, or the ipympl view is cut off from it.
+            self.figure.set_canvas(canvas)
         return buffer.getvalue()
 
     def _repr_mimebundle_(self, include=None, exclude=None):
-        # The widget for a live front end; a PNG and a line of text for everything else.
+        # The widget for a live front end; a PNG and a line of text for everything else. JupyterLab
+        # renders a widget view only in a trusted notebook (its renderer is "unsafe"): a notebook
+        # opened before it is run, as from a fresh clone, shows the PNG. A trusted one, nbconvert's
+        # HTML and nbviewer rebuild the widgets from the notebook's saved widget state instead, so
+        # the canvas's own model carries the same picture (_embed_picture).
+        png = self.png()
+        _embed_picture(self.view, self.figure, png)
         bundle = self.widget._repr_mimebundle_(include=include, exclude=exclude) or {}
         if isinstance(bundle, tuple):
             bundle = bundle[0]
@@ -114,8 +125,29 @@ class LivePanel:
         bundle["text/plain"] = (
             f"[live panel{': ' + self.title if self.title else ''} ({values}); run the cell to move the sliders]"
         )
-        bundle["image/png"] = base64.b64encode(self.png()).decode("ascii")
+        bundle["image/png"] = base64.b64encode(png).decode("ascii")
         return bundle
+
+
+def _embed_picture(view, figure, png):
+    """Store ``png`` as the picture of an ipympl canvas's saved state (``_data_url``, ``_size``).
+
+    A front end that restores a canvas from saved state (no kernel behind it) draws ``_data_url``
+    at ``_size``; without them the canvas stays blank, 0x0. ipympl's own embedding writes a URL
+    without its "data:" prefix (see ``_figure_view``), so the panels turn its syncing off and this
+    sends one correct URL when the panel is displayed, the figure of the panel's current values.
+    A live front end ignores it: it asks the kernel for a fresh image when its view starts.
+    """
+    if not hasattr(view, "syncing_data_url"):
+        return  # the Output-widget fallback: its stored output is an inline PNG already
+    ratio = getattr(view, "device_pixel_ratio", 1) or 1
+    syncing = view.syncing_data_url
+    view.syncing_data_url = True  # let this one value reach the front end (and the saved state)
+    try:
+        view._data_url = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+    finally:
+        view.syncing_data_url = syncing
+    view._size = (figure.get_figwidth() * figure.dpi / ratio, figure.get_figheight() * figure.dpi / ratio)
 
 
 def _figure_view(figure):
