@@ -1,0 +1,903 @@
+r"""Chapter 4 (thesis pp.30-43): exploration. The recipes of its figures and the experiments behind them.
+
+========  =========================================================================================
+4.1       the 15x15 maze of the exploration tests (``fig_4_1``)
+4.2-4.4   the epsilon sweep: learning curves, totals against epsilon, the spread over the runs
+          (``epsilon_sweep``)
+4.5       exp(Q/T) across the Q range of the standard and the binary reward (``fig_4_5``)
+4.6       the Boltzmann temperature sweep on the same maze (``temperature_sweep``)
+4.7-4.8   the hidden-goal task and its temperature sweep (``hidden_goal_paths``, ``hidden_goal_sweep``)
+4.9       Max-Boltzmann against Boltzmann and epsilon-greedy (``max_boltzmann_comparison``)
+4.10      directed exploration on the tougher hidden-goal task (``directed_comparison``)
+4.11      the random 100x100 maze (``large_maze_comparison``; thesis scale by default)
+========  =========================================================================================
+
+and the chapter's other pieces: Wiering's learning-rate annealing against a constant alpha
+(``annealing_comparison``), the epsilon sweep on other mazes (``epsilon_robustness``), the
+directed strategies' switch and discount (``switch_sensitivity``), expected steps by dynamic
+programming (``expected_steps``) and the hidden-goal measures (``found_goal``, ``exploits_goal``).
+
+Readings of the extracted text (the notebook says the same, next to each figure):
+
+* **the goal reward.** Chapter 4 runs "the standard reward function": a step costs -1, and the goal
+  pays "1", a number that may have lost its zeros like the hidden goal's "1[00]". We read it as
+  **100** (``CH4_GOAL``). With a goal worth 1 and Q starting at 0 every value stays below its
+  start, so a greedy agent explores every untried pair by itself and no epsilon > 0 pays: none of
+  figs 4.2-4.4's findings appear (``epsilon_sweep(goal=1)`` shows it). With 100 the found path's
+  values rise above the untried pairs' 0, greedy agents stick to the first path they found, and
+  both findings (an interior optimum, erratic runs at tiny epsilon) appear;
+* the thesis's **standard settings**, alpha = 0.2 and gamma = 0.99, for every learner (``q_agent``);
+* **1000 episodes, 100 runs** for the epsilon sweep (the text: "ran over 1[000] episodes 1[00]
+  times for each parameter value"); the chapter runs fewer runs and says so;
+* the **directed strategies** switch from exploring (greedy on Q_exp) to exploiting (greedy on Q)
+  after ``explore_episodes`` episodes (the library's reading of a rule the text never states); the
+  legends "Freq4 c", "Freq6 c5", "F5 c5" are read as 400, 600 and 500 exploring episodes with
+  c = 5, and error-based exploration's reward as (Q_new - Q_old) / c.
+
+Everything these functions return is deterministic (seeded). CPU time is never used: a one-step
+learner makes one value update per step, so the update count (= the step count) is the cost.
+Experiments are cached for the session (``functools.cache``): a chapter's panel or a second
+figure asks for the same run and gets it at once. Call ``clear_cache()`` to drop them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from .. import dp, plot
+from ..agents.onestep import QLearning
+from ..explore import Boltzmann, EpsilonGreedy, ErrorBased, FrequencyBased, MaxBoltzmann, RecencyBased
+from ..run import compare
+from ..worlds import problems
+from ..worlds.mdp import greedy_path, policy_path
+from ..worlds.rewards import Rewards
+from . import colours, new_figure, recipe
+
+__all__ = [
+    "CH4_GOAL",
+    "CH4_ALPHA",
+    "CH4_GAMMA",
+    "CH4_EPSILONS",
+    "CH4_TEMPERATURES",
+    "HIDDEN_TEMPERATURES",
+    "ch4_world",
+    "q_agent",
+    "Sweep",
+    "epsilon_sweep",
+    "temperature_sweep",
+    "hidden_goal_sweep",
+    "epsilon_robustness",
+    "expected_steps",
+    "fastest_policy",
+    "found_goal",
+    "exploits_goal",
+    "hidden_goal_paths",
+    "path_reward",
+    "boltzmann_probabilities",
+    "MAX_BOLTZMANN_AGENTS",
+    "max_boltzmann_comparison",
+    "DIRECTED_AGENTS",
+    "directed_comparison",
+    "switch_sensitivity",
+    "LARGE_MAZE_AGENTS",
+    "large_maze_comparison",
+    "annealing_comparison",
+    "clear_cache",
+    "fig_4_1",
+    "fig_4_2",
+    "fig_4_3",
+    "fig_4_4",
+    "fig_4_5",
+    "fig_4_6",
+    "fig_4_7",
+    "fig_4_8",
+    "fig_4_9",
+    "fig_4_10",
+    "fig_4_11",
+    "fig_annealing",
+    "fig_switch_sensitivity",
+]
+
+CH4_GOAL = 100.0  # the goal reward of the standard reward, as chapter 4 reads it (see the docstring)
+CH4_ALPHA, CH4_GAMMA = 0.2, 0.99  # the thesis's standard settings (section 3.3)
+THESIS_EPSILONS = tuple(round(0.1 * k, 1) for k in range(11))  # "11 different sizes of epsilon"
+CH4_EPSILONS = (0.0, 0.01, 0.02, 0.05) + THESIS_EPSILONS[1:]  # plus small values, where the optimum is
+CH4_TEMPERATURES = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0)
+HIDDEN_TEMPERATURES = (0.1, 0.3, 1.0, 2.0, 3.0, 5.0, 10.0, 15.0, 20.0, 30.0, 100.0)
+
+#: Every transition costs 1 step: value iteration on it gives minus the expected number of steps.
+_STEP_COUNT = Rewards(
+    goal=-1.0, subgoal=-1.0, step=-1.0, obstacle=-1.0, wall=-1.0, abyss=-1.0, cliff=-1.0, gradient=0.0
+)
+
+
+def clear_cache():
+    """Forget every experiment run so far in this session."""
+    for fn in (_sweep, _comparison, _switch, _robustness):
+        fn.cache_clear()
+
+
+# =============================================================================================
+# Worlds, agents and measures
+# =============================================================================================
+def ch4_world(problem="maze-15x15", *, goal=CH4_GOAL, seed=None, **overrides):
+    """A problem of the library with the goal reward read as ``goal`` (``None``: the library's own).
+
+    ``ch4_world()`` is the maze of figs 4.1-4.6 and 4.9 with the standard reward and a goal of 100;
+    ``ch4_world("hidden-goal")`` the task of figs 4.7-4.8 (its goal is 100 already)."""
+    if goal is not None:
+        overrides["rewards"] = {"goal": float(goal)}
+    if seed is not None:
+        overrides["seed"] = seed
+    return problems.load(problem, **overrides)
+
+
+def q_agent(explore, **params):
+    """One-step Q-learning with the thesis's standard settings (alpha = 0.2, gamma = 0.99)."""
+    return QLearning(**({"alpha": CH4_ALPHA, "gamma": CH4_GAMMA} | params), explore=explore)
+
+
+def _reachable(world):
+    """The world with every free cell the start cannot reach walled in (dynamic programming with
+    gamma = 1 needs every state to reach a terminal), and per state of ``world`` its state in the
+    new world (-1: walled in)."""
+    mdp = world.to_mdp()
+    seen = np.zeros(world.n_states, dtype=bool)
+    todo = list(world.start_states)
+    seen[todo] = True
+    while todo:
+        s = todo.pop()
+        if mdp.terminal[s]:
+            continue
+        for a in range(mdp.n_actions):
+            for k in range(mdp.n_outcomes[s, a]):
+                s2 = int(mdp.next_state[s, a, k])
+                if not seen[s2]:
+                    seen[s2] = True
+                    todo.append(s2)
+    rows = [list(line) for line in world.text.splitlines()]
+    for s in np.flatnonzero(~seen):
+        r, c = world.coords[s]
+        rows[r][c] = "#"
+    inner = world.replace(text="\n".join("".join(r) for r in rows))
+    index = np.full(world.n_states, -1, dtype=np.int64)
+    for s in np.flatnonzero(seen):
+        index[s] = inner.state_of(*world.coords[s])
+    return inner, index
+
+
+def expected_steps(world) -> dict:
+    """Expected steps from the start, by dynamic programming: ``"fastest"`` (the policy that
+    minimises them; with slip this is more than the shortest path) and ``"random"`` (the uniformly
+    random policy, i.e. epsilon = 1), each by one linear solve. Cells the start cannot reach (the
+    maze's closed pocket) are left out."""
+    inner, _ = _reachable(world.replace(rewards=_STEP_COUNT))
+    start = int(inner.start_states[0])
+    policy = dp.value_iteration(inner, gamma=1.0, residual=1e-10).policy
+    uniform = np.full((inner.n_states, inner.n_actions), 1.0 / inner.n_actions)
+    return {
+        "fastest": -float(dp.exact_values(inner, policy, 1.0)[start]),
+        "random": -float(dp.exact_values(inner, uniform, 1.0)[start]),
+    }
+
+
+def fastest_policy(world):
+    """Per state of ``world``, the expected steps to a terminal of the fastest policy and its action
+    (NaN and 0 where the start cannot reach)."""
+    inner, index = _reachable(world.replace(rewards=_STEP_COUNT))
+    result = dp.value_iteration(inner, gamma=1.0, residual=1e-10)
+    steps = np.full(world.n_states, np.nan)
+    policy = np.zeros(world.n_states, dtype=np.int64)
+    ok = index >= 0
+    steps[ok] = -result.V[index[ok]]
+    policy[ok] = result.policy[index[ok]]
+    return steps, policy
+
+
+def found_goal(result) -> np.ndarray:
+    """Per run, whether the agent ever entered the hidden goal G.
+
+    On the hidden-goal tasks only G pays a positive reward and Q starts at 0, so a run's final Q
+    table holds a positive value exactly when G's reward has reached it at least once."""
+    return result.Q.reshape(result.runs, -1).max(axis=1) > 0.0
+
+
+def exploits_goal(result, world) -> np.ndarray:
+    """Per run, whether the greedy path of the final Q table leads from the start into G."""
+    goal_states = set(world.states_of("G").tolist())
+    return np.array([greedy_path(world, result.Q[r])[-1] in goal_states for r in range(result.runs)])
+
+
+def hidden_goal_paths(world=None) -> dict:
+    """Fig 4.7's two paths, by value iteration (gamma = 0.99): ``"optimal"``, into the hidden goal
+    G, and ``"without G"``, the best path when G pays nothing (into a sub-optimal goal g)."""
+    world = ch4_world("hidden-goal") if world is None else world
+    paths = {}
+    for label, w in (("optimal", world), ("without G", world.replace(rewards={"goal": 0.0}))):
+        policy = dp.value_iteration(w, gamma=CH4_GAMMA, residual=1e-9).policy
+        paths[label] = policy_path(w.to_mdp(), policy)
+    return paths
+
+
+def path_reward(world, path) -> float:
+    """The reward collected along a path of states of a deterministic world (fig 4.7's legends)."""
+    mdp = world.to_mdp()
+    total = 0.0
+    for s, s2 in zip(path[:-1], path[1:]):
+        a = next(a for a in range(mdp.n_actions) if mdp.next_state[s, a, 0] == s2)
+        total += float(mdp.reward[s, a, 0])
+    return total
+
+
+def boltzmann_probabilities(q_row, T) -> np.ndarray:
+    """P(a) = exp(Q(a)/T) / sum_b exp(Q(b)/T) for one row, computed as the library does (with the
+    largest value subtracted first, so nothing overflows)."""
+    q = np.asarray(q_row, dtype=np.float64)
+    w = np.array([math.exp((x - q.max()) / T) for x in q])
+    return w / w.sum()
+
+
+# =============================================================================================
+# Sweeps over one parameter: epsilon (figs 4.2-4.4) and T (figs 4.6, 4.8)
+# =============================================================================================
+@dataclass(frozen=True, eq=False)
+class Sweep:
+    """One run of ``runs`` seeded runs for each value of one parameter (``"epsilon"`` or ``"T"``).
+
+    ``results[i]`` is the RunResult of ``values[i]``; ``sweep[value]`` looks one up. The methods
+    return per-value summaries over the runs as arrays (mean and standard error)."""
+
+    parameter: str
+    values: tuple
+    results: tuple
+    problem: str
+    episodes: int
+    runs: int
+    seed: int
+    goal: float | None
+
+    def __getitem__(self, value):
+        for v, res in zip(self.values, self.results):
+            if math.isclose(v, value, rel_tol=1e-12, abs_tol=1e-12):
+                return res
+        raise KeyError(f"no {self.parameter} = {value!r} in this sweep; its values are {list(self.values)}")
+
+    def per_run(self, record="steps", episodes=None) -> np.ndarray:
+        """(values, runs): each run's total of ``record`` over all episodes, or over the last ``episodes``."""
+        sl = slice(None) if episodes is None else slice(-episodes, None)
+        return np.array([getattr(r, record)[:, sl].astype(np.float64).sum(axis=1) for r in self.results])
+
+    def total(self, record="steps"):
+        """Mean over the runs of each run's total, and its standard error."""
+        x = self.per_run(record)
+        return x.mean(axis=1), x.std(axis=1) / math.sqrt(self.runs)
+
+    def final(self, record="steps", last=100):
+        """Mean per episode over the last ``last`` episodes, and its standard error over the runs."""
+        x = self.per_run(record, last) / last
+        return x.mean(axis=1), x.std(axis=1) / math.sqrt(self.runs)
+
+    def spread(self, record="steps") -> np.ndarray:
+        """Standard deviation over the runs of each run's total."""
+        return self.per_run(record).std(axis=1)
+
+    def best(self, record="steps"):
+        """The value with the lowest mean total ``record`` (steps), or the highest (reward)."""
+        mean = self.total(record)[0]
+        return self.values[int(np.argmax(mean) if record == "reward" else np.argmin(mean))]
+
+    def table(self, record="steps", last=100) -> str:
+        """A plain-text table of the totals, the spread and the last episodes (safe to print)."""
+        mean, se = self.total(record)
+        fin, fin_se = self.final(record, last)
+        sd = self.spread(record)
+        head = (
+            f"{self.parameter:>8} {'total ' + record:>16} {'+-1 SE':>8} {'SD of runs':>11} {f'last {last}/episode':>17}"
+        )
+        lines = [head]
+        for v, m, s, d, f, fs in zip(self.values, mean, se, sd, fin, fin_se):
+            lines.append(f"{v:>8g} {m:>16,.0f} {s:>8,.0f} {d:>11,.0f} {f:>11.1f} +-{fs:4.1f}")
+        return "\n".join(lines)
+
+
+def _strategy(parameter, value):
+    if parameter == "epsilon":
+        return EpsilonGreedy(value)
+    if parameter == "T":
+        return Boltzmann(value)
+    raise ValueError(f"parameter must be 'epsilon' or 'T', got {parameter!r}")
+
+
+@cache
+def _sweep(parameter, values, problem, goal, maze_seed, episodes, runs, seed, progress):
+    world = ch4_world(problem, goal=goal, seed=maze_seed)
+    agents = {f"{parameter}={v:g}": q_agent(_strategy(parameter, v)) for v in values}
+    cmp = compare(world, agents, episodes=episodes, runs=runs, seed=seed, n_jobs=-1, progress=progress)
+    return Sweep(parameter, values, tuple(cmp.results.values()), world.name, episodes, runs, seed, goal)
+
+
+def _values(values):
+    return tuple(float(v) for v in values)
+
+
+def epsilon_sweep(
+    epsilons=CH4_EPSILONS, *, episodes=1000, runs=100, seed=0, goal=CH4_GOAL, problem="maze-15x15", progress=None
+) -> Sweep:
+    """Figs 4.2-4.4: Q-learning with epsilon-greedy exploration on the 15x15 maze, one value of
+    epsilon at a time, ``runs`` runs of ``episodes`` episodes each (the thesis: 1000 x 100)."""
+    return _sweep("epsilon", _values(epsilons), problem, goal, None, episodes, runs, seed, progress)
+
+
+def temperature_sweep(
+    temperatures=CH4_TEMPERATURES, *, episodes=500, runs=20, seed=0, goal=CH4_GOAL, problem="maze-15x15", progress=None
+) -> Sweep:
+    """Fig 4.6: Q-learning with Boltzmann exploration on the 15x15 maze, one temperature at a time."""
+    return _sweep("T", _values(temperatures), problem, goal, None, episodes, runs, seed, progress)
+
+
+def hidden_goal_sweep(
+    temperatures=HIDDEN_TEMPERATURES, *, episodes=1000, runs=40, seed=0, problem="hidden-goal", progress=None
+) -> Sweep:
+    """Fig 4.8: Q-learning with Boltzmann exploration on the hidden-goal task, one T at a time."""
+    return _sweep("T", _values(temperatures), problem, None, None, episodes, runs, seed, progress)
+
+
+@cache
+def _robustness(maze_seeds, epsilons, episodes, runs, seed, goal):
+    return {m: _sweep("epsilon", epsilons, "random-15x15", goal, m, episodes, runs, seed, None) for m in maze_seeds}
+
+
+def epsilon_robustness(
+    maze_seeds=(1, 2, 3, 4),
+    epsilons=(0.0, 0.01, 0.02, 0.05, 0.1, 0.2),
+    *,
+    episodes=1000,
+    runs=20,
+    seed=0,
+    goal=CH4_GOAL,
+) -> dict:
+    """The epsilon sweep on random 15x15 mazes (8 actions, the same slip and reward), one per
+    maze seed: ``{maze_seed: Sweep}``. Is the optimum's place a property of one maze?"""
+    return _robustness(tuple(maze_seeds), _values(epsilons), episodes, runs, seed, goal)
+
+
+# =============================================================================================
+# Comparisons of named agents: figs 4.9, 4.10, 4.11 and the annealing experiment
+# =============================================================================================
+#: Fig 4.9's legend read as: epsilon-greedy with epsilon = .5; Boltzmann with T = 5, 8, 10;
+#: Max-Boltzmann with epsilon = .6 and T = 5, 10, 15 (the thesis's best: epsilon = .6, T = 15).
+MAX_BOLTZMANN_AGENTS = {
+    "ε-greedy ε=0.5": EpsilonGreedy(0.5),
+    "Boltzmann T=5": Boltzmann(5.0),
+    "Boltzmann T=8": Boltzmann(8.0),
+    "Boltzmann T=10": Boltzmann(10.0),
+    "Max-Boltzmann ε=0.6 T=5": MaxBoltzmann(0.6, 5.0),
+    "Max-Boltzmann ε=0.6 T=10": MaxBoltzmann(0.6, 10.0),
+    "Max-Boltzmann ε=0.6 T=15": MaxBoltzmann(0.6, 15.0),
+}
+
+#: Fig 4.10's legend read as: frequency-based with 400, 500 and 600 exploring episodes (c = 5),
+#: recency-based (400), error-based with c = 1 and 5 (400), Boltzmann T = 10, 20, 30 and
+#: Max-Boltzmann ("eboltz") with epsilon = .8 and T = 30, 40. gamma_exp = 0.9 (the library's default).
+DIRECTED_AGENTS = {
+    "frequency K=400": FrequencyBased(c=5.0, gamma_exp=0.9, explore_episodes=400),
+    "frequency K=500": FrequencyBased(c=5.0, gamma_exp=0.9, explore_episodes=500),
+    "frequency K=600": FrequencyBased(c=5.0, gamma_exp=0.9, explore_episodes=600),
+    "recency K=400": RecencyBased(c=1.0, gamma_exp=0.9, explore_episodes=400),
+    "error c=1 K=400": ErrorBased(c=1.0, gamma_exp=0.9, explore_episodes=400),
+    "error c=5 K=400": ErrorBased(c=5.0, gamma_exp=0.9, explore_episodes=400),
+    "Boltzmann T=10": Boltzmann(10.0),
+    "Boltzmann T=20": Boltzmann(20.0),
+    "Boltzmann T=30": Boltzmann(30.0),
+    "Max-Boltzmann ε=0.8 T=30": MaxBoltzmann(0.8, 30.0),
+    "Max-Boltzmann ε=0.8 T=40": MaxBoltzmann(0.8, 40.0),
+}
+
+#: Fig 4.11's legend read as: frequency-based (400 exploring episodes), Boltzmann T = 10 and 30,
+#: Max-Boltzmann; epsilon-greedy with the chapter's best epsilon added (the thesis left it out).
+LARGE_MAZE_AGENTS = {
+    "frequency K=400": FrequencyBased(c=5.0, gamma_exp=0.9, explore_episodes=400),
+    "Boltzmann T=10": Boltzmann(10.0),
+    "Boltzmann T=30": Boltzmann(30.0),
+    "Max-Boltzmann ε=0.6 T=15": MaxBoltzmann(0.6, 15.0),
+    "ε-greedy ε=0.01": EpsilonGreedy(0.01),
+}
+
+
+def _key(agents):
+    return tuple(agents.items())
+
+
+@cache
+def _comparison(problem, goal, agents, episodes, runs, seed, progress, max_steps=None):
+    world = ch4_world(problem, goal=goal)
+    built = {name: (a if isinstance(a, QLearning) else q_agent(a)) for name, a in agents}
+    return compare(
+        world, built, episodes=episodes, runs=runs, seed=seed, n_jobs=-1, progress=progress, max_steps=max_steps
+    )
+
+
+def max_boltzmann_comparison(
+    agents=None, *, episodes=1000, runs=30, seed=0, goal=CH4_GOAL, problem="maze-15x15", progress=None
+):
+    """Fig 4.9: the agents of ``MAX_BOLTZMANN_AGENTS`` (name -> strategy) on the 15x15 maze."""
+    agents = MAX_BOLTZMANN_AGENTS if agents is None else agents
+    return _comparison(problem, goal, _key(agents), episodes, runs, seed, progress)
+
+
+def directed_comparison(agents=None, *, episodes=2000, runs=20, seed=0, problem="hidden-goal-hard", progress=None):
+    """Fig 4.10: the agents of ``DIRECTED_AGENTS`` on the tougher hidden-goal task."""
+    agents = DIRECTED_AGENTS if agents is None else agents
+    return _comparison(problem, None, _key(agents), episodes, runs, seed, progress)
+
+
+def large_maze_comparison(agents=None, *, episodes=1000, runs=10, seed=0, goal=CH4_GOAL, progress=True):
+    """Fig 4.11: the agents of ``LARGE_MAZE_AGENTS`` on the random 100x100 maze (7,520 states,
+    8 actions: 60,160 state-action pairs). The default is the thesis's scale (10 runs; 1000
+    episodes, read off its total-reward axis, scaled by 10^7): minutes, with a progress bar."""
+    agents = LARGE_MAZE_AGENTS if agents is None else agents
+    return _comparison("random-100x100", goal, _key(agents), episodes, runs, seed, progress)
+
+
+def annealing_comparison(betas=(0.6, 0.8, 1.0), *, episodes=500, runs=20, seed=0, goal=CH4_GOAL, epsilon=0.05):
+    """Section 4.1: Wiering's annealed learning rate 1/n(s,a)^beta against the constant alpha = 0.2,
+    all with epsilon-greedy exploration on the 15x15 maze."""
+    agents = {"constant α=0.2": q_agent(EpsilonGreedy(epsilon))}
+    for beta in betas:
+        agents[f"α=1/n^{beta:g}"] = q_agent(EpsilonGreedy(epsilon), alpha=1.0, beta=beta)
+    return _comparison("maze-15x15", goal, _key(agents), episodes, runs, seed, None)
+
+
+@cache
+def _switch(kind, Ks, gamma_exps, episodes, runs, seed):
+    world = ch4_world("hidden-goal-hard", goal=None)
+    cls = {"frequency": FrequencyBased, "recency": RecencyBased, "error": ErrorBased}[kind]
+    out = {}
+    for g in gamma_exps:
+        agents = {(K, g): q_agent(cls(c=5.0, gamma_exp=g, explore_episodes=K)) for K in Ks}
+        cmp = compare(
+            world,
+            {f"K={K} gamma_exp={g:g}": a for (K, g), a in agents.items()},
+            episodes=episodes,
+            runs=runs,
+            seed=seed,
+            n_jobs=-1,
+        )
+        for (K, _), res in zip(agents, cmp.results.values()):
+            out[(K, g)] = {
+                "found": float(found_goal(res).mean()),
+                "exploits": float(exploits_goal(res, world).mean()),
+                "total_reward": float(res.reward.sum(axis=1).mean()),
+                "reward_se": float(res.reward.sum(axis=1).std() / math.sqrt(runs)),
+            }
+    return out
+
+
+def switch_sensitivity(
+    kind="frequency", Ks=(200, 300, 400, 500, 600, 800), gamma_exps=(0.5, 0.9, 0.99), *, episodes=1000, runs=20, seed=0
+) -> dict:
+    """The directed strategy ``kind`` on the tougher hidden-goal task for each number of exploring
+    episodes K and exploration discount gamma_exp: ``{(K, gamma_exp): {"found", "exploits",
+    "total_reward", "reward_se"}}`` (fractions of the runs; total reward over the episodes)."""
+    return _switch(kind, tuple(int(k) for k in Ks), _values(gamma_exps), episodes, runs, seed)
+
+
+# =============================================================================================
+# Drawing helpers
+# =============================================================================================
+def _eps_axis(ax):
+    ax.set_xscale("symlog", linthresh=0.01, linscale=0.6)
+    ax.set_xlim(-0.002, 1.05)
+    ax.set_xticks([0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0])
+    ax.set_xticklabels(["0", ".01", ".02", ".05", ".1", ".2", ".5", "1"])
+    ax.set_xlabel("ε (symmetric-log axis: linear below 0.01)")
+
+
+def _sweep_colours(values):
+    return colours(len(values))
+
+
+def _curves(results_by_name):
+    return {name: res.curves() for name, res in results_by_name.items()}
+
+
+def _agent_colours(names):
+    palette = {
+        "frequency": "#1b9e77",
+        "recency": "#66a61e",
+        "error": "#e7298a",
+        "Boltzmann": "#7570b3",
+        "Max-Boltzmann": "#d95f02",
+        "ε-greedy": "#444444",
+        "constant": "#444444",
+        "α=1/n": "#7570b3",
+    }
+    shades = {}
+    out = []
+    for name in names:
+        family = next((k for k in sorted(palette, key=len, reverse=True) if name.startswith(k)), None)
+        base = palette.get(family, "#1f77b4")
+        k = shades.get(family, 0)
+        shades[family] = k + 1
+        import matplotlib.colors as mc
+
+        rgb = np.array(mc.to_rgb(base))
+        out.append(tuple(rgb + (1 - rgb) * min(0.6, 0.28 * k)))  # later agents of a family: lighter
+    return out
+
+
+# =============================================================================================
+# Recipes
+# =============================================================================================
+@recipe("4.1")
+def fig_4_1(world=None):
+    """The 15x15 maze of the exploration tests: 8 actions, slip [2, 5, 86, 5, 2] %, the expected steps
+    to the goal of the fastest policy (value iteration) and that policy's path without slips. The
+    closed pocket at the bottom left cannot be reached from S (left blank)."""
+    world = ch4_world() if world is None else world
+    to_go, policy = fastest_policy(world)
+    path = policy_path(world.to_mdp(), policy)
+    steps = expected_steps(world)
+    fig, ax = new_figure(figsize=(6.4, 6.2))
+    plot.maze(
+        world,
+        ax=ax,
+        values=to_go,
+        path=path,
+        colorbar_label="expected steps to the goal (fastest policy)",
+        cmap="magma_r",
+    )
+    ax.set_title(
+        f"Fig 4.1: the 15x15 maze, {world.n_states} states x {world.n_actions} actions\n"
+        f"shortest path {len(world.shortest_path()) - 1} steps; with slip the fastest\n"
+        f"policy expects {steps['fastest']:.1f} steps, a random walk {steps['random']:,.0f}",
+        fontsize="medium",
+    )
+    return fig
+
+
+@recipe("4.2")
+def fig_4_2(sweep=None, *, window=10):
+    """The epsilon sweep's learning curves: steps per episode and accumulated steps for each
+    epsilon, mean of the runs with +-1 standard error (the thesis: 1000 episodes, 100 runs)."""
+    sweep = epsilon_sweep() if sweep is None else sweep
+    names = {f"ε={v:g}": r for v, r in zip(sweep.values, sweep.results)}
+    fig = plot.learning_curves(
+        _curves(names),
+        panels=("steps", "cum_steps"),
+        spread="sem",
+        smooth=window,
+        log=("steps", "cum_steps"),
+        colors=_sweep_colours(sweep.values),
+        figsize=(11.5, 4.6),
+        title=(
+            f"Fig 4.2: Q-learning with ε-greedy exploration on {sweep.problem} (goal reward {sweep.goal:g}): "
+            f"mean of {sweep.runs} runs, band ±1 standard error"
+        ),
+    )
+    return fig
+
+
+@recipe("4.3")
+def fig_4_3(sweep=None, other=None, *, last=100):
+    """Totals against epsilon: the total steps (= value updates) of the run and the steps per
+    episode of its last 100 episodes, mean +-1 standard error; ``other``, a sweep under another
+    reading (the goal worth 1), drawn dashed."""
+    sweep = epsilon_sweep() if sweep is None else sweep
+    fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.5, 4.2))
+    for sw, style, colour in ((sweep, "o-", "tab:blue"), (other, "s--", "tab:gray")):
+        if sw is None:
+            continue
+        label = f"goal reward {sw.goal:g}"
+        mean, se = sw.total("steps")
+        ax1.errorbar(sw.values, mean, yerr=se, fmt=style, color=colour, ms=4, capsize=2, label=label)
+        best = sw.best("steps")
+        ax1.plot(
+            [best], [mean[sw.values.index(best)]], "*", ms=14, color=colour, mec="black", label=f"lowest: ε={best:g}"
+        )
+        fin, fin_se = sw.final("steps", last)
+        ax2.errorbar(sw.values, fin, yerr=fin_se, fmt=style, color=colour, ms=4, capsize=2, label=label)
+    steps = expected_steps(ch4_world(sweep.problem, goal=sweep.goal))
+    ax2.axhline(steps["fastest"], color="tab:green", lw=1, ls=":", label=f"fastest policy: {steps['fastest']:.1f}")
+    ax2.axhline(steps["random"], color="tab:red", lw=1, ls=":", label=f"random walk: {steps['random']:,.0f}")
+    for ax in (ax1, ax2):
+        _eps_axis(ax)
+        ax.set_yscale("log")
+        ax.grid(True, alpha=0.3, which="both")
+        ax.legend(fontsize="small")
+    ax1.set_ylabel(f"total steps = value updates\nin {sweep.episodes} episodes")
+    ax1.set_title("cost of learning", fontsize="medium")
+    ax2.set_ylabel(f"steps per episode, last {last} episodes")
+    ax2.set_title("what the agent does at the end", fontsize="medium")
+    fig.suptitle(f"Fig 4.3: the epsilon sweep on {sweep.problem}, mean of {sweep.runs} runs (bars: ±1 standard error)")
+    return fig
+
+
+@recipe("4.4")
+def fig_4_4(sweep=None, *, small=0.0, moderate=0.1, runs=10):
+    """The spread over the runs: the accumulated steps of ``runs`` single runs at a tiny epsilon and
+    at a moderate one, and every run's total steps for each epsilon up to 0.3."""
+    sweep = epsilon_sweep() if sweep is None else sweep
+    fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.5, 4.2), width_ratios=(1.1, 1))
+    for eps, colour in ((small, "tab:red"), (moderate, "tab:blue")):
+        cum = np.cumsum(sweep[eps].steps[:runs], axis=1)
+        x = np.arange(1, cum.shape[1] + 1)
+        for r in range(cum.shape[0]):
+            ax1.plot(x, cum[r], color=colour, lw=0.9, alpha=0.75, label=f"ε={eps:g}" if r == 0 else None)
+    ax1.set_xlabel("episode")
+    ax1.set_ylabel("accumulated steps")
+    ax1.set_title(f"{runs} single runs each", fontsize="medium")
+    ax1.legend()
+    ax1.grid(True, alpha=0.3, which="both")
+    shown = [v for v in sweep.values if v <= 0.3 + 1e-12]
+    totals = sweep.per_run("steps")
+    rng = np.random.default_rng(0)  # horizontal jitter of the dots only
+    for i, v in enumerate(shown):
+        y = totals[sweep.values.index(v)]
+        ax2.plot(np.full(y.size, i) + rng.uniform(-0.18, 0.18, y.size), y, ".", color="tab:blue", alpha=0.5, ms=4)
+        ax2.errorbar([i], [y.mean()], yerr=[y.std()], fmt="_", color="black", ms=18, capsize=4)
+    ax2.set_xticks(range(len(shown)), [f"{v:g}" for v in shown])
+    ax2.set_xlabel("ε")
+    ax2.set_ylabel(f"total steps of one run ({sweep.episodes} episodes)")
+    ax2.set_title(f"all {sweep.runs} runs (black: mean ±1 standard deviation)", fontsize="medium")
+    ax2.grid(True, alpha=0.3)
+    fig.suptitle(f"Fig 4.4: how much runs differ, {sweep.problem}, goal reward {sweep.goal:g}")
+    return fig
+
+
+@recipe("4.5")
+def fig_4_5(temperatures=(0.1, 1.0, 10.0, 100.0), *, world=None):
+    """exp(Q/T) across the Q range of the standard reward (goal 100) and of the binary reward, for
+    several temperatures; and the probability of the better of two actions against their gap,
+    which is all Boltzmann selection sees."""
+    world = ch4_world() if world is None else world
+    rewards = world.rewards
+    # The standard reward's Q range: from step / (1 - gamma) (never reaching the goal: -100) up to
+    # the goal reward itself (the step into the goal).
+    lo, hi = rewards.step / (1.0 - CH4_GAMMA), rewards.goal
+    fig, axes = new_figure(1, 3, figsize=(12.5, 3.9))
+    cols = colours(len(temperatures))
+    for ax, (q_lo, q_hi), name in (
+        (axes[0], (lo, hi), "standard reward (goal 100)"),
+        (axes[1], (0.0, 1.0), "binary reward"),
+    ):
+        q = np.linspace(q_lo, q_hi, 400)
+        for T, c in zip(temperatures, cols):
+            x = q / T
+            y = np.where(np.abs(x) < 80.0, np.exp(np.clip(x, -80.0, 80.0)), np.nan)  # beyond 1e±34: off the axis
+            ax.plot(q, y, color=c, label=f"T={T:g}")
+        ax.set_yscale("log")
+        if q_hi > 1:
+            ax.set_ylim(1e-30, 1e30)
+        ax.set_xlabel("Q(s, a)")
+        ax.set_ylabel("exp(Q/T) (log axis" + (", clipped at 1e±30)" if q_hi > 1 else ")"))
+        ax.set_title(f"{name}: Q in [{q_lo:.0f}, {q_hi:.0f}]", fontsize="medium")
+        ax.grid(True, alpha=0.3, which="both")
+        ax.legend(fontsize="small")
+    gap = np.linspace(0, 30, 300)
+    for T, c in zip(temperatures, cols):
+        axes[2].plot(gap, 1.0 / (1.0 + np.exp(-gap / T)), color=c, label=f"T={T:g}")
+    axes[2].set_xlabel("gap Q(s, a1) - Q(s, a2)")
+    axes[2].set_ylabel("P(a1), two actions")
+    axes[2].set_title("only the gap counts, not the sign of Q", fontsize="medium")
+    axes[2].set_ylim(0.45, 1.02)
+    axes[2].grid(True, alpha=0.3)
+    axes[2].legend(fontsize="small")
+    fig.suptitle("Fig 4.5: the temperature sets how uneven the Boltzmann distribution is")
+    return fig
+
+
+@recipe("4.6")
+def fig_4_6(sweep=None, reference=None, other=None, *, last=100):
+    """The Boltzmann temperature sweep on the 15x15 maze: total steps and the steps per episode at
+    the end against T, mean +-1 standard error; ``reference`` (an epsilon sweep) adds its best
+    epsilon as a line, ``other`` (a sweep under the goal-1 reading) is drawn dashed."""
+    sweep = temperature_sweep() if sweep is None else sweep
+    fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.5, 4.2))
+    for sw, style, colour in ((sweep, "o-", "tab:purple"), (other, "s--", "tab:gray")):
+        if sw is None:
+            continue
+        mean, se = sw.total("steps")
+        ax1.errorbar(
+            sw.values, mean, yerr=se, fmt=style, color=colour, ms=4, capsize=2, label=f"goal reward {sw.goal:g}"
+        )
+        fin, fin_se = sw.final("steps", last)
+        ax2.errorbar(
+            sw.values, fin, yerr=fin_se, fmt=style, color=colour, ms=4, capsize=2, label=f"goal reward {sw.goal:g}"
+        )
+    if reference is not None:
+        best = reference.best("steps")
+        res = reference[best]
+        n = min(sweep.episodes, reference.episodes)  # the same episodes as the sweep (or as many as it ran)
+        ax1.axhline(
+            res.steps[:, :n].sum(axis=1).mean() * sweep.episodes / n,
+            color="tab:blue",
+            ls="--",
+            lw=1,
+            label=f"ε-greedy ε={best:g}, its first {n} episodes",
+        )
+        ax2.axhline(res.steps[:, -last:].mean(), color="tab:blue", ls="--", lw=1, label=f"ε-greedy ε={best:g}")
+    steps = expected_steps(ch4_world(sweep.problem, goal=sweep.goal))
+    ax2.axhline(steps["fastest"], color="tab:green", lw=1, ls=":", label=f"fastest policy: {steps['fastest']:.1f}")
+    ax2.axhline(steps["random"], color="tab:red", lw=1, ls=":", label=f"random walk: {steps['random']:,.0f}")
+    for ax in (ax1, ax2):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("temperature T (log axis)")
+        ax.grid(True, alpha=0.3, which="both")
+        ax.legend(fontsize="small")
+    ax1.set_ylabel(f"total steps = value updates\nin {sweep.episodes} episodes")
+    ax2.set_ylabel(f"steps per episode, last {last} episodes")
+    fig.suptitle(
+        f"Fig 4.6: Boltzmann exploration on {sweep.problem}, mean of {sweep.runs} runs (bars: ±1 standard error)"
+    )
+    return fig
+
+
+@recipe("4.7")
+def fig_4_7(world=None):
+    """The hidden-goal task: two easy sub-optimal goals g (reward 0), the high-reward goal G (100)
+    behind painful penetrative obstacles (-10), -1 a step; the optimal path and the best path
+    without G (value iteration, gamma = 0.99)."""
+    world = ch4_world("hidden-goal") if world is None else world
+    paths = hidden_goal_paths(world)
+    fig, ax = new_figure(figsize=(6.2, 6.6))
+    plot.maze(world, ax=ax, path=paths["optimal"], path_color="black", legend=False)
+    rc = world.coords[paths["without G"]]
+    ax.plot(rc[:, 1], rc[:, 0], "--", color="tab:blue", lw=2.0)
+    texts = {k: f"{k}: {len(p) - 1} steps, reward {path_reward(world, p):+.0f}" for k, p in paths.items()}
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    rewards = world.rewards
+    handles = [
+        Patch(facecolor=plot.CELL_STYLE["G"][0], label=f"G: goal, {rewards.goal:+g}"),
+        Patch(facecolor=plot.CELL_STYLE["g"][0], label=f"g: sub-goal, {rewards.subgoal:+g}"),
+        Patch(facecolor=plot.CELL_STYLE["o"][0], label=f"obstacle, {rewards.obstacle:+g} to enter"),
+        Patch(facecolor=plot.CELL_STYLE["S"][0], label=f"start; a step {rewards.step:+g}"),
+        Line2D([], [], color="black", lw=2, label=texts["optimal"]),
+        Line2D([], [], color="tab:blue", lw=2, ls="--", label=texts["without G"]),
+    ]
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=2, fontsize="small", frameon=False)
+    ax.set_title("Fig 4.7: the hidden-goal task", fontsize="medium")
+    return fig
+
+
+@recipe("4.8")
+def fig_4_8(sweep=None):
+    """The temperature sweep on the hidden-goal task: the total reward of the run, and the share of
+    runs that ever found G and of runs whose final greedy path goes to G, against T."""
+    sweep = hidden_goal_sweep() if sweep is None else sweep
+    world = ch4_world(sweep.problem, goal=None)
+    fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.5, 4.2))
+    mean, se = sweep.total("reward")
+    ax1.errorbar(sweep.values, mean, yerr=se, fmt="o-", color="tab:purple", ms=4, capsize=2)
+    ax1.axhline(0, color="gray", lw=0.8)
+    optimal = path_reward(world, hidden_goal_paths(world)["optimal"]) * sweep.episodes
+    sub = path_reward(world, hidden_goal_paths(world)["without G"]) * sweep.episodes
+    ax1.axhline(optimal, color="black", ls=":", lw=1, label=f"always the optimal path: {optimal:+,.0f}")
+    ax1.axhline(sub, color="tab:blue", ls=":", lw=1, label=f"always the nearest g: {sub:+,.0f}")
+    ax1.set_yscale("symlog", linthresh=1e4)
+    ax1.set_ylabel(f"total reward in {sweep.episodes} episodes\n(symmetric-log axis, linear within ±10^4)")
+    ax1.legend(fontsize="small")
+    found = [found_goal(r).mean() for r in sweep.results]
+    exploits = [exploits_goal(r, world).mean() for r in sweep.results]
+    ax2.plot(sweep.values, np.array(found) * 100, "o-", color="tab:orange", label="found G at least once")
+    ax2.plot(sweep.values, np.array(exploits) * 100, "s-", color="tab:green", label="final greedy path goes to G")
+    ax2.set_ylabel(f"share of the {sweep.runs} runs [%]")
+    ax2.set_ylim(-3, 103)
+    ax2.legend(fontsize="small")
+    for ax in (ax1, ax2):
+        ax.set_xscale("log")
+        ax.set_xlabel("temperature T (log axis)")
+        ax.grid(True, alpha=0.3, which="both")
+    fig.suptitle(
+        f"Fig 4.8: Boltzmann exploration on the hidden-goal task, {sweep.runs} runs of {sweep.episodes} episodes "
+        "(bars: ±1 standard error)"
+    )
+    return fig
+
+
+def _comparison_figure(cmp, title, *, window, panels=("reward", "cum_reward"), log=(), ylim=None, switch=None):
+    fig = plot.learning_curves(
+        _curves(cmp.results),
+        panels=panels,
+        spread="sem",
+        smooth=window,
+        log=log,
+        ylim=ylim,
+        colors=_agent_colours(cmp.names()),
+        figsize=(12.5, 4.8),
+        title=title,
+    )
+    if switch is not None:
+        for ax in fig.axes[: len(panels)]:
+            ax.axvline(switch, color="gray", lw=0.8, ls=":")
+    return fig
+
+
+@recipe("4.9")
+def fig_4_9(cmp=None, *, window=20):
+    """Max-Boltzmann against Boltzmann and epsilon-greedy on the 15x15 maze (goal 100): reward per
+    episode and accumulated reward, mean of the runs +-1 standard error."""
+    cmp = max_boltzmann_comparison() if cmp is None else cmp
+    first = next(iter(cmp.results.values()))
+    return _comparison_figure(
+        cmp,
+        f"Fig 4.9: combination strategies on the 15x15 maze, mean of {first.runs} runs (band ±1 standard error)",
+        window=window,
+        ylim={"reward": (-400, 100)},
+    )
+
+
+@recipe("4.10")
+def fig_4_10(cmp=None, *, window=20):
+    """Directed exploration (frequency, recency, error) against Boltzmann and Max-Boltzmann on the
+    tougher hidden-goal task: reward per episode and accumulated reward, +-1 standard error; the
+    dotted line is the switch of the K=400 agents from exploring to exploiting."""
+    cmp = directed_comparison() if cmp is None else cmp
+    first = next(iter(cmp.results.values()))
+    return _comparison_figure(
+        cmp,
+        f"Fig 4.10: directed and undirected exploration on the tougher hidden-goal task, mean of {first.runs} runs "
+        "(band ±1 standard error)",
+        window=window,
+        log=("cum_reward",),
+        ylim={"reward": (-300, 70)},
+        switch=400,
+    )
+
+
+@recipe("4.11")
+def fig_4_11(cmp=None, *, window=10):
+    """The random 100x100 maze (8 actions, slip, goal 100): steps per episode and accumulated steps,
+    +-1 standard error. Default: the thesis's scale, 10 runs of 1000 episodes (minutes)."""
+    cmp = large_maze_comparison() if cmp is None else cmp
+    first = next(iter(cmp.results.values()))
+    return _comparison_figure(
+        cmp,
+        f"Fig 4.11: the random 100x100 maze, mean of {first.runs} runs of {first.episodes} episodes "
+        "(band ±1 standard error)",
+        window=window,
+        panels=("steps", "cum_steps"),
+        log=("steps", "cum_steps"),
+    )
+
+
+def fig_annealing(cmp=None, *, window=10):
+    """Section 4.1: Wiering's annealed learning rate against a constant one on the 15x15 maze."""
+    cmp = annealing_comparison() if cmp is None else cmp
+    first = next(iter(cmp.results.values()))
+    return _comparison_figure(
+        cmp,
+        f"Learning-rate annealing on the 15x15 maze, ε-greedy ε=0.05, mean of {first.runs} runs "
+        "(band ±1 standard error)",
+        window=window,
+        panels=("steps", "cum_steps"),
+        log=("steps", "cum_steps"),
+    )
+
+
+def fig_switch_sensitivity(data=None, *, kind="frequency"):
+    """The directed strategy's switch: the share of runs whose final greedy path goes to G, for
+    each number K of exploring episodes and exploration discount gamma_exp."""
+    data = switch_sensitivity(kind) if data is None else data
+    Ks = sorted({k for k, _ in data})
+    gs = sorted({g for _, g in data})
+    grid = np.array([[data[(k, g)]["exploits"] * 100 for k in Ks] for g in gs])
+    fig, ax = new_figure(figsize=(6.4, 3.2))
+    im = ax.imshow(grid, cmap="viridis", vmin=0, vmax=100, aspect="auto")
+    for i in range(len(gs)):
+        for j in range(len(Ks)):
+            ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", color="white" if grid[i, j] < 60 else "black")
+    ax.set_xticks(range(len(Ks)), [str(k) for k in Ks])
+    ax.set_yticks(range(len(gs)), [f"{g:g}" for g in gs])
+    ax.set_xlabel("K, episodes of exploring by Q_exp")
+    ax.set_ylabel("gamma_exp")
+    fig.colorbar(im, ax=ax, label="runs whose final greedy path\ngoes to G [%]")
+    ax.set_title(f"{kind}-based exploration on the tougher hidden-goal task", fontsize="medium")
+    return fig
