@@ -287,6 +287,30 @@ def section_planning():
     return {"rows": rows, "python_dyna50": python_rate}
 
 
+def section_browser(repeats=3):
+    """Key press to the first changed canvas pixels, every chapter's sliders (benchmarks/browser.py)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    try:
+        from browser import measure
+    except ImportError as exc:  # selenium missing
+        return {"missing": f"{type(exc).__name__}: {exc}"}
+    return measure(repeats=repeats)
+
+
+def report_browser(result) -> list:
+    lines = ["## 10. Slider to visible change, in a real browser", ""]
+    if "missing" in result:
+        return lines + [f"Not measured: {result['missing']}.", ""]
+    lines.append(
+        f"JupyterLab in headless Chromium (`benchmarks/browser.py`): from the key press on a slider to the first "
+        f"change of the panel's canvas pixels, {result['moves']} moves. Budget: {result['budget_ms']:.0f} ms median."
+    )
+    lines.append("")
+    lines.append(f"**Median {result['median_ms']:.0f} ms: {verdict(result['ok'])}** (load {result['load']}).")
+    lines.append("")
+    return lines
+
+
 # -- (2) against the C reference -------------------------------------------------------------------
 
 C_EPISODES, C_RUNS = 500, 2000  # the one method from now on: this size, median of alternated pairs
@@ -802,7 +826,9 @@ def main():
     lambdas = section_lambda()
     log("(9) planning")
     planning = section_planning()
-    more = report_more(families, lambdas, planning)
+    log("(10) slider to visible change in a real browser")
+    browser = section_browser()
+    more = report_more(families, lambdas, planning) + report_browser(browser)
     text = report(info, learners_rows, c, python, compile_, memory, sliders, time.perf_counter() - start, more)
     out = OUT if "--record" in sys.argv[1:] else ROOT / "work" / "BENCHMARKS.md"
     out.parent.mkdir(parents=True, exist_ok=True)
