@@ -145,15 +145,16 @@ def machine() -> dict:
 # -- (1) steps per second --------------------------------------------------------------------------
 
 
-def steps_per_second(world, agent, backend, min_seconds, repeats, episodes=200):
+def steps_per_second(world, agent, backend, min_seconds, repeats, episodes=200, max_steps=None):
     """Best-of-``repeats`` steps per second of ``rl.run`` (wall clock, everything included), with
     the number of runs grown until one call takes ``min_seconds``. Also returns the rate inside
     the episodes (steps / recorded episode time), which leaves out the Python around the kernels."""
-    rl.run(world, agent, episodes=2, backend=backend)  # compile, or load from the cache, first
+    cap = {} if max_steps is None else {"max_steps": max_steps}
+    rl.run(world, agent, episodes=1, backend=backend, **cap)  # compile, or load from the cache, first
     runs = 1
     while True:
         t0 = time.perf_counter()
-        res = rl.run(world, agent, episodes=episodes, runs=runs, seed=0, backend=backend)
+        res = rl.run(world, agent, episodes=episodes, runs=runs, seed=0, backend=backend, **cap)
         seconds = time.perf_counter() - t0
         if seconds >= min_seconds or runs >= 4096:
             break
@@ -161,7 +162,7 @@ def steps_per_second(world, agent, backend, min_seconds, repeats, episodes=200):
     best, episodes_rate = seconds, res.steps.sum() / float(res.cpu_time.sum())
     for _ in range(repeats - 1):
         t0 = time.perf_counter()
-        res = rl.run(world, agent, episodes=episodes, runs=runs, seed=0, backend=backend)
+        res = rl.run(world, agent, episodes=episodes, runs=runs, seed=0, backend=backend, **cap)
         best = min(best, time.perf_counter() - t0)
         episodes_rate = max(episodes_rate, res.steps.sum() / float(res.cpu_time.sum()))
     steps = int(res.steps.sum())
@@ -199,8 +200,16 @@ def section_families():
         episodes = 20 if world_name == "random-100x100" else 100
         for name, agent in family_learners().items():
             fast = steps_per_second(world, agent, "numba", min_seconds=0.3, repeats=2, episodes=episodes)
+            # The reference's first episodes on the big maze are long: cap them so the section stays short.
+            big = world_name == "random-100x100"
             ref = steps_per_second(
-                world, agent, "reference", min_seconds=0.3, repeats=1, episodes=max(2, episodes // 10)
+                world,
+                agent,
+                "reference",
+                min_seconds=0.3,
+                repeats=1,
+                episodes=1 if big else 10,
+                max_steps=20_000 if big else None,
             )
             rows.append((world_name, name, fast, ref))
             log(f"  {world_name:15s} {name:30s} numba {fmt_rate(fast['wall'])}/s  reference {fmt_rate(ref['wall'])}/s")

@@ -36,6 +36,7 @@ from .explore import (
 from .parts import Bool, Choice, Int, Real, register, registered
 from .results import Comparison, RunResult
 from .run import compare, run
+from .scale import sized
 from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems
 from .worlds.mdp import greedy_path
 
@@ -84,6 +85,7 @@ __all__ = [
     "compare",
     "RunResult",
     "Comparison",
+    "sized",
     *_LAZY,
 ]
 

@@ -6,6 +6,9 @@ What lives where:
 * here, the framework: the registry (:func:`recipe` registers a function under a thesis figure
   number, :func:`figure` draws one by number, :func:`listing` lists them) and two drawing helpers
   the recipes share (:func:`new_figure`, :func:`colours`);
+* ``replication.py``, the findings framework: a chapter registers, per figure, the experiment behind
+  it and a function that turns its data into findings with verdicts; the chapters' verdict tables
+  and ``rlbook figures --all``'s REPORT.md both come from it;
 * ``ch2.py`` (chapter 2, thesis pp.7-21), and later ``ch3.py``, ``ch4.py``, ...: the recipes of
   one chapter and the experiments behind them.
 
@@ -108,6 +111,37 @@ __all__ = [
     "random_walk",
     "goal_first_order",
     "reorder_states",
+]
+
+# Findings and verdicts (replication.py): what the chapters' tables and the replication report share.
+from .replication import (  # noqa: E402
+    BY_FIGURE,
+    STUDIES,
+    Finding,
+    evaluate,
+    expected_figures,
+    findings,
+    judge,
+    no,
+    partly,
+    verdicts,
+    write_report,
+    yes,
+)
+
+__all__ += [
+    "BY_FIGURE",
+    "STUDIES",
+    "Finding",
+    "evaluate",
+    "expected_figures",
+    "findings",
+    "judge",
+    "no",
+    "partly",
+    "verdicts",
+    "write_report",
+    "yes",
 ]
 
 # The chapters, imported after the framework above (they register their recipes with it): every
