@@ -535,7 +535,8 @@ def report_more(families, lambdas, planning) -> list:
     add("")
     add(
         "`rl.run` wall-clock steps per second (numba: 100 episodes on the 15x15 maze, 20 on the 100x100 maze, "
-        "runs grown to 0.3 s; reference: a tenth of the episodes). alpha 0.2, gamma 0.99."
+        "runs grown to 0.3 s; reference: 10 episodes on the 15x15 maze, 1 episode capped at 20,000 steps "
+        "on the 100x100 maze). alpha 0.2, gamma 0.99."
     )
     add("")
     add("| world | learner | numba | reference | numba / reference |")
