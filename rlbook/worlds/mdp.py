@@ -230,6 +230,13 @@ class MDP:
     def R(self) -> np.ndarray:
         return self.dense()[1]
 
+    def to_gymnasium(self, **kwargs):
+        """This MDP as a Gymnasium environment (needs ``pip install rlbook[gym]``); ``kwargs``
+        (``render_mode``, ``max_steps``) go to :func:`rlbook.worlds.gymnasium.to_gymnasium`."""
+        from .gymnasium import to_gymnasium
+
+        return to_gymnasium(self, **kwargs)
+
     def expected_reward(self) -> np.ndarray:
         """``r(s, a)``: the mean immediate reward of each state-action pair, shape ``(S, A)``."""
         return np.sum(self.prob * self.reward, axis=2)
