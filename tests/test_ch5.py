@@ -403,3 +403,54 @@ def test_path_labels(thesis_cliff, sutton_cliff):
     assert figures.path_label(thesis_cliff, 27) == "27 steps (the top row)"
     assert figures.path_label(thesis_cliff, 29) == "29 steps (a detour)"
     assert figures.path_label(sutton_cliff, -1) == "no path to the goal"
+
+
+# -- findings and verdicts (figures/replication.py) ----------------------------------------------
+def _levels(rows):
+    return [r.verdict.level for r in rows]
+
+
+def _swapped(exp):
+    """The same experiment with the two learners' records swapped: every claim about who does what
+    should now fail."""
+    from rlbook.results import Comparison
+
+    cmp = Comparison({"SARSA": exp.comparison["Q-learning"], "Q-learning": exp.comparison["SARSA"]})
+    falls = {"SARSA": exp.falls["Q-learning"], "Q-learning": exp.falls["SARSA"]}
+    optimal = {"SARSA": exp.optimal["Q-learning"], "Q-learning": exp.optimal["SARSA"]} if exp.optimal else {}
+    return figures.CliffExperiment(exp.world, exp.explore, exp.alpha, exp.gamma, cmp, falls, exp.checkpoints, optimal)
+
+
+def test_cliff_studies_are_registered_at_the_thesis_scale():
+    for number, episodes in (("5.1", 2000), ("5.2", 2000), ("5.3", 400)):
+        study = figures.replication.study_of(number)
+        assert study.thesis_scale == {"runs": 50, "episodes": episodes}
+        assert study.reading
+    assert figures.replication.study_of("5.1").experiment is figures.cliff_experiment
+    assert figures.replication.study_of("5.3").experiment is figures.max_boltzmann_cliff
+
+
+def test_epsilon_greedy_verdicts_at_the_thesis_scale_and_with_the_learners_swapped():
+    exp = figures.replication.study_of("5.2").run()  # 50 runs x 2,000 episodes: well under a second
+    paths, reward = figures.evaluate("5.1", exp), figures.evaluate("5.2", exp)
+    assert _levels(paths) == ["yes", "yes", "yes"]
+    assert _levels(reward) == ["yes", "yes", "yes", "yes"]
+    assert "50 of 50 runs" in paths[0].measured and "-85,944" in reward[0].measured
+    bad_paths, bad_reward = figures.evaluate("5.1", _swapped(exp)), figures.evaluate("5.2", _swapped(exp))
+    assert _levels(bad_paths)[:2] == ["no", "no"]
+    assert bad_reward[0].verdict.level == "no" and bad_reward[3].verdict.level == "no"
+    table = figures.verdicts("5.2", exp)
+    assert "Scale here: 50 runs x 2,000 episodes." in table.caption() and "**reproduced**" in table.markdown()
+
+
+def test_max_boltzmann_verdicts_follow_the_numbers():
+    exp = figures.max_boltzmann_cliff(runs=20, episodes=400, every=50)
+    rows = figures.evaluate("5.3", exp)
+    assert _levels(rows)[:2] == ["yes", "yes"]  # Q-learning's policy converges first and it earns more
+    assert rows[3].verdict.level == "no"  # it keeps falling on the thesis's cliff
+    swapped = figures.evaluate("5.3", _swapped(exp))
+    assert swapped[0].verdict.level == "no" and swapped[1].verdict.level == "no"
+    # at a tiny scale nothing converges: the verdicts say so rather than crash
+    tiny = figures.replication.study_of("5.3").run(runs=2, episodes=20)
+    assert tiny.checkpoints[-1] == 20 and figures.evaluate("5.3", tiny)[0].verdict.level == "no"
+    assert "2 runs x 20 episodes" in figures.verdicts("5.3", tiny).caption()

@@ -351,3 +351,81 @@ def test_slider_benchmarks_are_declared():
     assert len(widgets.ch6.SLIDER_BENCHMARKS) == 4
     for make, changes in widgets.ch6.SLIDER_BENCHMARKS.values():
         assert callable(make) and changes
+
+
+# -- findings and verdicts (figures/replication.py) ----------------------------------------------
+def _levels(rows):
+    return [r.verdict.level for r in rows]
+
+
+def _renamed(cmp, mapping):
+    from rlbook.results import Comparison
+
+    return Comparison({name: cmp[mapping.get(name, name)] for name in cmp.names()})
+
+
+def test_every_chapter_6_figure_of_the_thesis_has_findings():
+    for number in ("6.1", "6.4", "6.6", "6.7", "6.8", "6.9", "6.10"):
+        assert figures.replication.study_of(number).reading
+
+
+def test_analytic_verdicts():
+    assert _levels(figures.evaluate("6.1")) == ["yes", "yes"]
+    cad = figures.evaluate("6.4")
+    assert _levels(cad) == ["yes", "no", "yes"]  # "TD(-.6, 3) ~ TD(.95)" fails as printed, holds with a lost zero
+    assert "TD(0.71)" in cad[1].measured
+    assert _levels(figures.evaluate("6.7")) == ["yes", "yes"]
+    assert figures.verdicts("6.1").scale == "exact (no sampling)"
+
+
+def test_lambda_sweep_verdicts_follow_the_numbers():
+    cmp = figures.lambda_sweep(lams=(0.8, 0.9, 0.95), episodes=400, runs=4, seed=0, n_jobs=1)
+    rows = figures.evaluate("6.6", cmp)
+    assert rows[0].verdict.level == "yes"  # 0.95 is ahead early even at this scale
+    swapped = figures.evaluate("6.6", _renamed(cmp, {"lambda = 0.8": "lambda = 0.95", "lambda = 0.95": "lambda = 0.8"}))
+    assert swapped[0].verdict.level != "yes" and swapped[2].verdict.level != "yes"
+    assert "4 runs x 400 episodes" in figures.verdicts("6.6", cmp).caption()
+
+
+def test_hill_verdicts_follow_the_numbers(hill):
+    exp = figures.hill_experiment(episodes=40, runs=20, seed=0)
+    rows = figures.evaluate("6.8", exp)
+    assert rows[1].verdict.level == "yes" and rows[3].verdict.level != "no"
+    # give Q-learning's records to the fastest sigmoidal learner and the other way round
+    mapping = {"Q-learning": "Q(-50, 4)", "Q(-50, 4)": "Q-learning"}
+    worse = figures.HillExperiment(
+        exp.world, exp.explore, _renamed(exp.comparison, mapping), exp.checkpoints,
+        {n: exp.prefers[mapping.get(n, n)] for n in exp.names},
+    )  # fmt: skip
+    bad = figures.evaluate("6.8", worse)
+    assert bad[1].verdict.level == "no" and bad[3].verdict.level == "no"
+
+
+def test_trace_rule_verdicts_follow_the_numbers():
+    import dataclasses
+
+    study = figures.trace_rule_study(runs=3, episodes=30, alpha_runs=2, alpha_episodes=20, seed=0, n_jobs=1)
+    rows = figures.evaluate("6.9", study)
+    assert (
+        len(rows) == 3
+        and "3 runs x 30 episodes; the alpha sensitivity 2 runs x 20" in figures.verdicts("6.9", study).caption()
+    )
+    assert figures.fig_6_9(study) is not None
+    # a replacing rule whose values blow up is not stable
+    blown = {}
+    for alpha, cmp in study.by_alpha.items():
+        res = cmp["replacing"]
+        blown[alpha] = _renamed(cmp, {})
+        blown[alpha].results["replacing"] = dataclasses.replace(res, Q=res.Q * 1e6 + 1e6)
+    bad = figures.evaluate("6.9", figures.TraceRuleStudy(study.main, blown, study.max_steps))
+    assert bad[0].verdict.level == "no"
+
+
+def test_delta_check_verdicts_follow_the_numbers():
+    cmp = figures.delta_check(runs=5, episodes=30, seed=0)
+    assert _levels(figures.evaluate("6.10", cmp)) == ["yes", "yes", "yes"]
+    other = figures.delta_check(runs=5, episodes=30, seed=1)
+    from rlbook.results import Comparison
+
+    mixed = Comparison({"every step": cmp["every step"], "skip delta = 0": other["skip delta = 0"]})
+    assert figures.evaluate("6.10", mixed)[2].verdict.level == "no"

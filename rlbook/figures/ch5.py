@@ -15,6 +15,10 @@ in expectation, by dynamic programming (``behaviour_values``, ``fig_fixed_point_
 falls read off the episode records (``falls``) and the robustness runs (``seed_batches``,
 ``sensitivity``).
 
+Each figure's findings and verdicts (``cliff_path_findings``, ``cliff_reward_findings``,
+``max_boltzmann_findings``) are registered with ``replication.findings``: the chapter shows them
+with ``rl.figures.verdicts("5.2", exp)`` at its scale, the replication report at the thesis's.
+
 What the readings are and why (the extracted text lost digits; the notebook says the same):
 
 * the abyss costs -100 and ends the episode ("-1" lost its zeros);
@@ -44,6 +48,7 @@ from ..worlds import problems
 from ..worlds.mdp import greedy_path
 from . import new_figure, recipe
 from .ch2 import cliff_comparison
+from .replication import Finding, findings, judge, no, partly, yes
 
 __all__ = [
     "CLIFF_SETTINGS",
@@ -63,6 +68,7 @@ __all__ = [
     "path_label",
     "CliffExperiment",
     "cliff_experiment",
+    "max_boltzmann_cliff",
     "fig_5_1",
     "fig_5_2",
     "fig_5_3",
@@ -219,6 +225,14 @@ class CliffExperiment:
         return list(self.comparison.names())
 
     @property
+    def runs(self) -> int:
+        return int(next(iter(self.comparison.items()))[1].runs)
+
+    @property
+    def episodes(self) -> int:
+        return int(next(iter(self.comparison.items()))[1].episodes)
+
+    @property
     def shortest(self) -> int:
         return len(self.world.shortest_path()) - 1
 
@@ -291,6 +305,18 @@ def cliff_experiment(
                 ok[:, j] = [path_steps(world, q) == shortest for q in Q]
             exp.optimal[name] = ok
     return exp
+
+
+def max_boltzmann_cliff(world=None, *, episodes=EPISODES_5_3, runs=RUNS_5, seed=0, every=None, n_jobs=1):
+    """Fig 5.3's experiment: :func:`cliff_experiment` with Max-Boltzmann (epsilon = 0.6, T = 15) and
+    greedy-path checkpoints every ``every`` episodes (default: a sixteenth of ``episodes``, 25 for
+    the thesis's 400, so that a smaller scale keeps the same number of checkpoints)."""
+    from ..explore import MaxBoltzmann
+
+    every = max(1, episodes // 16) if every is None else every
+    return cliff_experiment(
+        world, MaxBoltzmann(**THESIS_MAX_BOLTZMANN), episodes=episodes, runs=runs, seed=seed, every=every, n_jobs=n_jobs
+    )
 
 
 def _strategy_text(explore) -> str:
@@ -728,3 +754,203 @@ def verdict_table(rows) -> str:
             lines.append(" | ".join((c[i] if i < len(c) else "").ljust(w) for c, w in zip(cells, widths)).rstrip())
         lines.append("-+-".join("-" * w for w in widths))
     return "\n".join(lines[:-1])
+
+
+# =============================================================================================
+# Findings and verdicts (figures/replication.py): the chapter's tables and the replication report
+# =============================================================================================
+_READING_5_2 = (
+    "the abyss costs -100, the edge is 20 cells long, moves slip backwards 2 % of the time, alpha = 0.2, "
+    "gamma = 0.99; 2,000 episodes (the total-reward axis is scaled by 10^5) and 50 runs (fig 5.3's count)"
+)
+_READING_5_3 = (
+    "as for fig 5.2, with Max-Boltzmann (epsilon = 0.6, T = 15); '4 episodes' and '5 times' read as 400 "
+    "episodes and 50 runs; the greedy path is checked at 16 checkpoints"
+)
+
+
+def _share(count, total) -> str:
+    return f"{count} of {total} runs"
+
+
+@findings(
+    "5.1", experiment=cliff_experiment, thesis_scale=dict(runs=RUNS_5, episodes=EPISODES_5_2), reading=_READING_5_2
+)
+def cliff_path_findings(exp) -> list:
+    """Fig 5.1: the greedy paths both learners converge to under epsilon-greedy, and (our addition)
+    whether SARSA's is the path of its fixed point by dynamic programming."""
+    s, q = exp.summary()["SARSA"], exp.summary()["Q-learning"]
+    runs, shortest = exp.runs, exp.shortest
+    q_edge = q["paths"].get(shortest, 0)
+    s_away = sum(n for k, n in s["paths"].items() if k > shortest)
+    loops = s["paths"].get(-1, 0)
+    fixed = path_steps(exp.world, behaviour_values(exp.world, exp.explore, gamma=exp.gamma))
+    s_fixed = s["paths"].get(fixed, 0)
+    return [
+        Finding(
+            "Q-learning converges to the path along the edge",
+            "red path on the edge (fig 5.1)",
+            f"the {shortest}-step edge path in {_share(q_edge, runs)}",
+            judge(q_edge == runs, otherwise=partly("in most runs") if q_edge >= 0.9 * runs else no("in too few runs")),
+        ),
+        Finding(
+            "SARSA converges to a path away from the edge",
+            "green path further from the edge",
+            f"a longer path in {_share(s_away, runs)}: {s['paths']} (steps: runs; -1: no path to the goal)",
+            yes(f"{loops} run(s) still loop" if loops else "")
+            if s_away >= 0.9 * runs
+            else (partly("in most runs") if s_away > runs / 2 else no("in too few runs")),
+        ),
+        Finding(
+            "(not in the thesis) SARSA's path is its dynamic-programming fixed point",
+            "-",
+            f"eq. 5.1 at {_strategy_text(exp.explore)} gives {path_label(exp.world, fixed)}; "
+            f"SARSA ends there in {_share(s_fixed, runs)}",
+            judge(s_fixed >= 0.9 * runs, otherwise=partly("in some runs") if s_fixed > 0 else no("in no run")),
+        ),
+    ]
+
+
+@findings(
+    "5.2", experiment=cliff_experiment, thesis_scale=dict(runs=RUNS_5, episodes=EPISODES_5_2), reading=_READING_5_2
+)
+def cliff_reward_findings(exp) -> list:
+    """Fig 5.2: what learning costs under epsilon-greedy: SARSA earns more online, Q-learning
+    falls about every other episode, its reward swings, and it walks (and updates) less."""
+    s, q = exp.summary()["SARSA"], exp.summary()["Q-learning"]
+    gap = s["total_reward"] - q["total_reward"]
+    se_gap = float(np.hypot(q["total_reward_se"], s["total_reward_se"]))
+    epsilon = float(getattr(exp.explore, "epsilon", THESIS_EPSILON))
+    edge = exp.shortest - 3  # abyss cells along the edge: the shortest path goes up, along and down
+    edge_fall = 1 - (1 - epsilon / exp.world.n_actions) ** edge
+    r0 = np.asarray(exp.comparison["Q-learning"].reward[0, -min(100, exp.episodes) :])
+    fell = r0 <= exp.world.rewards.abyss / 2.5  # a fall costs the abyss's -100; a walk a few dozen steps
+
+    def near(x):
+        return f"{int(x.size)} near {np.median(x):.0f}" if x.size else "0"
+
+    q_updates = float(exp.comparison["Q-learning"].updates.sum(axis=1).mean())
+    s_updates = float(exp.comparison["SARSA"].updates.sum(axis=1).mean())
+    return [
+        Finding(
+            "SARSA earns more reward online",
+            "staying off the edge pays (caption of fig 5.2)",
+            f"total reward per run {s['total_reward']:,.0f} ± {s['total_reward_se']:.0f} against "
+            f"{q['total_reward']:,.0f} ± {q['total_reward_se']:.0f}",
+            yes(f"by {gap / se_gap:.0f} standard errors")
+            if gap > 3 * se_gap
+            else (partly("ahead, within 3 standard errors") if gap > 0 else no("Q-learning earns more")),
+        ),
+        Finding(
+            "Q-learning falls about every other episode",
+            "p. 45",
+            f"{q['falls_last_100']:.2f} falls per episode over the last 100 (an edge walker: {edge_fall:.2f}); "
+            f"SARSA {s['falls_last_100']:.3f}",
+            judge(0.3 < q["falls_last_100"] < 0.6, otherwise=no("not about one in two")),
+        ),
+        Finding(
+            "Q-learning's reward swings between the best path and a fall",
+            "reward per episode, fig 5.2",
+            f"run 0, last {r0.size} episodes: {near(r0[~fell])}, {near(r0[fell])}",
+            judge(
+                0.2 * r0.size < fell.sum() < 0.8 * r0.size,
+                otherwise=no("it rarely falls") if fell.sum() <= 0.2 * r0.size else no("it mostly falls"),
+            ),
+        ),
+        Finding(
+            "Q-learning always walks a shorter path",
+            "total CPU time, fig 5.2",
+            f"value updates per run {q_updates:,.0f} against {s_updates:,.0f}; steps per episode, last 100: "
+            f"{q['steps_last_100']:.1f} against {s['steps_last_100']:.1f}",
+            judge(q_updates < s_updates, otherwise=no("it makes more updates"), why="as updates, not CPU time"),
+        ),
+    ]
+
+
+@findings(
+    "5.3",
+    experiment=max_boltzmann_cliff,
+    thesis_scale=dict(runs=RUNS_5, episodes=EPISODES_5_3),
+    reading=_READING_5_3,
+)
+def max_boltzmann_findings(exp) -> list:
+    """Fig 5.3: with Max-Boltzmann exploration Q-learning's policy converges first, it earns at
+    least as much, and it falls no more often."""
+    summary = exp.summary()
+    s, q = summary["SARSA"], summary["Q-learning"]
+    runs, shortest = exp.runs, exp.shortest
+    se = float(np.hypot(q["total_reward_se"], s["total_reward_se"]))
+    gap = q["total_reward"] - s["total_reward"]
+    q_first, s_first = exp.first_optimal("Q-learning"), exp.first_optimal("SARSA")
+    q_done, s_done = int(np.isfinite(q_first).sum()), int(np.isfinite(s_first).sum())
+
+    def reach(first):
+        done = int(np.isfinite(first).sum())
+        if not done:
+            return f"in none of the {runs} runs"
+        return f"from episode {np.nanmedian(first):.0f} (median) in {_share(done, runs)}"
+
+    faster = q_done > s_done or (q_done == s_done > 0 and np.nanmedian(q_first) < np.nanmedian(s_first))
+    head_ok = q["falls_first_100"] <= 1.05 * s["falls_first_100"]
+    tail_ok = q["falls_last_100"] <= 1.05 * s["falls_last_100"]
+
+    def rel(a, b):
+        return f"{100 * (a / b - 1):+.0f} %" if b > 0 else "n/a"
+
+    head = rel(q["falls_first_100"], s["falls_first_100"])
+    tail = rel(q["falls_last_100"], s["falls_last_100"])
+    if head_ok and tail_ok:
+        falls_verdict = yes(f"{head} at first, {tail} later")
+    elif head_ok or tail_ok:
+        falls_verdict = partly(f"{head} at first, {tail} later")
+    else:
+        falls_verdict = no(f"more often: {head} at first, {tail} later")
+    fixed = path_steps(exp.world, behaviour_values(exp.world, exp.explore, gamma=exp.gamma))
+    if s_done == 0:
+        slow = (
+            partly(f"longer: for ever on this cliff (SARSA's fixed point is {fixed} steps)")
+            if q_done
+            else no("neither reaches the edge path")
+        )
+    else:
+        slow = judge(
+            q_done > 0 and np.nanmedian(s_first) > np.nanmedian(q_first),
+            otherwise=no("SARSA's policy gets there first"),
+        )
+    return [
+        Finding(
+            "Q-learning converges faster to the optimal policy",
+            "p. 45; fig 5.3",
+            f"{shortest}-step edge path for good {reach(q_first)}; SARSA {reach(s_first)}",
+            judge(faster, otherwise=no("SARSA's policy converges as fast or faster")),
+        ),
+        Finding(
+            "Q-learning earns at least as much: the picture turns",
+            "fig 5.3, total reward",
+            f"{q['total_reward']:,.0f} ± {q['total_reward_se']:.0f} against SARSA's {s['total_reward']:,.0f} ± "
+            f"{s['total_reward_se']:.0f}",
+            yes(f"the sign of the gap flips ({gap / se:.0f} SE for Q-learning)")
+            if gap > 3 * se
+            else (partly("level within 3 standard errors") if gap > -3 * se else no("SARSA still earns more")),
+        ),
+        Finding(
+            "Q-learning falls no more often, not even at first",
+            "p. 45",
+            f"falls per episode, first 100: {q['falls_first_100']:.3f} against {s['falls_first_100']:.3f}; "
+            f"last 100: {q['falls_last_100']:.3f} against {s['falls_last_100']:.3f}",
+            falls_verdict,
+        ),
+        Finding(
+            "After a while Q-learning stops falling",
+            "caption of fig 5.3",
+            f"{q['falls_last_100']:.2f} falls per episode over the last 100",
+            judge(q["falls_last_100"] <= 0.05, otherwise=no("it keeps falling (the chapter says why)")),
+        ),
+        Finding(
+            "SARSA's values stay suboptimal longer (35 episodes)",
+            "p. 46",
+            f"SARSA reaches the edge path for good {reach(s_first)}; "
+            f"its fixed point (eq. 5.1) under this strategy is {fixed} steps",
+            slow,
+        ),
+    ]

@@ -35,6 +35,11 @@ the same next to each figure):
 * fig 6.9: SARSA(0.9), 100 runs of 200 episodes ("1 runs of 2 episodes"), Max-Boltzmann as in 6.6;
 * fig 6.10: Watkins Q(0.9), epsilon-greedy 0.1, 100 episodes on the 10x10 maze ("1x1").
 
+Every thesis figure above has its findings registered with ``replication.findings`` (the
+``*_findings`` functions at the end; fig 6.9's combine the main run and an alpha sensitivity run,
+``trace_rule_study``): the chapter shows them with ``rl.figures.verdicts("6.6", sweep)``, the
+replication report at the thesis's scale.
+
 Everything these functions return is deterministic (seeded); CPU time is never used.
 """
 
@@ -49,6 +54,7 @@ from ..agents import credit
 from ..agents.traces import normalised_sigmoid_cad, sigmoid_cad
 from ..worlds import problems
 from . import colours, new_figure, recipe
+from .replication import Finding, findings, judge, no, partly, yes
 
 __all__ = [
     "CAD_LAMBDAS",
@@ -88,6 +94,8 @@ __all__ = [
     "fig_6_8",
     "TRACE_RULES",
     "trace_rules",
+    "TraceRuleStudy",
+    "trace_rule_study",
     "fig_6_9",
     "delta_check",
     "fig_6_10",
@@ -825,6 +833,39 @@ def trace_rules(world=None, *, lam=0.9, alpha=STANDARD["alpha"], gamma=STANDARD[
     return compare(world, agents, episodes=episodes, runs=runs, seed=seed, n_jobs=n_jobs, max_steps=max_steps)
 
 
+@dataclass
+class TraceRuleStudy:
+    """Fig 6.9's verdicts need two experiments: the three rules at the standard alpha
+    (``main``) and a sensitivity run over alpha (``by_alpha``: alpha -> Comparison, episodes cut
+    at ``max_steps``), because "stable" is a claim about large steps."""
+
+    main: object
+    by_alpha: dict
+    max_steps: int
+
+    @property
+    def runs(self) -> int:
+        return int(self.main[TRACE_RULES[0]].runs)
+
+    @property
+    def episodes(self) -> int:
+        return int(self.main[TRACE_RULES[0]].episodes)
+
+
+def trace_rule_study(world=None, *, runs=100, episodes=200, alphas=(0.2, 0.5, 0.8), alpha_runs=10,
+                     alpha_episodes=100, max_steps=5000, seed=0, n_jobs=-1) -> TraceRuleStudy:  # fmt: skip
+    """:func:`trace_rules` at the standard alpha (``runs`` x ``episodes``), and again for each of
+    ``alphas`` at ``alpha_runs`` x ``alpha_episodes`` with episodes cut at ``max_steps``."""
+    main = trace_rules(world, runs=runs, episodes=episodes, seed=seed, n_jobs=n_jobs)
+    by_alpha = {
+        float(a): trace_rules(
+            world, alpha=a, runs=alpha_runs, episodes=alpha_episodes, seed=seed, max_steps=max_steps, n_jobs=n_jobs
+        )  # fmt: skip
+        for a in alphas
+    }
+    return TraceRuleStudy(main, by_alpha, max_steps)
+
+
 _RULE_COLOURS = {"accumulating": "tab:red", "replacing": "tab:blue", "aggressive": "tab:green"}
 
 
@@ -834,6 +875,7 @@ def fig_6_9(comparison=None, *, smooth=10, **kwargs):
     15x15 maze: steps per episode (log), accumulated steps, active traces per step and
     accumulated value updates."""
     cmp = trace_rules(**kwargs) if comparison is None else comparison
+    cmp = cmp.main if isinstance(cmp, TraceRuleStudy) else cmp
     names = list(cmp.names())
     cols = [_RULE_COLOURS.get(n, "black") for n in names]
     curves = {n: cmp[n].curves() for n in names}
@@ -907,3 +949,375 @@ def fig_6_10(comparison=None, **kwargs):
         fontsize="medium",
     )
     return fig
+
+
+# =============================================================================================
+# Findings and verdicts (figures/replication.py): the chapter's tables and the replication report
+# =============================================================================================
+def _comparison_scale(cmp) -> str:
+    from .replication import describe_scale
+
+    return describe_scale(cmp[list(cmp.names())[0]])
+
+
+def _rule_scale(study) -> str:
+    from .replication import describe_scale
+
+    some = next(iter(study.by_alpha.values()))
+    sens = describe_scale(some[TRACE_RULES[0]])
+    return f"{describe_scale(study)}; the alpha sensitivity {sens}, episodes cut at {study.max_steps:,} steps"
+
+
+@findings("6.1", reading="the six lambdas 0.7, 0.75, ..., 0.95, as printed")
+def lambda_cad_findings(_=None) -> list:
+    """Fig 6.1, analytic: a larger lambda spreads the credit further back, and the last action
+    always gets the most."""
+    n = 400
+    cads = {lam: credit.lambda_cad(lam, n) for lam in CAD_LAMBDAS}
+    first = [float(f[0]) for f in cads.values()]
+    delay = [float((np.arange(1, n + 1) * f).sum()) for f in cads.values()]
+    flatter = bool(np.all(np.diff(first) < 0) and np.all(np.diff(delay) > 0))
+    grid = np.linspace(0.0, 0.99, 100)
+    decreasing = all(bool(np.all(np.diff(credit.lambda_cad(lam, 60)) <= 0)) for lam in grid)
+    lo, hi = CAD_LAMBDAS[0], CAD_LAMBDAS[-1]
+    return [
+        Finding(
+            "a larger lambda makes the CAD more uniform",
+            "fig. 6.1, p. 48",
+            f"f(1) falls from {first[0]:.2f} (lambda = {lo:g}) to {first[-1]:.2f} (lambda = {hi:g}); "
+            f"the mean delay grows from {delay[0]:.1f} to {delay[-1]:.0f} steps",
+            judge(flatter, otherwise=no("not monotone in lambda"), why="analytic"),
+        ),
+        Finding(
+            "whatever lambda, the last action gets the most credit",
+            "§6.1, p. 49",
+            "f(n) never increases with n, for 100 lambdas from 0 to 0.99: f(1) is always the largest weight",
+            judge(decreasing, otherwise=no("some CAD rises"), why="analytic"),
+        ),
+    ]
+
+
+@findings("6.4", reading="theta in {0, 3, 6}, each with lambda in {-0.3, -1, -5}; 'TD(.6, 3)' read with its minus sign")
+def sigmoid_cad_findings(_=None) -> list:
+    """Fig 6.4, analytic: theta moves the drop of the sigmoidal credit, lambda its steepness; and
+    whether TD(-0.6, 3)'s trace is TD(0.95)'s (as printed, and with a lost zero)."""
+    n = 60
+    half, steep = {}, {}
+    for theta, lams in SIGMOID_SETTINGS.items():
+        for lam in lams:
+            c = sigmoid_credit(lam, theta, n)
+            half[lam, theta] = float(c.sum())  # how far back the credit reaches, in steps
+            steep[lam, theta] = float(-np.diff(c).min())
+    thetas = sorted(SIGMOID_SETTINGS)
+    lams = sorted(SIGMOID_SETTINGS[thetas[0]], key=abs)
+    theta_moves = all(half[lam, a] < half[lam, b] for lam in lams for a, b in zip(thetas, thetas[1:]))
+    lam_steepens = all(steep[a, t] < steep[b, t] for t in thetas for a, b in zip(lams, lams[1:]))
+    fit = geometric_fit(sigmoid_credit(-0.6, 3.0, 8))
+    trace = ", ".join(f"{v:.2f}" for v in sigmoid_credit(-0.6, 3.0, 7))
+    zeros = {(-0.06, 3.0): None, (-0.6, 30.0): None}
+    for key in zeros:
+        zeros[key] = geometric_fit(sigmoid_credit(*key, 8))
+    close = [abs(v - 0.95) <= 0.02 for v in zeros.values()]
+    half_text = ", ".join(f"theta {t:g}: {half[lams[0], t]:.1f}" for t in thetas)
+    return [
+        Finding(
+            "theta moves where the credit drops, lambda sets how steeply",
+            "§6.2, fig. 6.4",
+            f"the credit reaches back ({half_text}) steps in all for lambda = {lams[0]:g}, and grows with theta "
+            f"for every lambda; "
+            f"the steepest drop grows with |lambda| for every theta",
+            judge(
+                theta_moves and lam_steepens,
+                otherwise=partly("only one of the two holds") if theta_moves or lam_steepens else no("neither holds"),
+            ),  # fmt: skip
+        ),
+        Finding(
+            '"TD(-.6, 3) is approximately TD(.95)"',
+            "§6.2, p. 52",
+            f"the trace of TD(-0.6, 3) is {trace}; the closest lambda trace (8 steps) is TD({fit:.2f})",
+            judge(abs(fit - 0.95) <= 0.02, otherwise=no("as printed")),
+        ),
+        Finding(
+            "the same with a zero lost from a parameter",
+            "-",
+            "; ".join(f"TD({lam:g}, {theta:g}) is closest to TD({v:.2f})" for (lam, theta), v in zeros.items()),
+            yes("under either reading")
+            if all(close)
+            else (partly("under one reading") if any(close) else no("under neither reading")),
+        ),
+    ]
+
+
+@findings(
+    "6.6",
+    experiment=lambda_sweep,
+    thesis_scale=dict(runs=100, episodes=1000),
+    scale=_comparison_scale,
+    reading="SARSA(lambda), replacing traces, Max-Boltzmann (0.5, 15) on the library's random 15x15 maze; "
+    "'1 runs' read as 100 and the later phase as 1,000 episodes",
+)
+def lambda_sweep_findings(cmp) -> list:
+    """Fig 6.6: lambda = 0.95 learns fastest at first, lambda = 0.8 leads later, and late in
+    learning the error grows with lambda."""
+    names = list(cmp.names())
+    episodes = cmp[names[0]].episodes
+    early, late = (episodes // 20, episodes // 10), (7 * episodes // 10, episodes)
+    w = window_means(cmp, [*early, late[0], late[1]])
+    first = {n: w[n][0][0] for n in names}
+    last = {n: w[n][2][0] for n in names}
+    lam = {n: float(n.split("=")[1]) for n in names}
+    upto = [n for n in names if lam[n] <= 0.95]  # the thesis's lambdas (0.99 is our addition)
+    a, b = "lambda = 0.8", "lambda = 0.95"
+    best_early = min(upto, key=first.get)
+    lead = takes_lead(cmp, a, b)
+    late_rising = [n for n in names if lam[n] >= 0.8]
+    rising = all(last[x] < last[y] for x, y in zip(late_rising, late_rising[1:]))
+    win = f"episodes {early[0] + 1}-{early[1]}"
+    fastest = min(names, key=first.get)
+    return [
+        Finding(
+            "lambda = 0.95 converges fastest at first",
+            "fig. 6.6, p. 61",
+            f"{win}: {first[b]:.1f} steps (0.95) against {first[a]:.1f} (0.8); the fastest is {fastest}",
+            yes("of the thesis's lambdas" if fastest != b else "")
+            if best_early == b
+            else (partly(f"{best_early} is faster still") if first[b] < first[a] else no("0.8 is ahead")),
+        ),
+        Finding(
+            "lambda = 0.8 takes the lead later",
+            "fig. 6.6",
+            (f"0.8 leads 0.95 (50-episode means) from episode {lead} on" if lead else "0.8 never leads 0.95 for good")
+            + f"; episodes {late[0] + 1}-{late[1]}: {last[a]:.1f} steps against {last[b]:.1f} (0.95)",
+            judge(
+                lead is not None and last[a] < last[b],
+                otherwise=no("0.95 stays ahead"),
+                why=f"the crossover near episode {lead}" if lead else "",
+            ),  # fmt: skip
+        ),
+        Finding(
+            "the larger lambda, the larger the credit error late in learning",
+            "fig. 6.6's caption",
+            f"steps per episode in episodes {late[0] + 1}-{late[1]}: "
+            + ", ".join(f"{last[n]:.1f} ({lam[n]:g})" for n in late_rising),
+            judge(rising, otherwise=partly("not monotone from 0.8 on"), why="from lambda = 0.8 on"),
+        ),
+    ]
+
+
+@findings("6.7", reading="the hill's map, rewards (+10, 0, -10) and slides are ours, drawn from the text")
+def hill_map_findings(_=None) -> list:
+    """Fig 6.7: the hill as the thesis describes it: forward twice is best, left an empty drain,
+    forward and down a crash; past the crucial step every action slides on."""
+    from .ch5 import behaviour_values
+
+    world = hill_world()
+    p = hill_points(world)
+    mdp = world.to_mdp()
+    Q = behaviour_values(world, None, gamma=1.0)
+    s, j = p["start"], p["junction"]
+    fwd, left, down = Q[s, p["forward"]], Q[s, p["left"]], Q[j, p["down"]]
+    order = Q[j, p["forward"]] > max(down, 0.0) and fwd > left and left == 0.0 and down < 0.0
+    slides, x = [], int(mdp.next_state[j, p["forward"], 0])
+    while not mdp.terminal[x]:
+        slides.append(x)
+        x = int(mdp.next_state[x, 0, 0])
+    slide_on = all(len(set(mdp.next_state[x, :, 0].tolist())) == 1 for x in slides)
+    return [
+        Finding(
+            "forward twice reaches the fuel (best), left an empty drain, forward then down a crash",
+            "§6.6, fig. 6.7",
+            f"optimal values (gamma = 1): from the start forward {fwd:g}, left {left:g}; "
+            f"from the junction forward {Q[j, p['forward']]:g}, down {down:g}",
+            judge(order, otherwise=no("the values are ordered otherwise")),
+        ),
+        Finding(
+            "once over an edge the agent slides down whatever it does",
+            "§6.6",
+            f"on each of the fuel route's {len(slides)} slides all {mdp.n_actions} actions lead to the same cell",
+            judge(slide_on, otherwise=no("some action leaves a slide")),
+        ),
+    ]
+
+
+@findings(
+    "6.8",
+    experiment=hill_experiment,
+    thesis_scale=dict(runs=100, episodes=1000),
+    scale=lambda exp: _comparison_scale(exp.comparison),
+    reading="sigmoidal lambda -1, -5, -10, -100 (run as -50), theta = 4; Max-Boltzmann (0.5, 15), alpha 0.2, "
+    "gamma 1; 'reaches the fuel' read as the greedy choices at checkpoints up to episode 100",
+)
+def hill_findings(exp) -> list:
+    """Fig 6.8: the sigmoidal learners work on the hill, faster than Q-learning, and (the caption)
+    fastest of all when their lambda is steep enough."""
+    summary = exp.summary()
+    last = int(exp.checkpoints[-1])
+    sig = [n for n in exp.names if ", " in n]
+    lam_learners = [n for n in exp.names if ", " not in n and n != "Q-learning"]
+    q = summary["Q-learning"]
+    settled = {n: float(np.isfinite(exp.first_fuel(n)).mean()) for n in sig}
+    worst = min(settled.values())
+    sig_means = [summary[n]["mean"] for n in sig]
+    margin = all(summary[n]["mean"] + 3 * np.hypot(summary[n]["se"], q["se"]) < q["mean"] for n in sig)
+    best = min(exp.names, key=lambda n: summary[n]["mean"])
+    best_sig = min(sig, key=lambda n: summary[n]["mean"])
+    best_lam = min(lam_learners, key=lambda n: summary[n]["mean"])
+    bs, bl = summary[best_sig], summary[best_lam]
+    sig_meds = [summary[n]["median"] for n in sig]
+    if bs["mean"] + 2 * np.hypot(bs["se"], bl["se"]) < bl["mean"]:
+        steep = yes(f"{best_sig} is the fastest learner")
+    elif best in sig:
+        steep = partly(f"a small edge for {best_sig}, within the noise")
+    else:
+        steep = no(f"{best} is faster")
+    trace_medians = [summary[n]["median"] for n in exp.names if n != "Q-learning"]
+    return [
+        Finding(
+            "SARSA(lambda, theta) and Q(lambda, theta) work on the hill",
+            "§6.6, p. 62",
+            f"every sigmoidal learner chooses the fuel for good by episode {last} in "
+            + ("all runs" if worst == 1.0 else f"at least {worst:.0%} of the runs"),
+            judge(worst == 1.0, otherwise=partly("in most runs") if worst >= 0.9 else no("in too few runs")),
+        ),
+        Finding(
+            "they converge faster than one-step Q-learning",
+            "fig. 6.8",
+            f"median {min(sig_meds):g}-{max(sig_meds):g} episodes (mean {min(sig_means):.1f}-{max(sig_means):.1f}) "
+            f"against {q['median']:g} (mean {q['mean']:.1f} ± {q['se']:.1f})",
+            judge(
+                margin,
+                otherwise=partly("ahead, not by 3 standard errors each")
+                if max(sig_means) < q["mean"]
+                else no("not all of them"),
+            ),  # fmt: skip
+        ),
+        Finding(
+            "convergence is always fastest for the sigmoidal CAD if its lambda is steep enough",
+            "fig. 6.8's caption",
+            f"fastest sigmoidal learner {best_sig}: mean {bs['mean']:.1f} ± {bs['se']:.1f} episodes; fastest lambda "
+            f"learner {best_lam}: {bl['mean']:.1f} ± {bl['se']:.1f}",
+            steep,
+        ),
+        Finding(
+            'Q-learning converges "just very slowly"',
+            "fig. 6.8's caption",
+            f"median {q['median']:g} episodes against at most {max(trace_medians):g} for every trace learner; "
+            f"{q['never']} run(s) never settle",
+            judge(
+                q["median"] >= 2 * max(trace_medians) and q["never"] == 0,
+                otherwise=partly("slower, not by much") if q["median"] > max(trace_medians) else no("not slower"),
+            ),  # fmt: skip
+        ),
+    ]
+
+
+@findings(
+    "6.9",
+    experiment=trace_rule_study,
+    thesis_scale=dict(runs=100, episodes=200),
+    scale=_rule_scale,
+    reading="'1 runs of 2 episodes' read as 100 runs of 200; Max-Boltzmann (0.5, 15), alpha 0.2, gamma 0.99; "
+    "the alpha sensitivity (10 runs of 100 episodes) is ours",
+)
+def trace_rule_findings(study) -> list:
+    """Fig 6.9: whether both replacing rules are stable and better than accumulating traces, and
+    the aggressive one better still."""
+    total = {n: float(study.main[n].steps.sum(axis=1).mean()) for n in TRACE_RULES}
+    se = {n: float(study.main[n].steps.sum(axis=1).std() / np.sqrt(study.runs)) for n in TRACE_RULES}
+    gamma = STANDARD["gamma"]
+    bound = 2.0 / (1.0 - gamma)  # |Q| of the standard reward stays below 1 / (1 - gamma)
+
+    def stable(res):
+        return bool(np.isfinite(res.Q).all() and np.abs(res.Q).max() <= bound)
+
+    unstable = {a: [n for n in TRACE_RULES if not stable(c[n])] for a, c in study.by_alpha.items()}
+    replacing_stable = all("replacing" not in u and "aggressive" not in u for u in unstable.values())
+    diverged = [a for a, u in unstable.items() if "accumulating" in u]
+    sens_total = {a: {n: float(c[n].steps.sum(axis=1).mean()) for n in TRACE_RULES} for a, c in study.by_alpha.items()}
+    better_main = total["replacing"] < total["accumulating"] and total["aggressive"] < total["accumulating"]
+    better_at = [a for a, t in sens_total.items() if t["replacing"] < t["accumulating"] > t["aggressive"]]
+    aggressive_at = [a for a, t in sens_total.items() if t["aggressive"] < t["replacing"]]
+    alphas = ", ".join(f"{a:g}" for a in study.by_alpha)
+
+    def at(values):
+        return ("at alpha " + ", ".join(f"{a:g}" for a in values)) if values else "at no alpha"
+
+    if better_main:
+        superior = judge(len(better_at) == len(study.by_alpha), otherwise=partly(f"only {at(better_at)}"))
+    else:
+        superior = no("at the standard alpha" + (f"; ahead only {at(better_at)}" if better_at else ""))
+    if total["aggressive"] < total["replacing"]:
+        aggressive = judge(len(aggressive_at) == len(study.by_alpha), otherwise=partly("at the standard alpha only"))
+    else:
+        aggressive = partly(f"only {at(aggressive_at)}") if aggressive_at else no("the slowest or level")
+    totals = ", ".join(f"{n} {total[n]:,.0f} ± {se[n]:.0f}" for n in TRACE_RULES)
+    return [
+        Finding(
+            "both replacing rules are stable",
+            "fig. 6.9, p. 64",
+            f"alpha {alphas}: accumulating traces diverge (|Q| beyond {bound:g}) {at(diverged)}; "
+            "replacing and aggressive stay bounded at " + ("every alpha" if replacing_stable else "some alphas only"),
+            judge(replacing_stable, otherwise=no("a replacing rule diverges")),
+        ),
+        Finding(
+            "... and superior every time",
+            "fig. 6.9",
+            f"total steps per run at alpha {STANDARD['alpha']:g}: {totals}; replacing and aggressive both ahead "
+            f"{at(better_at)}",
+            superior,
+        ),
+        Finding(
+            "the aggressive rule is better still",
+            "§6.6, p. 64",
+            f"aggressive ahead of replacing {at(aggressive_at)} (and at the standard alpha: "
+            f"{'yes' if total['aggressive'] < total['replacing'] else 'no'})",
+            aggressive,
+        ),
+    ]
+
+
+@findings(
+    "6.10",
+    experiment=delta_check,
+    thesis_scale=dict(runs=100, episodes=100),
+    scale=_comparison_scale,
+    reading="Watkins Q(0.9), epsilon-greedy 0.1, on the library's random 10x10 maze ('1x1') with the binary reward; "
+    "cost counted in value updates, not CPU time",
+)
+def delta_check_findings(cmp) -> list:
+    """Fig 6.10: the delta = 0 check saves most updates early and next to none later, without
+    changing what is learnt."""
+    plain, skip = cmp["every step"], cmp["skip delta = 0"]
+    later = max(1, plain.episodes // 10)
+
+    def saved(cols):
+        total = plain.updates[:, cols].sum()
+        return 1.0 - skip.updates[:, cols].sum() / total if total else 0.0
+
+    first, rest = saved(slice(0, 1)), saved(slice(later, None))
+    same = bool(np.array_equal(plain.steps, skip.steps) and np.array_equal(plain.Q, skip.Q))
+    return [
+        Finding(
+            "the delta = 0 check saves a lot early",
+            "fig. 6.10, p. 65",
+            f"episode 1: {first:.1%} of the updates saved ({plain.updates[:, 0].mean():,.0f} -> "
+            f"{skip.updates[:, 0].mean():,.0f} per run)",
+            judge(first > 0.5, otherwise=no("it saves little")),
+        ),
+        Finding(
+            "after the first phase it saves next to nothing",
+            "fig. 6.10",
+            f"episodes {later + 1}-{plain.episodes}: {rest:.1%} saved",
+            judge(
+                rest < 0.1, otherwise=partly("still a noticeable share") if rest < 0.25 else no("it still saves much")
+            ),
+        ),
+        Finding(
+            "the same learning",
+            "-",
+            "identical steps and Q tables with and without the check"
+            if same
+            else "the steps or Q tables differ with the check",
+            judge(same, otherwise=no("the check changes what is learnt")),
+        ),
+    ]
