@@ -2,6 +2,7 @@
 checks of exercise 3 (they accept the solution and name the mistakes below), and the live panels
 (every slider changes what is plotted or the status line)."""
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -353,3 +354,105 @@ def test_slider_benchmarks_build_and_move_their_panels():
         panel = make()
         panel.update(**changes[0])
         assert panel.error is None and panel.timings["compute"] >= 0
+
+
+# -- the findings and verdicts (rlbook/figures/ch3.py): the chapter's tables and the report's ------------
+def levels(rows):
+    return [row.verdict.level for row in rows]
+
+
+def test_every_chapter_3_figure_has_findings_whose_studies_the_recipes_draw():
+    from rlbook.figures import replication
+
+    for number in ("3.1", "3.2", "3.3", "3.4", "3.5", "3.6", "3.7"):
+        assert number in replication.BY_FIGURE, number
+    assert replication.study_of("3.3") is replication.study_of("3.4")
+    assert replication.study_of("3.4").experiment is replication.study_of("3.6").experiment is ch3.discount_study
+    assert replication.study_of("3.6").thesis_scale == {"runs": 20, "episodes": 10_000}
+    small = ch3.DiscountStudy(ch3.discount_experiment(episodes=40, runs=2))
+    for recipe in (ch3.fig_3_3, ch3.fig_3_4, ch3.fig_3_6):  # the report passes the study to each figure
+        assert recipe(small).axes
+
+
+def test_dp_policy_findings_follow_the_optimality_check():
+    agents = ch3.dp_policies()
+    assert levels(ch3.dp_policy_findings(agents, seeds=(1,))) == ["yes"]
+    label = next(iter(agents))
+    broken = {**agents, label: dataclasses.replace(agents[label], optimal=False)}
+    row = ch3.dp_policy_findings(broken, seeds=())[0]
+    assert row.verdict.level == "no" and row.measured.startswith("2/3 optimal")
+
+
+def test_topology_findings_need_every_run_to_solve_the_maze():
+    assert levels(ch3.topology_findings(ch3.topology_experiment())) == ["yes", "yes"]
+    early = ch3.topology_experiment(episodes=20, runs=2)  # 20 episodes: still searching
+    assert early.runs == 2 and early.episodes == 20
+    assert ch3.topology_findings(early)[0].verdict.level == "partly"
+
+
+def test_discount_findings_call_identical_agents_as_fast_not_faster(discount):
+    rows = ch3.discount_findings(discount)
+    assert levels(rows) == ["yes", "yes", "partly"]
+    assert "the same steps in the first 300 episodes" in rows[2].measured
+    # A gamma = 1 agent that took 100 steps fewer per run early on would be "faster".
+    nine = discount.comparison["gamma=0.9"]
+    steps = nine.steps.copy()
+    steps[:, 0] += 100 + np.arange(nine.runs)  # gamma = 0.9 pays more, by a varying amount
+    faster = dataclasses.replace(
+        discount,
+        comparison=type(discount.comparison)(
+            {"gamma=1": discount.comparison["gamma=1"], "gamma=0.9": dataclasses.replace(nine, steps=steps)}
+        ),
+    )
+    assert ch3.discount_findings(faster)[2].verdict.level == "yes"
+    # No run preferring the short way at episode 30: "no problem at first" is not reproduced.
+    unsure = dataclasses.replace(discount, short={k: np.zeros_like(v) for k, v in discount.short.items()})
+    assert ch3.discount_findings(unsure)[1].verdict.level == "partly"
+
+
+def test_long_run_findings_follow_whether_the_preference_is_lost(discount):
+    rows = ch3.long_run_findings(ch3.DiscountStudy(discount))
+    assert levels(rows) == ["yes", "yes", "partly"]
+    assert "no run prefers it from episode" in rows[0].measured
+    early = ch3.discount_experiment(episodes=300, runs=3)  # too early: every run still prefers it
+    rows = ch3.long_run_findings(early)
+    assert levels(rows)[:2] == ["no", "no"]  # and the values are still ordered
+
+
+def test_chain_findings_are_exact():
+    rows = ch3.chain_findings()
+    assert levels(rows) == ["yes", "yes"]
+    assert "as polynomials identical: True" in rows[0].measured
+
+
+def test_reward_findings_follow_the_totals(rewards):
+    labels = list(rewards.names())
+    green, blue = labels[1], labels[2]
+    tied = type(rewards)({k: rewards[green] if k == blue else rewards[k] for k in labels})  # blue = green
+    learned = ch3.greedy_policy_steps(rewards)  # the slow part: computed once, its holes reused below
+    rows = ch3.reward_findings(ch3.RewardStudy(rewards, learned=learned, others={"alpha 0.5": tied}))
+    assert levels(rows) == ["yes", "yes", "yes", "partly"]
+    assert rows[1].verdict.why == "a tie at alpha 0.5"
+    assert ch3.reward_findings(ch3.RewardStudy(tied, learned=learned))[1].verdict == rl.figures.partly(
+        "a tie within 2 SE"
+    )
+    assert rows[3].verdict.why == "binary overtakes, not just ties"
+    # Swap cyan and green: punishing walls harder would then help, and the verdict must say so.
+    swapped = {
+        labels[1]: rewards[labels[3]],
+        labels[3]: rewards[labels[1]],
+        **{k: rewards[k] for k in labels if k not in (labels[1], labels[3])},
+    }
+    rows = ch3.reward_findings(ch3.RewardStudy(type(rewards)({k: swapped[k] for k in labels}), learned=learned))
+    assert rows[0].verdict.level == "no"
+
+
+def test_the_studies_run_at_a_small_scale():
+    from rlbook.figures import replication
+
+    for number in ("3.2", "3.4", "3.6", "3.7"):
+        data = replication.study_of(number).run(runs=2, episodes=20)
+        table = replication.verdicts(number, data)
+        assert table.scale == "2 runs x 20 episodes" and "(the replication report uses" in table.caption()
+        assert all(row.verdict.level in replication.LEVELS for row in table.rows)
+    assert replication.verdicts("3.1").scale == replication.verdicts("3.5").scale == "exact (no sampling)"

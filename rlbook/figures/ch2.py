@@ -22,6 +22,11 @@ and the goal-first sweep order is ``rlbook.worlds.graph``'s.
 
 CPU times are measured (``time.thread_time``) and only ever *plotted*: they differ from run to run.
 Everything else these functions return is deterministic.
+
+The findings of each figure (``replication.findings``) close the module: ``optimality_findings``
+(2.3), ``residual_findings`` (2.5-2.6, from a ``ResidualStudy``: the experiment, the readings'
+sensitivity run and other mazes), ``dp_comparison_findings`` (2.7) and ``batch_findings`` (2.8).
+The chapter's verdict tables and the replication report are both drawn from them.
 """
 
 from __future__ import annotations
@@ -42,6 +47,7 @@ from ..worlds.examples import OPTIMALITY_BRANCHES, batch_example, optimality_exa
 from ..worlds.graph import goal_first_order, reorder_states
 from ..worlds.mdp import MDP, greedy_path, policy_path
 from . import colours, new_figure, recipe
+from .replication import Finding, findings, judge, no, partly, yes
 
 __all__ = [
     "BRANCH_LABELS",
@@ -89,6 +95,8 @@ __all__ = [
     "residual_robustness",
     "run_policy_iteration",
     "run_value_iteration",
+    "ResidualStudy",
+    "residual_study",
 ]
 
 BRANCH_LABELS = tuple(f"+{r:g} branch" for _, _, r in OPTIMALITY_BRANCHES)
@@ -950,7 +958,7 @@ def describe_steps(run: DPRun) -> str:
 def fig_2_5(experiment=None, *, thesis=True, **kwargs):
     """Fig 2.5: per policy-iteration iteration, the value updates, the updates that moved a value by
     more than 0.1, and the policy changes, one line per residual (a dot marks the last iteration)."""
-    experiment = residual_experiment(**kwargs) if experiment is None else experiment
+    experiment = _agents(residual_experiment(**kwargs) if experiment is None else experiment)
     fig, axes = new_figure(1, 3, figsize=(13, 4.0))
     palette = colours(len(experiment))
     panels = (
@@ -1029,7 +1037,7 @@ def _episode_panels(runs, title, colors, styles=None, cpu=False):
 def fig_2_6(experiment=None, *, cpu=False, **kwargs):
     """Fig 2.6: reward and cost per episode and accumulated, for each Bellman residual (the cost as
     value updates and maze steps; ``cpu=True``: as measured CPU time, like the thesis)."""
-    experiment = residual_experiment(**kwargs) if experiment is None else experiment
+    experiment = _agents(residual_experiment(**kwargs) if experiment is None else experiment)
     run = next(iter(experiment.values()))
     what = "measured CPU time (varies from run to run)" if cpu else "dot: the last policy-iteration iteration"
     return _episode_panels(
@@ -1043,7 +1051,7 @@ def fig_2_6(experiment=None, *, cpu=False, **kwargs):
 
 def fig_2_5_2_6(experiment=None, **kwargs):
     """Both figures of the residual experiment from one computation: (fig 2.5, fig 2.6)."""
-    experiment = residual_experiment(**kwargs) if experiment is None else experiment
+    experiment = _agents(residual_experiment(**kwargs) if experiment is None else experiment)
     return fig_2_5(experiment), fig_2_6(experiment)
 
 
@@ -1303,3 +1311,348 @@ def fig_cliff_paths(cmp=None, world=None, run=0):
             zorder=3,
         )
     return fig
+
+
+# =============================================================================================
+# Findings and verdicts (replication.py): what the chapter's verdict tables and REPORT.md say
+# =============================================================================================
+@dataclass
+class ResidualStudy:
+    """The data behind the findings of figs 2.5-2.6: the residual experiment (``agents``,
+    ``{label: DPRun}``, what the recipes draw), the sensitivity run of the readings (``readings``,
+    ``residual_readings``'s rows) and the same experiment on other mazes (``robustness``,
+    ``residual_robustness``'s result); either of the last two may be None."""
+
+    agents: dict
+    readings: list | None = None
+    robustness: dict | None = None
+
+    @property
+    def episodes(self) -> int:
+        return next(iter(self.agents.values())).episodes
+
+
+def residual_study(*, episodes=100, mazes=12) -> ResidualStudy:
+    """Figs 2.5-2.6 with everything their findings use: the residual experiment on the chapter's
+    maze (``episodes`` episodes), the readings' sensitivity run and ``mazes`` other mazes."""
+    return ResidualStudy(
+        agents=residual_experiment(episodes=episodes),
+        readings=residual_readings(),
+        robustness=residual_robustness(seeds=range(1, int(mazes) + 1), residuals=(math.inf, 1.0, 0.1, 1e-3)),
+    )
+
+
+def _agents(experiment):
+    """The ``{label: DPRun}`` of a residual experiment or of a :class:`ResidualStudy`."""
+    return experiment.agents if isinstance(experiment, ResidualStudy) else experiment
+
+
+def _describe_dp(data) -> str:
+    """ "E episodes": each DP agent makes one deterministic run (other mazes, if any, are named in the rows)."""
+    return f"{next(iter(_agents(data).values())).episodes:,} episodes"
+
+
+def _range(values) -> str:
+    lo, hi = min(values), max(values)
+    return f"{lo}" if lo == hi else f"{lo}-{hi}"
+
+
+def _discount_switches(mdp, lo=0.5, hi=0.99, step=0.01) -> list:
+    """The discounts in [lo, hi] where the discounted model's first action changes (bisected to 1e-6)."""
+
+    def pick(g):
+        return optimality_choices(gamma=float(g), mdp=mdp)["discounted"][0]
+
+    grid = np.arange(lo, hi + step / 2, step)
+    out = []
+    for a, b in zip(grid[:-1], grid[1:]):
+        if pick(a) != pick(b):
+            left = pick(a)
+            while b - a > 1e-6:
+                mid = (a + b) / 2
+                a, b = (mid, b) if pick(mid) == left else (a, mid)
+            out.append((a + b) / 2)
+    return out
+
+
+@findings(
+    "2.3",
+    experiment=None,
+    reading="the MDP as drawn in Kaelbling, Littman & Moore's fig 2 (the thesis's copy lost its labels)",
+)
+def optimality_findings(data=None) -> list:
+    """Fig 2.3: which loop each optimality model picks, and where the discounted choice switches."""
+    mdp = optimality_example()
+    choices = optimality_choices(horizon=4, gamma=0.9, mdp=mdp)
+    picked = {model: BRANCH_LABELS[a].split()[0] for model, (a, _) in choices.items()}
+    expected = {"finite horizon": "+2", "discounted": "+10", "average reward": "+11"}
+    switches = _discount_switches(mdp)
+    return [
+        Finding(
+            "the three models pick three different loops",
+            thesis="h = 4: +2, gamma = 0.9: +10, average reward: +11 (p. 10)",
+            measured=", ".join(f"{model}: {picked[model]}" for model in expected),
+            verdict=judge(picked == expected, otherwise=no("another choice"), why="exactly"),
+        ),
+        Finding(
+            "the discount factor must suit the task",
+            thesis="stated in words (p. 10)",
+            measured="the discounted choice switches at gamma = "
+            + ", ".join(f"{g:.3f}" for g in switches)
+            + "; gamma = 0.9 sits just below the second",
+            verdict=judge(len(switches) >= 2, otherwise=partly("the choice hardly moves"), why="our addition"),
+        ),
+    ]
+
+
+@findings(
+    "2.5",
+    "2.6",
+    experiment=residual_study,
+    thesis_scale=dict(episodes=100, mazes=12),
+    scale=_describe_dp,
+    reading="the 20x20 maze with 20 % obstacles, goal 100 (the text lost its zeros), start from the random "
+    "policy, 100 episodes; the 12 other mazes are our robustness check",
+)
+def residual_findings(data) -> list:
+    """Figs 2.5-2.6: what the Bellman residual does to policy iteration, against the thesis's numbers."""
+    agents = _agents(data)
+    t = THESIS_RESIDUAL
+    one, small = agents.get("one sweep (res=inf)"), agents.get("res=0.1")
+    big = agents.get("res=1")
+    rows = []
+    rows.append(
+        Finding(
+            "even one sweep per evaluation converges to an optimal policy",
+            thesis="yes (p. 15)",
+            measured=f"one sweep stops after {one.iterations} iterations; every residual ends optimal: "
+            f"{all(run.optimal for run in agents.values())}",
+            verdict=judge(
+                one.converged and all(run.optimal and run.converged for run in agents.values()),
+                otherwise=no("not every residual converged to an optimal policy within the episodes"),
+            ),
+        )
+    )
+    rows.append(
+        Finding(
+            "a fairly small residual converges in few episodes",
+            thesis=f"res .1 stops at episode {t['res 0.1: last iteration']} (fig 2.5)",
+            measured=f"res 0.1 stops at {small.iterations}",
+            verdict=judge(
+                small.converged and abs(small.iterations - t["res 0.1: last iteration"]) <= 2,
+                otherwise=partly("more than 2 iterations off"),
+                why="within 2 iterations",
+            ),
+        )
+    )
+    near_optimal = one.first_optimal is not None and abs(one.first_optimal - t["largest residual: optimal from"]) <= 5
+    near_stop = one.converged and abs(one.iterations - t["largest residual: last iteration"]) <= 3
+    others = ""
+    robust = [row for row in (getattr(data, "robustness", None) or {}).values() if row is not None]
+    if robust:
+        late = sum(row["one sweep (res=inf)"][1] >= t["largest residual: optimal from"] for row in robust)
+        others = f"; on {late} of {len(robust)} other mazes one sweep first reaches the goal at episode 32 or later"
+    rows.append(
+        Finding(
+            "the largest residual: near-optimal around 23, optimal from 32, stops around 42",
+            thesis="23 / 32 / 42 (p. 15, fig 2.5)",
+            measured=f"one sweep: first success {one.first_success}, optimal from {one.first_optimal}, "
+            f"stops at {one.iterations}{others}",
+            verdict=judge(
+                near_optimal and near_stop,
+                otherwise=partly("within 5 of 32 and 3 of 42: " + ("one" if near_optimal or near_stop else "neither")),
+                why="within 5 episodes of 32 and 3 of 42"
+                + ("; on this maze, not on most others" if robust and late > len(robust) // 2 else ""),
+            ),
+        )
+    )
+    skip = t["maze runs skipped"]
+    early = {label: run.first_success for label, run in agents.items()}
+    fine = [label for label, run in agents.items() if run.residual <= 0.1]
+    all_early = all(s is not None and s <= skip + 1 for s in early.values())
+    fine_early = all(early[label] is not None and early[label] <= skip + 1 for label in fine)
+    rows.append(
+        Finding(
+            "the policies reach the goal after the two skipped episodes",
+            thesis="implied (p. 15)",
+            measured=", ".join(f"{label}: from {s}" for label, s in early.items()),
+            verdict=judge(
+                all_early,
+                otherwise=partly("for the residuals of 0.1 and below")
+                if fine_early
+                else no("even the small residuals reach it later"),
+                why="every residual",
+            ),
+        )
+    )
+    reward = {label: float(run.reward.sum()) for label, run in agents.items()}
+    ranked = small is not None and big is not None and reward["res=0.1"] > reward["res=1"] > reward[one.label]
+    rows.append(
+        Finding(
+            "a small residual earns more reward",
+            thesis="yes (fig 2.6)",
+            measured=f"{reward['res=0.1']:,.0f} (res 0.1) against {reward['res=1']:,.0f} (res 1) and "
+            f"{reward[one.label]:,.0f} (one sweep)",
+            verdict=judge(ranked, otherwise=no("not in that order")),
+        )
+    )
+    fewer_updates = int(small.updates.sum()) < int(one.updates.sum())
+    fewer_steps = int(small.steps.sum()) < int(one.steps.sum())
+    rows.append(
+        Finding(
+            "a small residual costs less CPU time overall",
+            thesis="yes (fig 2.6)",
+            measured=f"value updates {int(small.updates.sum()):,} (res 0.1) against {int(one.updates.sum()):,} "
+            f"(one sweep); maze steps {int(small.steps.sum()):,} against {int(one.steps.sum()):,}",
+            verdict=yes("in both costs")
+            if fewer_updates and fewer_steps
+            else partly(
+                "in " + ("updates" if fewer_updates else "maze steps") + " only: which wins depends on their prices"
+            )
+            if fewer_updates or fewer_steps
+            else no("in neither cost"),
+        )
+    )
+    stopped = [run for run in agents.values() if run.iterations < run.episodes]
+    drops = bool(stopped) and all(not run.updates_per_episode[run.iterations :].any() for run in stopped)
+    rows.append(
+        Finding(
+            "the cost per episode drops where policy iteration stops",
+            thesis="yes, CPU time marked with an arrow (fig 2.6)",
+            measured=f"{len(stopped)} of {len(agents)} agents stop within the episodes; after the last iteration "
+            "they make no value updates (fig 2.6: dots)",
+            verdict=judge(drops, otherwise=partly("not every agent stops within the episodes"), why="in updates"),
+        )
+    )
+    tiny = [run for run in agents.values() if run.residual < 0.1]
+    extra = [run.updates.sum() / small.updates.sum() for run in tiny]
+    no_gain = all(run.reward.sum() <= reward["res=0.1"] for run in tiny)
+    rows.append(
+        Finding(
+            "very small residuals only add work",
+            thesis='"fairly small" is best (p. 16)',
+            measured=f"residuals below 0.1 make {min(extra):.1f}-{max(extra):.1f} times the updates of 0.1 "
+            f"and earn up to {reward['res=0.1'] - min(run.reward.sum() for run in tiny):,.0f} less"
+            if tiny and no_gain
+            else f"residuals below 0.1 make {min(extra):.1f}-{max(extra):.1f} times the updates of 0.1, "
+            f"and one earns more: {max(run.reward.sum() for run in tiny):,.0f} against {reward['res=0.1']:,.0f}"
+            if tiny
+            else "no residual below 0.1 was run",
+            verdict=judge(bool(tiny) and min(extra) > 1 and no_gain, otherwise=partly("not on every count")),
+        )
+    )
+    readings = getattr(data, "readings", None)
+    if readings:
+        chosen = next((r for r in readings if r["goal"] == GOAL_REWARD and r["start"] == START), None)
+        literal = [r for r in readings if r["goal"] == 1.0]
+        if chosen is not None:
+            hits = sum(chosen["matches"].values())
+            rows.append(
+                Finding(
+                    "the reading reproduces the thesis's four numbers",
+                    thesis="res .1 stops at 7; one sweep optimal from 32, stops at 42; runs from episode 3",
+                    measured=f"goal {GOAL_REWARD:g}, {START} start: {hits} of 4; goal 1 as printed: "
+                    + ", ".join(f"{r['start']} start {sum(r['matches'].values())} of 4" for r in literal),
+                    verdict=judge(hits == 4, otherwise=partly(f"{hits} of 4")),
+                    reading="goal 100, random start",
+                )
+            )
+    if robust:
+        ok = sum(row["res=0.1"][1] is not None and row["res=0.1"][1] <= skip + 1 for row in robust)
+        later = sum(
+            row["res=1"][1] is not None and row["res=0.1"][1] is not None and row["res=1"][1] > row["res=0.1"][1]
+            for row in robust
+        )
+        rows.append(
+            Finding(
+                "the residual ranking holds on other mazes (our addition)",
+                thesis="one maze",
+                measured=f"res 0.1 reaches the goal by episode {skip + 1} on {ok} of {len(robust)} mazes, stopping "
+                f"after {_range([row['res=0.1'][0] for row in robust])} iterations; res 1 finds it later on "
+                f"{later} of {len(robust)}",
+                verdict=judge(ok == later == len(robust), otherwise=partly("not on every maze"), why="on every maze"),
+            )
+        )
+    return rows
+
+
+@findings(
+    "2.7",
+    experiment=dp_comparison,
+    thesis_scale=dict(episodes=100),
+    scale=_describe_dp,
+    reading="the maze and protocol of figs 2.5-2.6; both stop at the residual 1e-6; the goal-first sweep "
+    "order is our addition",
+)
+def dp_comparison_findings(data) -> list:
+    """Fig 2.7: value iteration against policy iteration, in the library's sweep order and goal-first."""
+    pairs = []
+    for suffix in ("", ", goal-first sweep"):
+        vi, pi = data.get(f"value iteration{suffix}"), data.get(f"policy iteration{suffix}")
+        if vi is not None and pi is not None:
+            pairs.append(("goal-first" if suffix else "library order", vi, pi))
+    less_work = [name for name, vi, pi in pairs if vi.updates.sum() < pi.updates.sum()]
+    more_reward = [name for name, vi, pi in pairs if vi.reward.sum() > pi.reward.sum()]
+
+    def level(names, what):
+        if len(names) == len(pairs):
+            return yes(f"in {'both orders' if len(pairs) > 1 else 'its order'}")
+        if names:
+            return partly(f"only in {' and '.join(names)} order".replace("order order", "order"))
+        return no(f"in no order {what}")
+
+    return [
+        Finding(
+            "value iteration needs less work",
+            thesis="faster, in CPU time (pp. 16-17)",
+            measured="; ".join(
+                f"{name}: {int(vi.updates.sum()):,} value updates against {int(pi.updates.sum()):,}"
+                for name, vi, pi in pairs
+            ),
+            verdict=level(less_work, "is it cheaper"),
+        ),
+        Finding(
+            "value iteration also earns more reward",
+            thesis="yes, in its one run (p. 17)",
+            measured="; ".join(
+                f"{name}: {vi.reward.sum():,.0f} against {pi.reward.sum():,.0f}" for name, vi, pi in pairs
+            ),
+            verdict=level(more_reward, "does it earn more"),
+        ),
+    ]
+
+
+@findings(
+    "2.8",
+    experiment=None,
+    reading='the three episodes end "with" a total reward of 2 (the text says "without"); s1 -> s2 has '
+    "probability 100 %; gamma 1, 0.9 and 0.5 (none is given)",
+)
+def batch_findings(data=None, *, gammas=(1.0, 0.9, 0.5)) -> list:
+    """Fig 2.8: batch Monte Carlo and batch TD(0) on the four episodes, against the thesis's answers."""
+    runs = {g: batch_td_mc(gamma=g) for g in gammas}
+    mc = {g: float(d["Monte Carlo"].V[0]) for g, d in runs.items()}
+    td = {g: float(d["TD(0)"].V[0]) for g, d in runs.items()}
+    want = {g: 0.75 * (g + g * g) for g in gammas}
+    td_error = max(abs(td[g] - want[g]) for g in gammas)
+    model_error = max(float(np.max(np.abs(d["TD(0)"].V - d["model"]))) for d in runs.values())
+    return [
+        Finding(
+            "Monte Carlo gives V(s1) = 0",
+            thesis="yes (p. 19)",
+            measured=", ".join(f"{mc[g]:.6f} (gamma {g:g})" for g in gammas),
+            verdict=judge(max(abs(v) for v in mc.values()) < 1e-9, otherwise=no("not 0"), why="exactly"),
+        ),
+        Finding(
+            "TD(0) gives V(s1) = 0.75 (gamma + gamma^2)",
+            thesis="yes (p. 19)",
+            measured=", ".join(f"{td[g]:.6f} (gamma {g:g})" for g in gammas) + f"; largest error {td_error:.1e}",
+            verdict=judge(td_error < 1e-6, otherwise=no("another value"), why="to six decimals"),
+        ),
+        Finding(
+            "batch TD(0) finds the values of the data's maximum-likelihood Markov model",
+            thesis="Sutton & Barto's explanation, quoted (p. 19)",
+            measured=f"largest difference from the model's exact values {model_error:.1e}",
+            verdict=judge(model_error < 1e-6, otherwise=no("it does not")),
+        ),
+    ]

@@ -20,6 +20,10 @@ Readings of the extracted text (it lost zeros and digits) are the recipes' defau
 argued in chapter 3's notebook: 20 runs for every learning experiment, 10,000 episodes for
 fig 3.6, 2,000 episodes and alpha = 0.2 for fig 3.7, wall and obstacle penalties of -10 for its
 "punished harder" configurations (``Rewards.walls_harder``).
+
+The findings of each figure (``replication.findings``) close the module. Figs 3.3-3.4 and 3.6 share
+the data of ``discount_study`` (a ``DiscountStudy``: the main run and its sensitivity runs), fig 3.7
+that of ``reward_study`` (a ``RewardStudy``); figs 3.1 and 3.5 are exact and compute their own.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from ..run import run
 from ..worlds import graph, problems
 from ..worlds.mdp import greedy_path, policy_path
 from . import colours, new_figure, recipe
+from .replication import Finding, findings, judge, no, partly, yes
 
 __all__ = [
     "DP_AGENTS",
@@ -77,6 +82,10 @@ __all__ = [
     "walled_unreachable",
     "reward_optima",
     "fig_3_7",
+    "DiscountStudy",
+    "discount_study",
+    "RewardStudy",
+    "reward_study",
 ]
 
 
@@ -197,6 +206,14 @@ class TopologyRun:
     dp_path: list
     flat_path: list
     paths: dict = field(default_factory=dict)
+
+    @property
+    def runs(self) -> int:
+        return next(iter(self.comparison.results.values())).runs
+
+    @property
+    def episodes(self) -> int:
+        return int(next(iter(self.comparison.results.values())).steps.shape[1])
 
     def optimal_runs(self, name) -> int:
         """Runs of agent ``name`` whose greedy path is as short as the DP-optimal one and ends in the goal
@@ -437,9 +454,11 @@ def first_difference(a, b) -> np.ndarray:
 
 
 @recipe("3.3")
-def fig_3_3(*, gammas=(0.9, 1.0)):
+def fig_3_3(data=None, *, gammas=(0.9, 1.0)):
     """Fig 3.3: the two-path maze, its short and long way, and the optimal values and actions that
-    gamma = 0.9 and gamma = 1 give with the binary reward (by value iteration)."""
+    gamma = 0.9 and gamma = 1 give with the binary reward (by value iteration). ``data`` (the
+    learners' runs, which the replication report passes to every figure of the study) is not used:
+    the figure is exact."""
     world = problems.load("two-path-10x10")
     short, long_ = two_ways(world)
     fig, axes = new_figure(1, len(gammas), figsize=(5.6 * len(gammas), 5.4))
@@ -480,7 +499,7 @@ def fig_3_4(data=None, *, first=300, smooth=10, **kwargs):
     """Fig 3.4: Q-learning with gamma = 1 and gamma = 0.9 on the two-path maze (alpha = 0.5,
     epsilon-greedy 0.1), the first ``first`` episodes: steps, accumulated steps, and how many runs
     strictly prefer the short way."""
-    data = discount_experiment(**kwargs) if data is None else data
+    data = _discount_run(discount_experiment(**kwargs) if data is None else data)
     fig, axes = new_figure(1, 3, figsize=(14, 4.2))
     runs = next(iter(data.comparison.results.values())).runs
     for i, (label, res) in enumerate(data.comparison.items()):
@@ -681,7 +700,7 @@ def fig_3_5(*, alpha=0.5, episodes=30, lengths=25, shown=(1, 3, 10, 30), gamma=0
 def fig_3_6(data=None, *, smooth=100, **kwargs):
     """Fig 3.6: the agents of fig 3.4 over 10,000 episodes: once its values even out, the gamma = 1
     agent no longer prefers the short way."""
-    data = discount_experiment(**kwargs) if data is None else data
+    data = _discount_run(discount_experiment(**kwargs) if data is None else data)
     fig, axes = new_figure(1, 3, figsize=(14.5, 4.3))
     runs = next(iter(data.comparison.results.values())).runs
     for i, (label, res) in enumerate(data.comparison.items()):
@@ -817,6 +836,9 @@ def fig_3_7(data=None, *, optima=None, smooth=20, **kwargs):
     stochastic 15x15 maze: steps per episode, accumulated steps, and where each ends up against what
     its reward asks for."""
     data = reward_experiment(**kwargs) if data is None else data
+    if isinstance(data, RewardStudy):
+        optima = data.optima if optima is None else optima
+        data = data.main
     optima = reward_optima() if optima is None else optima
     learned = greedy_policy_steps(data)
     fig, axes = new_figure(1, 3, figsize=(15.5, 4.8), width_ratios=(1.1, 1.1, 0.95))
@@ -889,3 +911,476 @@ def fig_3_7(data=None, *, optima=None, smooth=20, **kwargs):
         f"Fig 3.7: five reward/discount configurations, Q-learning on the stochastic 15x15 maze (mean of {runs} runs)"
     )
     return fig
+
+
+# =============================================================================================
+# Findings and verdicts (replication.py): what the chapter's verdict tables and REPORT.md say
+# =============================================================================================
+def _mean_se(totals):
+    """Mean and standard error (over runs) of per-run totals."""
+    totals = np.asarray(totals, dtype=np.float64)
+    return float(totals.mean()), float(totals.std() / math.sqrt(max(totals.size, 1)))
+
+
+@findings(
+    "3.1",
+    experiment=None,
+    scale=lambda data: "exact (no sampling)",
+    reading="the three agents shown are lost with the figure: policy iteration with one sweep per evaluation, "
+    "with residual 0.01, and value iteration; the maze of figs 2.5-2.7 (goal 1), gamma = 0.99",
+)
+def dp_policy_findings(data=None, *, seeds=(1, 2, 3, 4, 5)) -> list:
+    """Fig 3.1: whether every DP agent's greedy policy is optimal in every state, here and on other
+    mazes. ``data``: ``dp_policies()``'s result (computed when None)."""
+    agents = dp_policies() if data is None else data
+    robust = {
+        seed: all(a.optimal for a in dp_policies(problems.load("random-obstacles-20x20", seed=seed)).values())
+        for seed in seeds
+    }
+    n_ok = sum(a.optimal for a in agents.values())
+    steps = sorted({a.steps for a in agents.values()})
+    others = sum(robust.values())
+    return [
+        Finding(
+            "all three DP agents reach an optimal solution",
+            thesis="yes (fig 3.1)",
+            measured=f"{n_ok}/{len(agents)} optimal in every state, paths of {', '.join(map(str, steps))} steps; "
+            f"all three optimal on {others} of {len(robust)} other mazes",
+            verdict=judge(
+                n_ok == len(agents),
+                otherwise=no("an agent is not optimal everywhere"),
+                why="also on every other maze" if others == len(robust) else "on this maze",
+            ),
+        )
+    ]
+
+
+@findings(
+    "3.2",
+    experiment=topology_experiment,
+    thesis_scale=dict(runs=20, episodes=2000),
+    reading="the figure and its parameters are lost: the library's topology-12x12, alpha = 0.2, gamma = 0.99, "
+    "epsilon-greedy 0.1 (the thesis's later standard settings), 20 runs of 2,000 episodes",
+)
+def topology_findings(data) -> list:
+    """Fig 3.2: both learners solve the maze with the landscape on; the landscape moves the optimum."""
+    optimum = len(data.dp_path) - 1
+    tail = max(1, min(100, data.episodes // 5))
+    end = {name: float(res.steps[:, -tail:].mean()) for name, res in data.comparison.items()}
+    reach = {name: sum(p[-1] == data.dp_path[-1] for p in paths) for name, paths in data.paths.items()}
+    solved = all(reach[name] == data.runs and end[name] < 2 * optimum for name in end)
+    return [
+        Finding(
+            "SARSA and Q-learning solve the maze with the landscape on",
+            thesis="yes (fig 3.2)",
+            measured="; ".join(
+                f"{name}: {end[name]:.1f} steps per episode in the last {tail} (exploring), greedy path to the goal "
+                f"in {reach[name]}/{data.runs} runs, optimal in {data.optimal_runs(name)}"
+                for name in end
+            )
+            + f"; optimum {optimum} steps",
+            verdict=judge(
+                solved, otherwise=partly("not every run ends near the optimum"), why="in every run, both learners"
+            ),
+        ),
+        Finding(
+            "the landscape changes which path is best",
+            thesis="implied (p. 23)",
+            measured=f"{optimum} steps instead of {len(data.flat_path) - 1}: a steep step blocks the diagonal",
+            verdict=judge(
+                optimum != len(data.flat_path) - 1,
+                otherwise=partly("the shortest path stays optimal here"),
+                why="our addition",
+            ),
+        ),
+    ]
+
+
+@dataclass
+class DiscountStudy:
+    """The data behind the findings of figs 3.3, 3.4 and 3.6: the ``main`` run (a ``DiscountRun``, what the
+    recipes draw) and its sensitivity runs, each None when not computed: other ``seeds``
+    (``{seed: DiscountRun}``), the ``slippery`` maze and other learning rates (``by_alpha``,
+    ``{alpha: DiscountRun}``)."""
+
+    main: DiscountRun
+    slippery: DiscountRun | None = None
+    seeds: dict | None = None
+    by_alpha: dict | None = None
+
+    @property
+    def runs(self) -> int:
+        return next(iter(self.main.comparison.results.values())).runs
+
+    @property
+    def episodes(self) -> int:
+        return int(self.main.checkpoints[-1])
+
+
+SLIP_4 = (2, 10, 76, 10, 2)
+
+
+def discount_study(*, runs=20, episodes=10_000, alphas=(0.1, 0.3, 0.5, 0.7, 0.9)) -> DiscountStudy:
+    """Figs 3.3-3.6 with their sensitivity runs, as chapter 3 runs them: the main run (``runs`` x
+    ``episodes``), seeds 1 and 2 and each of ``alphas`` over at most 2,000 episodes, and the slippery
+    maze over at most 3,000 (half the runs)."""
+    short = min(2000, episodes)
+    half = max(1, runs // 2)
+    return DiscountStudy(
+        main=discount_experiment(episodes=episodes, runs=runs),
+        slippery=discount_experiment(episodes=min(3000, episodes), runs=half, checkpoints=(), slip=SLIP_4),
+        seeds={s: discount_experiment(episodes=short, runs=runs, seed=s, checkpoints=()) for s in (1, 2)},
+        by_alpha={a: discount_experiment(alpha=a, episodes=short, runs=half, checkpoints=()) for a in alphas},
+    )
+
+
+def _discount_run(data):
+    """The ``DiscountRun`` of a ``DiscountRun`` or a :class:`DiscountStudy`."""
+    return data.main if isinstance(data, DiscountStudy) else data
+
+
+_DISCOUNT_READING = (
+    'the "1x1 maze" is the 10x10 two-path maze (13- and 23-step ways), binary reward, deterministic moves; '
+    "alpha = 0.5, epsilon-greedy 0.1 (fig 3.4's caption); the number of runs is lost: 20; "
+    'fig 3.6\'s "1." is 10,000 episodes'
+)
+
+
+@findings(
+    "3.3", "3.4", experiment=discount_study, thesis_scale=dict(runs=20, episodes=10_000), reading=_DISCOUNT_READING
+)
+def discount_findings(data) -> list:
+    """Figs 3.3-3.4: what gamma = 1 asks for with the binary reward, and how it learns at first."""
+    study = data if isinstance(data, DiscountStudy) else DiscountStudy(data)
+    main = study.main
+    one, nine = main.comparison["gamma=1"], main.comparison["gamma=0.9"]
+    world = problems.load("two-path-10x10")
+    best = dp.value_iteration(world, gamma=1.0, residual=1e-12)
+    live = ~np.asarray(world.terminal)
+    tied = int(plot.greedy_arrows(world, best.Q)[0].size)
+    all_equal = bool(np.all(np.abs(best.V[live] - 1.0) < 1e-9)) and tied == world.n_actions * int(live.sum())
+    # "At first": the checkpoint nearest episode 30 for the preference, episodes 100-300 for the steps.
+    marks = main.checkpoints
+    at = int(np.flatnonzero(marks <= 30)[-1]) if np.any(marks <= 30) else 0
+    share = {label: float(main.short[label][at]) for label in ("gamma=1", "gamma=0.9")}
+    E = one.steps.shape[1]
+    lo, hi = (100, 300) if E >= 300 else (E // 3, E)
+    window = {label: float(res.steps[:, lo:hi].mean()) for label, res in main.comparison.items()}
+    settled = share["gamma=1"] == 1.0 and abs(window["gamma=1"] - window["gamma=0.9"]) <= 0.1 * window["gamma=0.9"]
+    # "Even faster": the paired difference of the steps of the first (up to) 300 episodes.
+    W = min(300, E)
+    gain = nine.steps[:, :W].sum(axis=1) - one.steps[:, :W].sum(axis=1)
+    g_mean, g_se = _mean_se(gain)
+    first = first_difference(one.steps, nine.steps)
+    never = int(np.sum(first == 0))
+    same = f"identical step records until episode {first[first > 0].min() if never < first.size else E} or later"
+    same += f" ({never} of {first.size} runs never differ)" if never else " in every run"
+    slip_note = ""
+    if study.slippery is not None:
+        s1, s9 = study.slippery.comparison["gamma=1"], study.slippery.comparison["gamma=0.9"]
+        n = min(200, s1.steps.shape[1])
+        t1, t9 = s1.steps[:, :n].sum(axis=1).mean(), s9.steps[:, :n].sum(axis=1).mean()
+        slip_note = (
+            f"; with slip gamma = 1 is {'slower' if t1 > t9 else 'faster'} ({t1:,.0f} against {t9:,.0f} steps in "
+            f"{n} episodes)"
+        )
+    if g_mean > 2 * g_se and g_mean > 0:
+        faster = yes(f"{g_mean:.0f} steps fewer in {W} episodes")
+    elif abs(g_mean) <= 2 * g_se:
+        faster = partly(
+            "as fast, not faster: in this deterministic maze the two do not differ until the values saturate"
+        )
+    else:
+        faster = no(f"slower, by {-g_mean:.0f} steps in {W} episodes")
+    return [
+        Finding(
+            "with the binary reward and gamma = 1 every way is as good as the shortest",
+            thesis="yes (p. 26)",
+            measured=f"V* = {best.V[live].min():.3f} to {best.V[live].max():.3f}; {tied} of "
+            f"{world.n_actions * int(live.sum())} actions optimal",
+            verdict=judge(all_equal, otherwise=no("some ways are worth less"), why="fig 3.3"),
+        ),
+        Finding(
+            "gamma = 1 is no problem at first",
+            thesis="converges (fig 3.4)",
+            measured=f"{share['gamma=1']:.0%} of the runs prefer the 13-step way by episode {int(marks[at])}; "
+            f"{window['gamma=1']:.1f} steps per episode in episodes {lo}-{hi}, against {window['gamma=0.9']:.1f} "
+            "with gamma = 0.9",
+            verdict=judge(settled, otherwise=partly("not every run has settled on the short way yet")),
+        ),
+        Finding(
+            "... even faster than gamma = 0.9",
+            thesis="faster (p. 26)",
+            measured=f"{same}; "
+            + (
+                f"the same steps in the first {W} episodes"
+                if g_mean == 0 and g_se == 0
+                else f"gamma = 1 takes {g_mean:.0f} (+- {g_se:.0f} SE) fewer steps in the first {W} episodes"
+            )
+            + slip_note,
+            verdict=faster,
+        ),
+    ]
+
+
+@findings("3.6", experiment=discount_study, thesis_scale=dict(runs=20, episodes=10_000), reading=_DISCOUNT_READING)
+def long_run_findings(data) -> list:
+    """Fig 3.6: the gamma = 1 agent loses the short way once its values even out, and when."""
+    study = data if isinstance(data, DiscountStudy) else DiscountStudy(data)
+    main = study.main
+    one, nine = main.comparison["gamma=1"], main.comparison["gamma=0.9"]
+    marks = main.checkpoints
+    short1, short9 = main.short["gamma=1"], main.short["gamma=0.9"]
+    still = np.flatnonzero(short1 > 0)
+    gone_from = int(marks[still[-1] + 1]) if still.size and still[-1] + 1 < marks.size else int(marks[0])
+    E = one.steps.shape[1]
+    tail = max(1, E // 10)
+    seeds_lost = {s: float(d.short["gamma=1"][-1]) for s, d in (study.seeds or {}).items()}
+    lost_everywhere = short1[-1] == 0 and short9[-1] == 1 and all(v == 0 for v in seeds_lost.values())
+    seed_text = (
+        "; at episode "
+        + ", ".join(
+            f"{int(study.seeds[s].checkpoints[-1]):,} of seed {s}: {v:.0%} prefer it" for s, v in seeds_lost.items()
+        )
+        if seeds_lost
+        else ""
+    )
+    if lost_everywhere:
+        lost = yes("in every run" + (" and seed" if seeds_lost else ""))
+    elif short1[-1] < 1:
+        lost = partly(f"{1 - short1[-1]:.0%} of the runs lost it by episode {int(marks[-1]):,}")
+    else:
+        lost = no(f"every run still prefers it at episode {int(marks[-1]):,}")
+    gap_end = float(np.median(main.gap["gamma=1"][-1]))
+    flat_end = float(main.flat["gamma=1"][-1])
+    if gap_end == 0 and flat_end > 0:
+        even = yes("with a correction: the limit is reached by rounding")
+    elif flat_end > 0 or gap_end < float(np.median(main.gap["gamma=1"][0])):
+        even = partly("the values approach each other but are not yet tied")
+    else:
+        even = no("the values stay ordered")
+    first = first_difference(one.steps, nine.steps)
+    when = f"first differences at episodes {_span(first[first > 0])}" if first.any() else "no difference yet"
+    never = [a for a, d in (study.by_alpha or {}).items() if not first_difference(*_gamma_steps(d)).any()]
+    earlier = [
+        (a, int(first_difference(*_gamma_steps(d))[first_difference(*_gamma_steps(d)) > 0].min()))
+        for a, d in (study.by_alpha or {}).items()
+        if a not in never
+    ]
+    alpha_text = ""
+    if earlier:
+        alpha_text += "; earliest by alpha: " + ", ".join(f"{a:g}: {e:,}" for a, e in earlier)
+    if never:
+        alpha_text += (
+            f"; none within {int(next(iter(study.by_alpha.values())).checkpoints[-1]):,} episodes for alpha "
+            + (", ".join(f"{a:g}" for a in never))
+        )
+    return [
+        Finding(
+            "run long enough, the gamma = 1 agent loses the short way",
+            thesis="yes, in 10,000 episodes (fig 3.6)",
+            measured=(
+                f"no run prefers it from episode {gone_from:,} on"
+                if short1[-1] == 0
+                else f"{short1[-1]:.0%} still prefer it"
+            )
+            + f"; {one.steps[:, -tail:].mean():.0f} steps per episode in the last {tail:,}, against "
+            f"{nine.steps[:, -tail:].mean():.1f} for gamma = 0.9{seed_text}",
+            verdict=lost,
+        ),
+        Finding(
+            "because the values even out (the alpha-discount converges away)",
+            thesis="the explanation of p. 27",
+            measured=f"at episode {int(marks[-1]):,}: median gap Q(S,N) - Q(S,S) = {gap_end:.1e}, "
+            f"{flat_end:.0%} of the states without any preference; in exact arithmetic they would stay ordered",
+            verdict=even,
+        ),
+        Finding(
+            "when it happens",
+            thesis='lost ("around episode x 10^4")',
+            measured=when + alpha_text,
+            verdict=partly("not comparable: the thesis's episode number is lost"),
+        ),
+    ]
+
+
+def _gamma_steps(d):
+    return d.comparison["gamma=1"].steps, d.comparison["gamma=0.9"].steps
+
+
+def _span(values) -> str:
+    values = np.asarray(values)
+    return f"{int(values.min()):,}-{int(values.max()):,}" if values.size else "none"
+
+
+@findings("3.5", experiment=None, reading="the table as EQUATIONS.md section 5 restores it (its symbols were lost)")
+def chain_findings(data=None) -> list:
+    """Fig 3.5: the learning rate as a discount on the chain, checked three ways and symbolically."""
+    exact = chain_table(0.5, 6)
+    equal = np.array_equal(exact, thesis_chain_table(0.5, 6)) and np.array_equal(exact, chain_closed_form(0.5, 6))
+    error = 0.0
+    for alpha in (0.1, 0.37, 0.9):
+        t = chain_table(alpha, 40)
+        error = max(error, float(np.abs(t - thesis_chain_table(alpha, 40)).max()))
+        error = max(error, float(np.abs(t - chain_closed_form(alpha, 40)).max()))
+    polys = chain_polynomials(4)
+    polys_ok = all(
+        polys[n - 1][k - 1][: n + 1] == binomial_tail_polynomial(n, k) for n in range(1, 5) for k in (1, 2, 3)
+    )
+    limit = chain_table(0.5, 30)[-1]
+    return [
+        Finding(
+            "the learning rate acts as a discount: V_n(S_k) carries alpha^k",
+            thesis="the table of fig 3.5",
+            measured=f"updates = thesis rows = r P[Binomial(n, alpha) >= k]: exactly for alpha = 0.5 ({equal}), "
+            f"to {error:.0e} for alpha 0.1, 0.37, 0.9; as polynomials identical: {polys_ok}",
+            verdict=judge(
+                equal and error < 1e-12 and polys_ok,
+                otherwise=no("the computations disagree"),
+                why="and the closed form (3.3) is new",
+            ),
+        ),
+        Finding(
+            "the discount fades: all values reach r",
+            thesis="limits alpha^k r / alpha^k = r",
+            measured=f"after 30 episodes with alpha = 0.5: {', '.join(f'{v:.4f}' for v in limit)}",
+            verdict=judge(bool(np.all(np.abs(limit - 1.0) < 1e-3)), otherwise=partly("not yet within 0.001 of r")),
+        ),
+    ]
+
+
+@dataclass
+class RewardStudy:
+    """The data behind the findings of fig 3.7: the ``main`` comparison (what the recipe draws), each
+    configuration's DP ``optima`` and the expected steps of each run's final greedy policy
+    (``learned``), and sensitivity comparisons by name (``others``: ``"seed 1"``, ``"alpha 0.5"``, ...)."""
+
+    main: Comparison
+    optima: dict | None = None
+    learned: dict | None = None
+    others: dict = field(default_factory=dict)
+
+    @property
+    def runs(self) -> int:
+        return next(iter(self.main.results.values())).runs
+
+    @property
+    def episodes(self) -> int:
+        return int(next(iter(self.main.results.values())).steps.shape[1])
+
+
+def reward_study(*, runs=20, episodes=2000) -> RewardStudy:
+    """Fig 3.7 as chapter 3 runs it: the five configurations (``runs`` x ``episodes``, alpha = 0.2), the
+    DP optima, and seeds 1 and 2, alpha = 0.5 and a tenth of the episodes (the other reading)."""
+    main = reward_experiment(episodes=episodes, runs=runs)
+    tenth = max(1, episodes // 10)
+    return RewardStudy(
+        main=main,
+        optima=reward_optima(),
+        learned=greedy_policy_steps(main),
+        others={
+            "seed 1": reward_experiment(episodes=episodes, runs=runs, seed=1),
+            "seed 2": reward_experiment(episodes=episodes, runs=runs, seed=2),
+            "alpha 0.5": reward_experiment(episodes=episodes, runs=runs, alpha=0.5),
+            f"{tenth} episodes": reward_experiment(episodes=tenth, runs=runs),
+        },
+    )
+
+
+def _by_colour(cmp, what):
+    """``{colour: what(result)}`` for a fig 3.7 comparison (labels such as "red: binary, gamma=0.95")."""
+    return {label.split(":")[0]: what(res) for label, res in cmp.items()}
+
+
+@findings(
+    "3.7",
+    experiment=reward_study,
+    thesis_scale=dict(runs=20, episodes=2000),
+    reading='"averaged over 2 runs, each run 2 episodes" read as 20 runs of 2,000; goal 1; walls and obstacles '
+    '"punished harder" at -10; alpha = 0.2 (not stated; the standard settings that follow)',
+)
+def reward_findings(data) -> list:
+    """Fig 3.7: what the five reward/discount configurations do to Q-learning on the stochastic maze."""
+    study = data if isinstance(data, RewardStudy) else RewardStudy(data)
+    main = study.main
+    learned = greedy_policy_steps(main) if study.learned is None else study.learned
+    tot = _by_colour(main, lambda r: _mean_se(r.steps.sum(axis=1)))
+    n10 = min(10, study.episodes)
+    ten = _by_colour(main, lambda r: float(r.steps[:, :n10].sum(axis=1).mean()))
+    holes = {label.split(":")[0]: int(np.sum(~np.isfinite(s))) for label, s in learned.items()}
+    seeds = [cmp for name, cmp in study.others.items() if name.startswith("seed")]
+    alpha5 = study.others.get("alpha 0.5")
+
+    def harder_hurts(cmp):
+        t = _by_colour(cmp, lambda r: r.steps.sum(axis=1).mean())
+        return t["cyan"] > t["green"] and t["magenta"] > t["blue"]
+
+    def compare(t, a, b):
+        """-1, 0 or 1: a takes fewer, as many (within 2 SE) or more steps in total than b."""
+        (ma, sa), (mb, sb) = t[a], t[b]
+        if abs(ma - mb) <= 2 * math.hypot(sa, sb):
+            return 0
+        return 1 if ma > mb else -1
+
+    everywhere = [harder_hurts(main)] + [harder_hurts(c) for c in seeds]
+    if all(everywhere):
+        harder = yes("on every seed" if seeds else "")
+    elif everywhere[0]:
+        harder = partly("not on every seed")
+    else:
+        harder = no("punishing harder does not cost here")
+    slow = compare(tot, "green", "blue")
+    seeds_slow = [compare(_by_colour(c, lambda r: _mean_se(r.steps.sum(axis=1))), "green", "blue") for c in seeds]
+    note = ""
+    if alpha5 is not None:
+        a5 = compare(_by_colour(alpha5, lambda r: _mean_se(r.steps.sum(axis=1))), "green", "blue")
+        note = {1: "; slower at alpha 0.5 too", 0: "; a tie at alpha 0.5", -1: "; faster at alpha 0.5"}[a5]
+    if slow == 1:
+        on_seeds = ("on every seed" if all(s == 1 for s in seeds_slow) else "not on every seed") if seeds else ""
+        slows = yes((on_seeds + note).lstrip("; "))
+    elif slow == 0:
+        slows = partly("a tie within 2 SE" + note)
+    else:
+        slows = no("green is the faster" + note)
+    (mg, sg), (mb, sb), (mr, sr) = tot["green"], tot["blue"], tot["red"]
+    early = ten["green"] < ten["red"] and ten["blue"] < ten["red"]
+    more_holes = holes["green"] + holes["blue"] > 2 * holes["red"]
+    red_vs_green = compare(tot, "red", "green")
+    if not more_holes:
+        catches = no("step punishment leaves no more holes than the binary reward")
+    elif red_vs_green == 0:
+        catches = yes("binary ends level")
+    elif red_vs_green == -1:
+        catches = partly("binary overtakes, not just ties")
+    else:
+        catches = partly("binary stays behind")
+    return [
+        Finding(
+            "punishing walls and obstacles harder than steps does not help",
+            thesis="it misleads more than it helps (p. 29)",
+            measured=f"cyan {tot['cyan'][0] / mg:.1f} x green's total steps; magenta {tot['magenta'][0] / mb:.2f} x "
+            "blue's",
+            verdict=harder,
+        ),
+        Finding(
+            "discounting slows convergence a bit",
+            thesis="green slower than blue",
+            measured=f"green {mg:,.0f} (+- {sg:,.0f}) against blue {mb:,.0f} (+- {sb:,.0f}) total steps "
+            f"({100 * (mg / mb - 1):+.1f} %)",
+            verdict=slows,
+        ),
+        Finding(
+            "step punishment speeds up the first episodes",
+            thesis="green and blue ahead of red early",
+            measured=f"first {n10} episodes: red {ten['red']:,.0f}, green {ten['green']:,.0f}, blue "
+            f"{ten['blue']:,.0f} steps",
+            verdict=judge(early, otherwise=no("the binary reward is as fast early on")),
+        ),
+        Finding(
+            "... but leaves suboptimal holes; binary catches up",
+            thesis="binary ends level in CPU time",
+            measured=f"holes in {holes['green']}/{study.runs} green and {holes['blue']}/{study.runs} blue runs, "
+            f"{holes['red']}/{study.runs} red; red {mr:,.0f} (+- {sr:,.0f}) total steps against green's {mg:,.0f}",
+            verdict=catches,
+        ),
+    ]
