@@ -50,8 +50,12 @@ Every algorithm counts its *updates*: one per state value written (a sweep over 
 states is S updates, whatever the number of actions). It is a deterministic cost measure that
 notebooks can print, unlike CPU time.
 
-Backends: ``backend="numba"`` (default) runs the sweeps compiled from ``rlbook/fast/dp.py``;
+Backends: ``backend="numba"`` runs the sweeps compiled from ``rlbook/fast/dp.py``;
 ``backend="reference"`` runs the plain Python sweeps below. Both give bit-identical values.
+``backend="auto"`` (the default, the same rule as ``rl.run``) takes numba when it is installed and
+the reference otherwise, saying so once per process (``rl.ReferenceBackendWarning``,
+``rlbook/scale.py``); an explicit ``backend="numba"`` without numba raises an ImportError that
+says how to install it or use the reference.
 """
 
 from __future__ import annotations
@@ -65,6 +69,7 @@ import numpy as np
 
 from ._validate import check_choice, check_int, check_real
 from .greedy import TIE_TOL, first_best
+from .scale import note_reference_backend, numba_available
 from .workers import call_stoppable, new_control
 from .worlds.mdp import MDP
 
@@ -86,7 +91,7 @@ __all__ = [
 DEFAULT_RESIDUAL = 1e-6
 DEFAULT_MAX_SWEEPS = 100_000
 MAX_SWEEPS = 2**62  # the bound on max_sweeps: safe from overflow; long solves are stopped by interrupt
-BACKENDS = ("numba", "reference")
+BACKENDS = ("auto", "numba", "reference")
 _LOG_CHUNK = 10_000  # value iteration logs its history in chunks of this many sweeps
 
 
@@ -404,9 +409,18 @@ def iterate_values(
 def _kernels(backend):
     """The two sweep loops of a backend, called with a fresh stop flag. The numba ones run on a
     worker thread so that Jupyter's interrupt stops them (``rlbook/workers.py``); the reference
-    ones are plain Python, which the interrupt stops anyway."""
+    ones are plain Python, which the interrupt stops anyway. ``"auto"``: numba if it imports."""
+    if backend == "auto":
+        if numba_available():
+            backend = "numba"
+        else:
+            note_reference_backend()
+            backend = "reference"
     if backend == "reference":
         return (lambda *args: evaluate(*args, new_control()), lambda *args: iterate_values(*args, new_control()))
+    from .fast import require_numba
+
+    require_numba("backend='numba'")
     from .fast import dp as fast
 
     def stoppable(kernel):
@@ -483,7 +497,7 @@ def policy_evaluation(
     V0=None,
     in_place=True,
     change_threshold=None,
-    backend="numba",
+    backend="auto",
 ) -> DPResult:
     """Iterative policy evaluation (eq. 2.5), in place, stopped by the Bellman residual.
 
@@ -564,7 +578,7 @@ def policy_iteration(
     in_place=True,
     change_threshold=None,
     record_policies=False,
-    backend="numba",
+    backend="auto",
 ) -> DPResult:
     """Policy iteration (fig. 2.4): evaluate, improve, until the policy is stable.
 
@@ -674,7 +688,7 @@ def value_iteration(
     in_place=True,
     change_threshold=None,
     record_policies=False,
-    backend="numba",
+    backend="auto",
 ) -> DPResult:
     """Value iteration: sweep V(s) <- max_a Q(s, a) in place until the residual is below ``residual``.
 

@@ -12,6 +12,12 @@ Backends: ``"numba"`` runs the compiled run loop (``rlbook/fast/loop.py``) on wo
 give identical records and Q tables. ``"auto"`` (the default) takes numba when every part (the
 learner and its strategy) has a kernel, and the reference otherwise. Either way Jupyter's
 interrupt stops the call within a second and raises ``KeyboardInterrupt`` (``rlbook/workers.py``).
+
+Without numba (a browser's Python has none) everything still works: ``"auto"`` picks the reference
+for every agent and, the first time, issues one ``rl.ReferenceBackendWarning`` per process
+(``rlbook/scale.py``); the numbers are the ones numba would give, only slower to get, which is why
+the chapters size their heavy experiments with ``rl.sized``. An explicit ``backend="numba"``
+raises an ImportError that says numba is missing and how to install it or use the reference.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from .agents.base import Learner
 from .agents.loop import Records, run_runs
 from .parts import entry, kernel_missing
 from .results import Comparison, RunResult
+from .scale import note_reference_backend, numba_available
 from .workers import new_control, progress, run_workers
 
 BACKENDS = ("auto", "numba", "reference")
@@ -77,15 +84,25 @@ def _check_common(episodes, runs, seed, backend, n_jobs, max_steps, step_records
 
 
 def choose_backend(agent, backend: str) -> str:
-    """The backend a call runs on: ``"auto"`` takes numba when every part has a kernel."""
+    """The backend a call runs on: ``"auto"`` takes numba when numba imports and every part has a
+    kernel; without numba it takes the reference (and says so once per process)."""
     missing = kernel_missing(agent.parts())
     if backend == "auto":
-        return "reference" if missing else "numba"
-    if backend == "numba" and missing:
-        raise ValueError(
-            f"{', '.join(missing)} has no numba kernel; run it with backend='reference' "
-            f"(or backend='auto', which picks the reference for it)"
-        )
+        if missing:
+            return "reference"
+        if not numba_available():
+            note_reference_backend()
+            return "reference"
+        return "numba"
+    if backend == "numba":
+        if missing:
+            raise ValueError(
+                f"{', '.join(missing)} has no numba kernel; run it with backend='reference' "
+                f"(or backend='auto', which picks the reference for it)"
+            )
+        from .fast import require_numba
+
+        require_numba("backend='numba'")
     return backend
 
 
@@ -252,8 +269,9 @@ def run(
     """Run ``agent`` on ``world`` for ``episodes`` episodes, ``runs`` times from independent seeds.
 
     ``backend``: ``"numba"`` runs the compiled kernels, ``"reference"`` the readable Python, and
-    ``"auto"`` (default) numba whenever every part has a kernel; both give identical records and Q
-    tables. ``n_jobs`` spreads runs over threads (-1: every core) with identical results.
+    ``"auto"`` (default) numba whenever numba is installed and every part has a kernel, else the
+    reference (without numba: one ``rl.ReferenceBackendWarning`` per process); both give identical
+    records and Q tables. ``n_jobs`` spreads runs over threads (-1: every core) with identical results.
     ``max_steps`` overrides the world's episode bound. ``progress``: True shows a progress bar (on
     stderr), False never, None (default) only once the call has run 2 s. ``step_records``: keep the
     learner's per-step series (``True``: up to 100,000 entries a run, or that many), flagged where

@@ -450,7 +450,7 @@ BAD = [
         value_iteration,
         {"gamma": 0.9, "backend": "c"},
         ValueError,
-        r"backend must be one of 'numba', 'reference', got 'c'",
+        r"backend must be one of 'auto', 'numba', 'reference', got 'c'",
     ),
     (value_iteration, {"gamma": 0.9, "V0": np.zeros(3)}, ValueError, r"V0 must have shape \(4,\), got shape \(3,\)"),
     (value_iteration, {"gamma": 0.9, "V0": [0, 0, np.nan, 0]}, ValueError, r"V0 must contain only finite"),

@@ -31,6 +31,12 @@ Makefile's cache, the other one may be deleted by hand at any time). Both ``numb
 (read when a function is decorated) and the environment variable (numba's compiler reloads its
 config from the environment, and child processes inherit it) are set; functions decorated with
 ``cache=True`` elsewhere after this import are cached in the same folder.
+
+Without numba (a browser's Python has none) this package still imports, so that ``rl.register``
+can find a kernel's module, but sets nothing up: ``NUMBA`` is False and ``SOURCE_HASH`` and
+``CACHE_DIR`` are None. The kernel submodules import numba themselves and fail to import; ``rl.run``
+and the DP functions never reach them, because ``backend="auto"`` picks the reference then
+(``rlbook/scale.py``), and ``require_numba`` refuses an explicit ``backend="numba"`` clearly.
 """
 
 from __future__ import annotations
@@ -40,8 +46,12 @@ import os
 import re
 from pathlib import Path
 
-import numba
-from numba.core import config as _numba_config
+from ..scale import numba_available
+
+NUMBA = numba_available()
+if NUMBA:
+    import numba
+    from numba.core import config as _numba_config
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent  # the rlbook/ folder
 _HASH_NAME = re.compile(r"[0-9a-f]{16}")
@@ -84,10 +94,22 @@ def cache_base() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "rlbook-numba"
 
 
-SOURCE_HASH = source_hash()
-CACHE_DIR = str(cache_base() / SOURCE_HASH)
-os.environ["NUMBA_CACHE_DIR"] = CACHE_DIR
-_numba_config.CACHE_DIR = CACHE_DIR
+def require_numba(what: str) -> None:
+    """Raise an ImportError that says numba is missing and what to do, unless numba imports."""
+    if not NUMBA:
+        raise ImportError(
+            f"{what} needs numba, which is not installed in this Python: install it "
+            f"(pip install numba) or use backend='reference' (or 'auto', which picks it when numba is missing)"
+        )
+
+
+if NUMBA:
+    SOURCE_HASH = source_hash()
+    CACHE_DIR = str(cache_base() / SOURCE_HASH)
+    os.environ["NUMBA_CACHE_DIR"] = CACHE_DIR
+    _numba_config.CACHE_DIR = CACHE_DIR
+else:  # nothing is compiled, so nothing is cached; leave the environment alone
+    SOURCE_HASH = CACHE_DIR = None
 
 
 def __getattr__(name):
@@ -95,5 +117,6 @@ def __getattr__(name):
     import importlib
 
     if name in {"core", "dp", "explore", "greedy", "loop", "onestep", "registry"}:
+        require_numba(f"rl.fast.{name}")
         return importlib.import_module(f"{__name__}.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -2,7 +2,8 @@
 
 ``make lab`` runs ``python -m rlbook.fast.warm`` before it starts JupyterLab. The kernels are
 cached on disk (``rlbook/fast/__init__.py``); a stamp in the cache folder, which is keyed by the
-package's sources, records that this folder is warm, so later starts skip the work.
+package's sources, records that this folder is warm, so later starts skip the work. Without numba
+there is nothing to compile: it says so and exits 0 (the chapters then run on the reference backend).
 """
 
 from __future__ import annotations
@@ -11,9 +12,9 @@ import sys
 import time
 from pathlib import Path
 
-from . import CACHE_DIR
+from . import CACHE_DIR, NUMBA
 
-STAMP = Path(CACHE_DIR) / "warm.stamp"
+STAMP = Path(CACHE_DIR) / "warm.stamp" if NUMBA else None
 
 
 def warm() -> float:
@@ -39,6 +40,9 @@ def warm() -> float:
 
 
 def main() -> int:
+    if not NUMBA:
+        print("numba missing: nothing to warm (the chapters run on the reference backend)", flush=True)
+        return 0
     if STAMP.exists():
         return 0
     print("Compiling the course's kernels once (numba); this takes a minute the first time ...", flush=True)
