@@ -19,9 +19,9 @@ export MPLBACKEND := Agg
 # What lint and format look at (notebooks are excluded in pyproject.toml's [tool.ruff]).
 LINTED := rlbook tests benchmarks
 # The packages constraints.txt pins: everything that changes results, outputs or the tooling.
-PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest tqdm ruff selenium
+PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest tqdm ruff selenium gymnasium
 
-.PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean browser
+.PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean browser bundle
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -90,6 +90,11 @@ notebooks: $(STAMP)
 # drift apart; tests/test_check.py fails if exercises/ is not what this writes.
 exercises: $(STAMP)
 	$(BIN)/python -m rlbook.check strip solutions exercises
+
+# A zip for students: chapters/, exercises/, README.md and a minimal requirements.txt, never
+# solutions/ (see docs/teachers.md). Run `make exercises` first if the solutions changed.
+bundle: $(STAMP)
+	$(BIN)/rlbook bundle rlbook-course.zip
 
 # Both checks always run; the target fails if either finds something.
 lint: $(STAMP)

@@ -36,8 +36,9 @@ from .explore import (
 from .parts import Bool, Choice, Int, Real, register, registered
 from .results import Comparison, RunResult
 from .run import compare, run
-from .scale import sized
+from .scale import ReferenceBackendWarning, sized
 from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems
+from .worlds.gymnasium import from_gymnasium  # gymnasium itself is imported only when called
 from .worlds.mdp import greedy_path
 
 __version__ = "0.1.0"
@@ -54,6 +55,7 @@ __all__ = [
     "problems",
     "generators",
     "greedy_path",
+    "from_gymnasium",
     # dynamic programming
     "policy_evaluation",
     "policy_improvement",
@@ -86,13 +88,20 @@ __all__ = [
     "RunResult",
     "Comparison",
     "sized",
+    "ReferenceBackendWarning",
     *_LAZY,
+    "doctor",
 ]
 
 
 def __getattr__(name):
     if name in _LAZY:
         return import_module(f".{name}", __name__)
+    if name == "doctor":  # the function rl.doctor(), loaded on first use (rlbook/doctor.py)
+        from .doctor import doctor
+
+        globals()["doctor"] = doctor
+        return doctor
     raise AttributeError(f"module 'rlbook' has no attribute {name!r}")
 
 

@@ -1,75 +1,344 @@
-"""The rlbook command: list and show problems, list and draw the thesis figures.
+"""The rlbook command: the course, its problems and figures, and the classroom tools.
 
-rlbook problems            the problem library, one line each
-rlbook show sutton-cliff   a problem's map, ready to copy into GridWorld.from_text
-rlbook figures             the figures that have a recipe
-rlbook figure 2.8          draw a thesis figure (the same recipe the chapter uses) to a PNG
+rlbook lab [DIR]                copy the chapters and exercises into DIR (./rlbook-course) and open JupyterLab
+rlbook doctor                   is this environment ready for a lesson? (exit 1 when something needs fixing)
+rlbook problems                 the problem library, one line each
+rlbook show sutton-cliff        a problem's map, ready to copy into GridWorld.from_text
+rlbook figures                  the figures that have a recipe
+rlbook figure 2.8               draw a thesis figure (the same recipe the chapter uses) to a PNG
+rlbook figures --all -o DIR     every figure, and DIR/REPORT.md: the findings at the thesis's scale
+rlbook figures --only 2.3,2.8 --quick -o DIR    a subset, at a small scale (a smoke test)
+rlbook bundle OUT.zip           a student bundle: chapters, exercises, README, requirements (no solutions)
+rlbook verdicts FOLDER -o summary.csv   collect the students' rl.check.export JSON files into one table
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
+import subprocess
 import sys
+import tempfile
+import zipfile
 from pathlib import Path
 
+QUICK = {"runs": 2, "episodes": 20}
+"""The scale of ``rlbook figures --quick``: enough to run every study's code, far too little to judge it."""
+QUICK_NOTE = (
+    "This is a quick smoke test (`rlbook figures --quick`): it checks that every recipe and study runs; "
+    "for the replication itself run `rlbook figures --all` without `--quick`."
+)
+COURSE = ("chapters", "exercises")
+DEFAULT_LAB = "rlbook-course"
 
-def _parser() -> argparse.ArgumentParser:
-    lines = __doc__.splitlines()
-    parser = argparse.ArgumentParser(
-        prog="rlbook",
-        description=lines[0],
-        epilog="\n".join(lines[2:]),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+
+class UsageError(ValueError):
+    """A bad command line: printed as one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of argparse's usage block
+        raise UsageError(f"{message} (see {self.prog} --help)")
+
+
+# -- where the course lives ------------------------------------------------------------------------
+def course_folder() -> Path:
+    """The folder holding ``chapters/`` and ``exercises/``: the checkout's root when rlbook runs from
+    a clone (an editable install), else the copy shipped in the package (``rlbook/_course``)."""
+    package = Path(__file__).resolve().parent
+    for root in (package.parent, package / "_course"):
+        if all((root / name).is_dir() for name in COURSE) and (root / "README.md").is_file():
+            return root
+    raise ValueError(
+        "the course notebooks are not installed with this rlbook: reinstall it from a wheel or "
+        "the repository (pip install rlbook), or clone the repository"
     )
-    sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("problems", help="list the problem library")
-    show = sub.add_parser("show", help="print a problem's map")
-    show.add_argument("name")
-    sub.add_parser("figures", help="list the figures that have a recipe")
-    fig = sub.add_parser("figure", help="draw a thesis figure to a PNG file")
-    fig.add_argument("id", help='a figure number such as "2.8"')
-    fig.add_argument("--out", help="output file (default fig-<id>.png)")
-    return parser
 
 
-def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+def course_files(root: Path) -> list:
+    """Every notebook of the course, as paths relative to ``root`` (never a solution)."""
+    return [p.relative_to(root) for name in COURSE for p in sorted((root / name).glob("*.ipynb"))]
+
+
+# -- output paths ----------------------------------------------------------------------------------
+def _reason(err: OSError) -> str:
+    return err.strerror or str(err)
+
+
+def writable_folder(path, what="output folder") -> Path:
+    """``path`` as a folder that exists and can be written to (made if missing), or a ValueError
+    that says why not."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"cannot write to {path}: it is a file, and the {what} must be a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as err:
+        raise ValueError(f"cannot write to {path}: {_reason(err)}") from None
+    return path
+
+
+def writable_file(path, suffixes=None) -> Path:
+    """``path`` as a file that can be written: its folder exists and is writable, it is not a folder."""
+    path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise ValueError(f"cannot write {path}: the name must end in {' or '.join(suffixes)}")
+    if path.is_dir():
+        raise ValueError(f"cannot write {path}: it is a folder, and a file is expected")
+    parent = path.parent
+    if not parent.is_dir():
+        raise ValueError(f"cannot write {path}: the folder {parent} does not exist")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"cannot write {path}: permission denied")
+    try:  # a real probe: os.access says yes to root even where nothing can be made (/proc)
+        with tempfile.TemporaryFile(dir=parent):
+            pass
+    except OSError as err:
+        raise ValueError(f"cannot write {path}: {_reason(err)}") from None
+    return path
+
+
+# -- the commands ----------------------------------------------------------------------------------
+def _problems(args) -> int:
     from .worlds import problems
 
-    if args.command == "problems":
-        for name in problems.names():
-            print(name)
-        return 0
-    if args.command == "show":
-        try:
-            print(problems.text(args.name))
-        except ValueError as err:
-            print(f"rlbook: {err}", file=sys.stderr)
-            return 2
-        return 0
+    for name in problems.names():
+        print(name)
+    return 0
+
+
+def _show(args) -> int:
+    from .worlds import problems
+
+    print(problems.text(args.name))
+    return 0
+
+
+def _figures_module():
     import matplotlib
 
     matplotlib.use("Agg")
     from . import figures
 
-    if args.command == "figures":
+    return figures
+
+
+def _figure_numbers(figures, text) -> list:
+    numbers = [part.strip() for part in text.split(",") if part.strip()]
+    if not numbers:
+        raise UsageError("--only needs figure numbers such as 2.3,2.8")
+    unknown = [n for n in numbers if n not in figures.FIGURES]
+    if unknown:
+        raise ValueError(f"no recipe for figure {', '.join(unknown)}; available: {', '.join(figures.listing())}")
+    return numbers
+
+
+def _figures(args) -> int:
+    if not (args.all or args.only):
+        if args.out or args.quick:
+            raise UsageError("-o and --quick go with --all or --only")
+        figures = _figures_module()
         for number, summary in figures.listing().items():
             print(f"{number:>6}  {summary}")
         return 0
+    if args.all and args.only:
+        raise UsageError("give --all or --only, not both")
+    figures = _figures_module()
+    numbers = _figure_numbers(figures, args.only) if args.only else None
+    out = writable_folder(args.out or "figures-out")  # made only once the numbers are known good
+    failed = []
+    report = figures.write_report(
+        out,
+        numbers=numbers,
+        overrides=dict(QUICK) if args.quick else None,
+        note=QUICK_NOTE if args.quick else "",
+        progress=os.environ.get("RLBOOK_PROGRESS", "1") != "0",
+        errors=failed,
+    )
+    print(report)
+    if failed:
+        first, reason = failed[0]
+        more = f" and {len(failed) - 1} more" if len(failed) > 1 else ""
+        print(f"rlbook: figure {first} failed ({reason}){more}; the others are in {report}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _figure(args) -> int:
+    figures = _figures_module()
     if args.id not in figures.FIGURES:
-        print(f"rlbook: no recipe for figure {args.id!r}; available: {', '.join(figures.FIGURES)}", file=sys.stderr)
-        return 2
-    out = Path(args.out or f"fig-{args.id}.png")
-    if not out.parent.is_dir():
-        print(f"rlbook: cannot write {out}: the folder {out.parent} does not exist", file=sys.stderr)
-        return 2
-    try:
-        figures.figure(args.id).savefig(out, dpi=120)  # every recipe returns its Figure
-    except (OSError, ValueError) as err:
-        print(f"rlbook: cannot write {out}: {err}", file=sys.stderr)
-        return 2
+        raise ValueError(f"no recipe for figure {args.id!r}; available: {', '.join(figures.listing())}")
+    out = writable_file(args.out or f"fig-{args.id}.png")
+    figures.figure(args.id).savefig(out, dpi=120)  # every recipe returns its Figure
     print(out)
     return 0
+
+
+def copy_course(target) -> tuple:
+    """Copy the course's notebooks into ``target``; a notebook already there (a student's work) is
+    kept as it is. Returns ``(copied, kept)``, relative paths."""
+    root = course_folder()
+    target = writable_folder(target, "working folder")
+    copied, kept = [], []
+    for relative in course_files(root):
+        dst = target / relative
+        if dst.exists():
+            kept.append(relative)
+            continue
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(root / relative, dst)
+        copied.append(relative)
+    return copied, kept
+
+
+def lab_command(folder: Path, *, browser: bool = True) -> list:
+    command = [sys.executable, "-m", "jupyterlab", str(folder)]
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        command.append("--allow-root")  # Jupyter refuses root unless told; containers often are root
+    if not browser:
+        command.append("--no-browser")
+    return command
+
+
+def _lab(args) -> int:
+    folder = Path(args.folder)
+    copied, kept = copy_course(folder)
+    for relative in kept:
+        print(f"kept {folder / relative} (already there: your work is not overwritten)")
+    print(f"copied {len(copied)} notebook{'s' if len(copied) != 1 else ''} into {folder}")
+    command = lab_command(folder, browser=not args.no_browser)
+    if args.print_only:
+        print(" ".join(command))
+        return 0
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}  # Agg would hide every figure
+    if not args.no_warm:  # as make lab: compile the kernels once, so the first lesson does not wait
+        status = subprocess.call([sys.executable, "-m", "rlbook.fast.warm"], env=env)
+        if status:
+            raise ValueError(f"compiling the kernels failed (exit {status}); rlbook lab --no-warm skips it")
+    return subprocess.call(command, env=env)
+
+
+def _doctor(args) -> int:
+    from .doctor import doctor
+
+    diagnosis = doctor()
+    print(diagnosis.text())
+    return 0 if diagnosis.ok else 1
+
+
+def student_requirements() -> str:
+    """The bundle's requirements.txt: rlbook itself (which brings the rest)."""
+    from . import __version__
+
+    return (
+        "# What the course needs: rlbook, which brings numpy, numba, matplotlib, ipywidgets, ipympl,\n"
+        "# JupyterLab and tqdm. Install it with: pip install -r requirements.txt\n"
+        "# (or the wheel your teacher hands out: pip install rlbook-*.whl), then run: rlbook lab\n"
+        f"rlbook>={__version__}\n"
+    )
+
+
+def write_bundle(out) -> Path:
+    """A zip for students: ``rlbook-course/`` with chapters/, exercises/, README.md and a minimal
+    requirements.txt. Never solutions/: only the course's own folders are read."""
+    out = writable_file(out, suffixes=(".zip",))
+    root = course_folder()
+    tmp = out.with_name(out.name + ".tmp")
+    try:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as bundle:
+            for relative in course_files(root):
+                bundle.write(root / relative, f"{DEFAULT_LAB}/{relative.as_posix()}")
+            bundle.write(root / "README.md", f"{DEFAULT_LAB}/README.md")
+            bundle.writestr(f"{DEFAULT_LAB}/requirements.txt", student_requirements())
+        tmp.replace(out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out
+
+
+def _bundle(args) -> int:
+    print(write_bundle(args.out))
+    return 0
+
+
+def _verdicts(args) -> int:
+    from .check.export import write_summary
+
+    out = writable_file(args.out, suffixes=(".csv",))
+    print(write_summary(args.folder, out))
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    lines = __doc__.splitlines()
+    parser = _Parser(
+        prog="rlbook",
+        description=lines[0],
+        epilog="\n".join(lines[2:]),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    lab = sub.add_parser("lab", help="copy the course into a working folder and start JupyterLab there")
+    lab.add_argument("folder", nargs="?", default=DEFAULT_LAB, help=f"the working folder (default ./{DEFAULT_LAB})")
+    lab.add_argument("--no-browser", action="store_true", help="start JupyterLab without opening a browser")
+    lab.add_argument("--print-only", action="store_true", help="copy, then print the command instead of running it")
+    lab.add_argument("--no-warm", action="store_true", help="do not compile the kernels before starting")
+    lab.set_defaults(run=_lab)
+    sub.add_parser("doctor", help="check the environment a lesson needs").set_defaults(run=_doctor)
+    sub.add_parser("problems", help="list the problem library").set_defaults(run=_problems)
+    show = sub.add_parser("show", help="print a problem's map")
+    show.add_argument("name")
+    show.set_defaults(run=_show)
+    figs = sub.add_parser("figures", help="list the figures, or draw them all with a replication report")
+    figs.add_argument("--all", action="store_true", help="draw every figure and write DIR/REPORT.md")
+    figs.add_argument("--only", metavar="N,N", help="draw these figures only, e.g. 2.3,2.8 (with their report)")
+    figs.add_argument("--quick", action="store_true", help=f"a smoke test at a small scale ({QUICK})")
+    figs.add_argument("-o", "--out", metavar="DIR", help="the output folder (default figures-out)")
+    figs.set_defaults(run=_figures)
+    fig = sub.add_parser("figure", help="draw a thesis figure to a PNG file")
+    fig.add_argument("id", help='a figure number such as "2.8"')
+    fig.add_argument("--out", "-o", help="output file (default fig-<id>.png)")
+    fig.set_defaults(run=_figure)
+    bundle = sub.add_parser("bundle", help="write a student bundle (a zip without solutions)")
+    bundle.add_argument("out", metavar="OUT.zip")
+    bundle.set_defaults(run=_bundle)
+    verdicts = sub.add_parser("verdicts", help="collect students' verdict exports into one CSV")
+    verdicts.add_argument("folder", metavar="FOLDER", help="a folder of rl.check.export JSON files")
+    verdicts.add_argument("-o", "--out", required=True, metavar="summary.csv")
+    verdicts.set_defaults(run=_verdicts)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command; every error is one line on stderr and a non-zero exit code, no traceback."""
+    try:
+        args = _parser().parse_args(argv)
+        return args.run(args)
+    except UsageError as err:
+        print(f"rlbook: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("rlbook: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, TypeError) as err:
+        print(f"rlbook: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"rlbook: {where}{_reason(err)}", file=sys.stderr)
+        return 1
+    except Exception as err:  # a bug, still one line; RLBOOK_DEBUG=1 shows where
+        if os.environ.get("RLBOOK_DEBUG") == "1":
+            raise
+        reason = " ".join(str(err).split())
+        print(
+            f"rlbook: internal error, {type(err).__name__}: {reason} (RLBOOK_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

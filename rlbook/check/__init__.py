@@ -20,6 +20,9 @@ Each check returns a :class:`Report` (``.passed``, ``.score``, ``.total``); its 
 notebook shows. Instructors: ``python -m rlbook.check strip solutions/ exercises/`` writes the
 exercise notebooks from the solutions by replacing what lies between ``### BEGIN SOLUTION`` and
 ``### END SOLUTION`` (nbgrader's markers) with a stub.
+
+Every verdict shown is recorded (``export.py``): ``rl.check.export("ada.json", student="ada")``
+writes a student's verdicts, and ``rlbook verdicts FOLDER -o summary.csv`` collects a class's.
 """
 
 from __future__ import annotations
@@ -165,6 +168,8 @@ def criterion(report, name, points, cases, run_case):
 
 
 def show(report, quiet):
+    """Print the report (unless ``quiet``), record its verdict for :func:`export`, return it."""
+    record(report)
     if not quiet:
         print(report.text())
     return report
@@ -240,6 +245,8 @@ def _main(argv=None):
 # last: they use the framework above. Their public names (__all__) are names of this package.
 from .._chapters import import_chapters  # noqa: E402
 from .cases import problem, random_mdp  # noqa: E402
+from .export import clear_history, export, history, record  # noqa: E402
 
 __all__ = ["Report", "Criterion", "grading", "strip_source", "strip_notebook", "problem", "random_mdp"]
+__all__ += ["export", "history", "clear_history"]
 __all__ += import_chapters(__name__, __path__, globals())

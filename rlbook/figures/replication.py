@@ -142,7 +142,8 @@ def findings(*numbers, experiment=None, thesis_scale=None, reading="", scale=Non
             if key in BY_FIGURE:
                 raise ValueError(f"figure {key} already has findings, {BY_FIGURE[key].name}")
         study = Study(
-            name=function.__name__,
+            # "ch4.max_boltzmann_findings": two chapters may use the same function name.
+            name=f"{function.__module__.rsplit('.', 1)[-1]}.{function.__name__}",
             figures=keys,
             findings=function,
             experiment=experiment,
@@ -150,6 +151,8 @@ def findings(*numbers, experiment=None, thesis_scale=None, reading="", scale=Non
             reading=reading,
             scale=scale,
         )
+        if study.name in STUDIES:
+            raise ValueError(f"a study named {study.name} is already registered")
         STUDIES[study.name] = study
         for key in keys:
             BY_FIGURE[key] = study
@@ -288,12 +291,64 @@ def _machine() -> str:
     )
 
 
-def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=100) -> Path:
-    """Draw every figure (or ``numbers``) into ``out_dir`` and write ``out_dir/REPORT.md``: per
-    figure its findings at the thesis's scale. ``overrides`` (a dict) replaces scale settings in
-    every study that takes them (tests use it for a quick report). Returns the report's path."""
+def _scale_statement(overrides, note) -> list:
+    """The header's lines on scale: a warning when ``overrides`` shrank the studies, and ``note``."""
+    lines = []
+    if overrides:
+        settings = ", ".join(f"{k} = {v}" for k, v in sorted(overrides.items()))
+        lines.append(
+            f"**Not at the thesis's scale.** Every study that takes them ran with {settings}; "
+            "its verdicts show that the pipeline works, not whether the thesis's claims reproduce."
+        )
+    if note:
+        lines.append(" ".join(str(note).split()))
+    return [line for text in lines for line in (text, "")]
+
+
+def _report_study(study, numbers_here, overrides, out, dpi, bar, sections, summary):
+    """Draw the figures of one study (or one figure without findings) and add its report section."""
     import matplotlib.pyplot as plt
 
+    from . import FIGURES
+
+    data = None
+    if study is not None and study.experiment is not None:
+        applicable = {k: v for k, v in (overrides or {}).items() if k in study.thesis_scale}
+        data = study.run(**applicable)
+    images = []
+    for n in numbers_here:
+        fig = FIGURES[n](data) if data is not None else FIGURES[n]()
+        name = f"fig-{n}.png"
+        fig.savefig(out / name, dpi=dpi)
+        plt.close(fig)
+        images.append((n, name))
+        if bar is not None:
+            bar.update(1)
+    if study is None:
+        for n, name in images:
+            sections.append(f"## Figure {n}\n\n![figure {n}]({name})\n\nNo findings are registered for this figure.\n")
+            summary.append((n, "-", "no findings registered"))
+        return
+    rows = evaluate(numbers_here[0], data)
+    table = VerdictTable(rows, study.describe(data), thesis_scale_text(study), study.reading)
+    title = ", ".join(n for n, _ in images)
+    body = [f"## Figure{'s' if len(images) > 1 else ''} {title}", ""]
+    body += [f"![figure {n}]({name})" for n, name in images]
+    body += ["", table.markdown(), ""]
+    sections.append("\n".join(body))
+    levels = [r.verdict.level for r in rows]
+    counts = ", ".join(f"{levels.count(level)} {_LABEL[level]}" for level in LEVELS if level in levels)
+    summary.append((title, str(len(rows)), counts))
+
+
+def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=100, note="", errors=None) -> Path:
+    """Draw every figure (or ``numbers``) into ``out_dir`` and write ``out_dir/REPORT.md``: per
+    figure its findings at the thesis's scale. ``overrides`` (a dict) replaces scale settings in
+    every study that takes them (tests use it for a quick report); the report's header then says
+    that it is not at the thesis's scale. ``note`` is a statement added to the header (``rlbook
+    figures --quick`` says there why). ``errors``: a list to collect ``(figures, reason)`` of the
+    studies that raised, each reported as failed while the rest go on; None (the default) raises.
+    Returns the report's path."""
     from . import FIGURES
 
     out = Path(out_dir)
@@ -322,36 +377,20 @@ def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=10
     try:
         for key in order:
             study, numbers_here = studies[key]
-            data = None
-            if study is not None and study.experiment is not None:
-                applicable = {k: v for k, v in (overrides or {}).items() if k in study.thesis_scale}
-                data = study.run(**applicable)
-            images = []
-            for n in numbers_here:
-                fig = FIGURES[n](data) if data is not None else FIGURES[n]()
-                name = f"fig-{n}.png"
-                fig.savefig(out / name, dpi=dpi)
-                plt.close(fig)
-                images.append((n, name))
+            start = bar.n if bar is not None else 0
+            try:
+                _report_study(study, numbers_here, overrides, out, dpi, bar, sections, summary)
+            except Exception as error:
+                if errors is None:
+                    raise
+                # keep going: one broken recipe must not cost the hours the other figures take
+                title = ", ".join(numbers_here)
+                reason = " ".join(f"{type(error).__name__}: {error}".split())
+                errors.append((title, reason))
+                sections.append(f"## Figure{'s' if len(numbers_here) > 1 else ''} {title}\n\n**Failed**: {reason}\n")
+                summary.append((title, "-", "failed"))
                 if bar is not None:
-                    bar.update(1)
-            if study is None:
-                for n, name in images:
-                    sections.append(
-                        f"## Figure {n}\n\n![figure {n}]({name})\n\nNo findings are registered for this figure.\n"
-                    )
-                    summary.append((n, "-", "no findings registered"))
-                continue
-            rows = evaluate(numbers_here[0], data)
-            table = VerdictTable(rows, study.describe(data), thesis_scale_text(study), study.reading)
-            title = ", ".join(n for n, _ in images)
-            body = [f"## Figure{'s' if len(images) > 1 else ''} {title}", ""]
-            body += [f"![figure {n}]({name})" for n, name in images]
-            body += ["", table.markdown(), ""]
-            sections.append("\n".join(body))
-            levels = [r.verdict.level for r in rows]
-            counts = ", ".join(f"{levels.count(level)} {_LABEL[level]}" for level in LEVELS if level in levels)
-            summary.append((title, str(len(rows)), counts))
+                    bar.update(len(numbers_here) - (bar.n - start))
     finally:
         if bar is not None:
             bar.close()
@@ -364,6 +403,8 @@ def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=10
         "the findings are computed by the same code as the chapters' verdict tables, at the scale each",
         "section states (the thesis's, unless the command was told otherwise).",
         "",
+        *([f"It covers figures {', '.join(wanted)} only.", ""] if numbers is not None else []),
+        *_scale_statement(overrides, note),
         "| figures | findings | verdicts |",
         "|---|---|---|",
         *[f"| {a} | {b} | {c} |" for a, b, c in summary],

@@ -1,0 +1,259 @@
+"""The classroom pieces: the course shipped in the wheel, `rlbook lab`, the student bundle, the
+verdict record and its export, and the Binder files."""
+
+import csv
+import importlib
+import importlib.util
+import io
+import json
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+import rlbook as rl
+from rlbook import cli
+from rlbook.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+CHAPTERS = sorted(p.name for p in (ROOT / "chapters").glob("*.ipynb"))
+EXERCISES = sorted(p.name for p in (ROOT / "exercises").glob("*.ipynb"))
+
+
+# -- the course as package data --------------------------------------------------------------------
+def _copy_source(dst: Path) -> None:
+    """What a wheel is built from (a copy: building in the shared checkout would write build/ there)."""
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "_course")
+    for name in ("rlbook", "chapters", "exercises", "solutions"):
+        shutil.copytree(ROOT / name, dst / name, ignore=ignore)
+    for name in ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "constraints.txt"):
+        shutil.copy(ROOT / name, dst / name)
+
+
+def test_the_wheel_ships_every_chapter_and_exercise_and_no_solution(tmp_path):
+    src, out = tmp_path / "src", tmp_path / "wheels"
+    _copy_source(src)
+    # Without the wheel package an old setuptools cannot build a wheel offline; pip's isolated
+    # build then fetches a current setuptools from the configured index.
+    offline = importlib.util.find_spec("wheel") is not None or importlib.util.find_spec(
+        "setuptools.command.bdist_wheel"
+    )
+    command = [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", str(src), "-w", str(out)]
+    if offline:
+        command.insert(5, "--no-build-isolation")
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    if done.returncode and not offline and "No matching distribution" in done.stderr:
+        pytest.skip("no wheel package here and no index to fetch setuptools from")
+    assert done.returncode == 0, done.stderr[-2000:]
+    (wheel,) = out.glob("rlbook-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    course = sorted(n for n in names if n.startswith("rlbook/_course/"))
+    assert course == sorted(
+        ["rlbook/_course/README.md"]
+        + [f"rlbook/_course/chapters/{n}" for n in CHAPTERS]
+        + [f"rlbook/_course/exercises/{n}" for n in EXERCISES]
+    )
+    assert not [n for n in names if "solutions" in n]
+    with zipfile.ZipFile(wheel) as z:
+        assert z.read(f"rlbook/_course/exercises/{EXERCISES[0]}") == (ROOT / "exercises" / EXERCISES[0]).read_bytes()
+
+
+def test_the_course_is_found_in_the_checkout_then_in_the_package(tmp_path, monkeypatch):
+    assert cli.course_folder() == ROOT  # running from this clone
+    installed = tmp_path / "site-packages" / "rlbook"
+    for name in ("chapters", "exercises"):
+        (installed / "_course" / name).mkdir(parents=True)
+    (installed / "_course" / "README.md").write_text("readme")
+    monkeypatch.setattr(cli, "__file__", str(installed / "cli.py"))
+    assert cli.course_folder() == installed / "_course"
+    shutil.rmtree(installed / "_course")
+    with pytest.raises(ValueError, match="course notebooks are not installed"):
+        cli.course_folder()
+
+
+# -- rlbook lab ------------------------------------------------------------------------------------
+def test_lab_print_only_copies_the_course_and_keeps_a_students_work(tmp_path, capsys):
+    folder = tmp_path / "course"
+    assert main(["lab", str(folder), "--print-only"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"copied {len(CHAPTERS) + len(EXERCISES)} notebooks into {folder}"
+    assert out[1].split()[:3] == [sys.executable, "-m", "jupyterlab"] and str(folder) in out[1]
+    assert sorted(p.name for p in (folder / "chapters").iterdir()) == CHAPTERS
+    assert sorted(p.name for p in (folder / "exercises").iterdir()) == EXERCISES
+    mine = folder / "exercises" / EXERCISES[0]
+    mine.write_text("my answers")
+    (folder / "chapters" / CHAPTERS[-1]).unlink()  # deleted by mistake: copied again
+    assert main(["lab", str(folder), "--print-only"]) == 0
+    out = capsys.readouterr().out
+    assert mine.read_text() == "my answers"
+    assert f"kept {mine} (already there: your work is not overwritten)" in out
+    assert "copied 1 notebook into" in out
+    assert (folder / "chapters" / CHAPTERS[-1]).read_bytes() == (ROOT / "chapters" / CHAPTERS[-1]).read_bytes()
+
+
+def test_lab_starts_jupyterlab_there_without_mplbackend(tmp_path, monkeypatch):
+    calls = []
+
+    def fake_call(command, env):
+        calls.append((command, env))
+        return 0
+
+    monkeypatch.setattr(cli.subprocess, "call", fake_call)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.chdir(tmp_path)
+    assert main(["lab", "--no-browser"]) == 0
+    (warm, warm_env), (lab, lab_env) = calls
+    assert warm == [sys.executable, "-m", "rlbook.fast.warm"]  # compiled first, as make lab does
+    assert lab[:4] == [sys.executable, "-m", "jupyterlab", cli.DEFAULT_LAB] and "--no-browser" in lab
+    assert "MPLBACKEND" not in lab_env and "MPLBACKEND" not in warm_env
+    assert (tmp_path / cli.DEFAULT_LAB / "exercises" / EXERCISES[0]).is_file()
+    calls.clear()
+    assert main(["lab", "--no-warm"]) == 0
+    assert [c[0][2] for c in calls] == ["jupyterlab"]
+
+
+def test_lab_into_a_file_is_one_line(tmp_path, capsys):
+    (tmp_path / "f").write_text("")
+    assert main(["lab", str(tmp_path / "f"), "--print-only"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "it is a file" in err
+
+
+# -- the student bundle ----------------------------------------------------------------------------
+def test_bundle_has_every_exercise_and_no_solution(tmp_path, capsys):
+    out = tmp_path / "course.zip"
+    assert main(["bundle", str(out)]) == 0
+    assert capsys.readouterr().out.strip() == str(out)
+    with zipfile.ZipFile(out) as z:
+        names = z.namelist()
+        assert sorted(n for n in names if n.startswith("rlbook-course/exercises/")) == [
+            f"rlbook-course/exercises/{n}" for n in EXERCISES
+        ]
+        assert sorted(n for n in names if n.startswith("rlbook-course/chapters/")) == [
+            f"rlbook-course/chapters/{n}" for n in CHAPTERS
+        ]
+        assert not [n for n in names if "solution" in n.lower()]
+        for name in names:
+            if name.endswith(".ipynb"):
+                assert b"### BEGIN SOLUTION" not in z.read(name), name
+        assert z.read("rlbook-course/README.md") == (ROOT / "README.md").read_bytes()
+        requirements = z.read("rlbook-course/requirements.txt").decode()
+    assert [line for line in requirements.splitlines() if not line.startswith("#")] == [f"rlbook>={rl.__version__}"]
+    assert len(names) == len(CHAPTERS) + len(EXERCISES) + 2
+    assert list(tmp_path.iterdir()) == [out]  # no temporary file left behind
+
+
+# -- the verdict record and its export -------------------------------------------------------------
+@pytest.fixture
+def fresh_record():
+    rl.check.clear_history()
+    yield
+    rl.check.clear_history()
+
+
+def _right_sweep(mdp, pi, V, gamma):
+    from rlbook.dp import evaluation_sweep
+
+    evaluation_sweep(mdp.next_state, mdp.prob, mdp.reward, mdp.n_outcomes, mdp.terminal, pi, gamma, V, V, 0.0)
+
+
+def _stub(mdp, pi, V, gamma):
+    raise NotImplementedError
+
+
+def test_every_shown_verdict_is_recorded(fresh_record, capsys):
+    assert not rl.check.evaluation_sweep(_stub, quiet=True).passed
+    assert rl.check.evaluation_sweep(_right_sweep).passed
+    assert "2/2 points" in capsys.readouterr().out
+    first, second = rl.check.history()
+    assert (first["exercise"], first["score"], first["total"], first["passed"]) == ("2.1", 0, 2, False)
+    assert first["failing"] == ["one in-place sweep, as the reference computes it"]
+    assert (second["score"], second["passed"], second["failing"], second["hidden"]) == (2, True, [], 2)
+
+
+def test_export_json_and_csv_per_student_and_exercise(fresh_record, tmp_path):
+    report = rl.check.Report("Exercise 9.1 - made up")
+    report.criteria.append(rl.check.Criterion("a", 3, True))
+    report.criteria.append(rl.check.Criterion("b", 1, False, "wrong"))
+    rl.check.show(report, quiet=True)
+    rl.check.evaluation_sweep(_stub, quiet=True)
+    report.criteria[1].passed = False
+    report.criteria[0].passed = False
+    rl.check.show(report, quiet=True)  # a worse second try: best keeps the first
+    path = rl.check.export(tmp_path / "ada.json", student=" ada ")
+    payload = json.loads(path.read_text())
+    assert payload["student"] == "ada" and payload["format"] == "rlbook-verdicts/1"
+    rows = {r["exercise"]: r for r in payload["exercises"]}
+    assert list(rows) == ["9.1", "2.1"]
+    assert (rows["9.1"]["score"], rows["9.1"]["best"], rows["9.1"]["attempts"], rows["9.1"]["total"]) == (0, 3, 2, 4)
+    assert rows["9.1"]["failing"] == ["a", "b"]
+    table = list(csv.DictReader(io.StringIO(rl.check.export(tmp_path / "ada.CSV", student="ada").read_text())))
+    assert [(r["student"], r["exercise"], r["score"], r["best"], r["failing"]) for r in table] == [
+        ("ada", "9.1", "0", "3", "a; b"),
+        ("ada", "2.1", "0", "0", "one in-place sweep, as the reference computes it"),
+    ]
+    with pytest.raises(ValueError, match="path must end in .json or .csv"):
+        rl.check.export(tmp_path / "ada.txt", student="ada")
+    with pytest.raises(ValueError, match="student must be a non-empty name"):
+        rl.check.export(tmp_path / "x.json", student="  ")
+
+
+def _export(folder, student, verdicts):
+    """A student's export written through the real record: ``verdicts`` is [(exercise, score, total)]."""
+    rl.check.clear_history()
+    for exercise, score, total in verdicts:
+        report = rl.check.Report(f"Exercise {exercise} - x")
+        report.criteria.append(rl.check.Criterion("all", total, score == total))
+        rl.check.show(report, quiet=True)
+    folder.mkdir(parents=True, exist_ok=True)
+    return rl.check.export(folder / f"{student}.json", student=student)
+
+
+def test_verdicts_collects_a_class_into_one_csv(fresh_record, tmp_path, capsys):
+    hand_in = tmp_path / "hand-in"
+    _export(hand_in / "group-b", "bob", [("1.2", 0, 2), ("1.1", 3, 3)])
+    _export(hand_in, "ada", [("10.1", 1, 1), ("2.1", 0, 2), ("2.1", 2, 2)])
+    out = tmp_path / "summary.csv"
+    assert main(["verdicts", str(hand_in), "-o", str(out)]) == 0
+    assert capsys.readouterr().out.strip() == str(out)
+    rows = list(csv.DictReader(out.open()))
+    assert list(rows[0]) == list(importlib.import_module("rlbook.check.export").COLUMNS)
+    assert [(r["student"], r["exercise"], r["score"], r["total"], r["passed"], r["attempts"]) for r in rows] == [
+        ("ada", "2.1", "2", "2", "True", "2"),
+        ("ada", "10.1", "1", "1", "True", "1"),  # 10.1 after 2.1: numbers, not strings
+        ("bob", "1.1", "3", "3", "True", "1"),
+        ("bob", "1.2", "0", "2", "False", "1"),
+    ]
+    (hand_in / "notes.json").write_text('{"not": "an export"}')
+    assert main(["verdicts", str(hand_in), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "notes.json is not a verdict export" in err
+    (hand_in / "notes.json").write_text("{broken")
+    assert main(["verdicts", str(hand_in), "-o", str(out)]) == 2
+    assert "not JSON" in capsys.readouterr().err
+
+
+# -- Binder and make ---------------------------------------------------------------------------------
+def test_binder_installs_the_package_with_the_pins_and_warms_the_cache():
+    post = ROOT / "binder" / "postBuild"
+    assert os.access(post, os.X_OK)
+    assert subprocess.run(["bash", "-n", str(post)], capture_output=True).returncode == 0
+    commands = [line.strip() for line in post.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    assert "python -m pip install --no-cache-dir -c constraints.txt ." in commands
+    assert commands[-1] == "python -m rlbook.fast.warm"
+    requirements = (ROOT / "binder" / "requirements.txt").read_text().splitlines()
+    constraint = [line.split()[1] for line in requirements if line.startswith("-c ")]
+    assert [(ROOT / "binder" / c).resolve() for c in constraint] == [ROOT / "constraints.txt"]
+    runtime = (ROOT / "binder" / "runtime.txt").read_text().strip()
+    assert runtime.startswith("python-") and tuple(map(int, runtime[7:].split("."))) >= (3, 11)
+
+
+def test_make_bundle_runs_the_command():
+    if shutil.which("make") is None:
+        pytest.skip("no make")
+    done = subprocess.run(["make", "-n", "bundle"], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 0 and "rlbook bundle rlbook-course.zip" in done.stdout
