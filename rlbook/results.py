@@ -5,18 +5,23 @@ Every record is an array of shape ``(runs, episodes)``; ``Q`` has shape
 (name -> ``(runs, episodes)``, e.g. planning updates) and, when the run asked for them,
 ``step_records`` (name -> ``(values (runs, cap), count (runs,), cut (runs,))``: run ``r``'s series
 is ``values[r, :count[r]]``, and ``cut[r]`` says the cap stopped it). ``save`` writes one ``.npz``
-file (arrays stored bit for bit, the metadata as JSON inside it) and ``load`` reads it back equal
-to the last bit.
+file (arrays stored bit for bit, the metadata as JSON inside it; never pickle), atomically, so a
+failed save leaves the old file intact, and ``load`` reads it back equal to the last bit, or
+refuses a truncated or foreign file with a ValueError.
 """
 
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numpy.lib.npyio import NpzFile
 
+from .files import atomic_write
 from .greedy import first_best
 
 RECORDS = ("steps", "reward", "cpu_time", "updates", "truncated")
@@ -163,15 +168,16 @@ class RunResult:
         )
 
     def save(self, path) -> Path:
-        path = _npz_path(path)
         arrays, meta = self._payload()
-        np.savez_compressed(path, **arrays, meta=np.array(json.dumps({"kind": "RunResult", **meta})))
-        return path
+        return _write(path, arrays, {"kind": "RunResult", **meta})
 
     @classmethod
     def load(cls, path) -> RunResult:
         arrays, meta = _read(path, "RunResult")
-        return cls._from_payload(arrays, meta)
+        try:
+            return cls._from_payload(arrays, meta)
+        except (KeyError, TypeError, ValueError) as error:
+            raise ValueError(f"{path} is not a complete RunResult file: {_reason(error)}") from None
 
 
 class Comparison:
@@ -225,25 +231,26 @@ class Comparison:
         return f"Comparison({', '.join(self.results)})"
 
     def save(self, path) -> Path:
-        path = _npz_path(path)
         arrays, metas = {}, []
         for i, res in enumerate(self.results.values()):
             a, m = res._payload(prefix=f"{i}/")
             arrays.update(a)
             metas.append(m)
         meta = {"kind": "Comparison", "names": self.names(), "results": metas}
-        np.savez_compressed(path, **arrays, meta=np.array(json.dumps(meta)))
-        return path
+        return _write(path, arrays, meta)
 
     @classmethod
     def load(cls, path) -> Comparison:
         arrays, meta = _read(path, "Comparison")
-        return cls(
-            {
-                name: RunResult._from_payload(arrays, m, prefix=f"{i}/")
-                for i, (name, m) in enumerate(zip(meta["names"], meta["results"]))
-            }
-        )
+        try:
+            return cls(
+                {
+                    name: RunResult._from_payload(arrays, m, prefix=f"{i}/")
+                    for i, (name, m) in enumerate(zip(meta["names"], meta["results"], strict=True))
+                }
+            )
+        except (KeyError, TypeError, ValueError) as error:
+            raise ValueError(f"{path} is not a complete Comparison file: {_reason(error)}") from None
 
 
 def _same_arrays(a: dict, b: dict) -> bool:
@@ -255,10 +262,40 @@ def _npz_path(path) -> Path:
     return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
 
+def _write(path, arrays, meta) -> Path:
+    """One .npz file, written atomically (``rlbook/files.py``): a failed save keeps the old file."""
+    path = _npz_path(path)
+    atomic_write(path, lambda f: np.savez_compressed(f, **arrays, meta=np.array(json.dumps(meta))))
+    return path
+
+
+def _reason(error) -> str:
+    return f"missing {error}" if isinstance(error, KeyError) else str(error)
+
+
 def _read(path, kind):
-    with np.load(_npz_path(path), allow_pickle=False) as data:
-        meta = json.loads(str(data["meta"]))
-        if meta.get("kind") != kind:
-            raise ValueError(f"{path} holds a {meta.get('kind')}, not a {kind}")
-        arrays = {k: data[k] for k in data.files if k != "meta"}
+    """The arrays and metadata of a result file; a ValueError for a truncated or foreign file."""
+    path = _npz_path(path)
+    try:
+        data = np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        why = "it is not an .npz archive" if "pickle" in str(error) else error  # never suggest unpickling
+        raise ValueError(f"{path} is not a result file of rlbook (a complete .npz archive): {why}") from None
+    if not isinstance(data, NpzFile):
+        raise ValueError(f"{path} holds a single array, not a result file of rlbook (an .npz archive)")
+    with data:
+        try:
+            meta = json.loads(str(data["meta"]))
+            arrays = {k: data[k] for k in data.files if k != "meta"}
+        except KeyError:
+            raise ValueError(
+                f"{path} is an .npz archive but not a result file of rlbook (it has no metadata)"
+            ) from None
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+            raise ValueError(f"{path} is damaged or truncated: {error}") from None
+    if not isinstance(meta, dict) or meta.get("kind") != kind:
+        found = meta.get("kind") if isinstance(meta, dict) else type(meta).__name__
+        raise ValueError(f"{path} holds a {found}, not a {kind}")
     return arrays, meta

@@ -20,6 +20,9 @@ import numpy as np
 # Slots of the control array every kernel shares with the calling thread.
 STOP, NEXT_RUN, PROGRESS = 0, 1, 2  # stop flag; next run to take; episodes done, one slot per worker
 POLL_SECONDS = 0.05
+# A stop asked for from another thread (the Simulator's Stop button): every call waiting in
+# run_workers stops as on an interrupt and raises KeyboardInterrupt. Whoever sets it clears it.
+STOP_REQUESTED = threading.Event()
 
 
 def new_control(workers: int = 1) -> np.ndarray:
@@ -60,6 +63,8 @@ def run_workers(jobs, control, on_poll=None):
             done, pending = wait(pending, timeout=POLL_SECONDS, return_when=FIRST_EXCEPTION)
             if on_poll is not None:
                 on_poll()
+            if STOP_REQUESTED.is_set():
+                raise KeyboardInterrupt("stop requested")
             if any(f.exception() is not None for f in done):
                 control[STOP] = 1
     except KeyboardInterrupt:

@@ -646,3 +646,53 @@ def run_cells(driver, indices, timeout=600, settle=2.0):
         prompt.click()  # selects the cell, in command mode
         ActionChains(driver).key_down(Keys.CONTROL).send_keys(Keys.ENTER).key_up(Keys.CONTROL).perform()
     return _wait_until_done(driver, start, timeout, settle)
+
+
+# -- widget forms (the Simulator's test): buttons, labelled inputs and dropdowns --------------------
+
+
+def button(root, text):
+    """The widget button whose label is ``text`` (ipywidgets draws a <button> with its description)."""
+    from selenium.webdriver.common.by import By
+
+    found = [b for b in root.find_elements(By.CSS_SELECTOR, "button.jupyter-button") if b.text.strip() == text]
+    if not found:
+        raise RuntimeError(f"no button {text!r}")
+    return found[0]
+
+
+def click(driver, element):
+    """Scroll an element into view and click it, as a student does."""
+    driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", element)
+    element.click()
+
+
+def labelled(root, label, tag="input"):
+    """The <input> (or <select>) of the widget whose description label is ``label``."""
+    from selenium.webdriver.common.by import By
+
+    xpath = (
+        f".//div[contains(@class, 'widget-inline-hbox')][./label[normalize-space()='{label}']]//{tag}"
+        f" | .//div[contains(@class, 'widget-inline-hbox')][.//label[normalize-space()='{label}']]//{tag}"
+    )
+    found = root.find_elements(By.XPATH, xpath)
+    if not found:
+        raise RuntimeError(f"no {tag} labelled {label!r}")
+    return found[0]
+
+
+def type_into(driver, element, text):
+    """Replace an input's text and commit it (Enter), as a student types a number."""
+    from selenium.webdriver.common.keys import Keys
+
+    driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", element)
+    element.click()
+    element.send_keys(Keys.CONTROL, "a")
+    element.send_keys(str(text), Keys.ENTER)
+
+
+def choose(root, label, option):
+    """Pick the option shown as ``option`` in the dropdown labelled ``label``."""
+    from selenium.webdriver.support.ui import Select
+
+    Select(labelled(root, label, "select")).select_by_visible_text(option)

@@ -20,6 +20,11 @@ test's own (free port, no token, its own settings, windowing off, news off):
    (ArrowRight on a slider's focused handle; a dropdown's next option), changes the canvas's
    pixels or the panel's status line, without an error in the status line.
 
+4. **The Simulator** (``chapters/A-simulator.ipynb``, its own test): a small maze is built, three
+   agents defined and run by clicks on the app's buttons; the result panels draw; Stop ends a long
+   run within a second; the results saved, reloaded and saved again equal the first save and what
+   ``rl.run`` gives for the same maze and seed.
+
 Screenshots go to ``tests/screenshots/`` (git-ignored). Without Chromium, its driver or
 selenium the test is skipped, with the reason; under CI (``CI=true``) that is a failure.
 ``pytest -m "not browser"`` leaves it out.
@@ -41,7 +46,9 @@ import pytest
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parent.parent
-CHAPTERS = sorted((ROOT / "chapters").glob("*.ipynb"))
+# The numbered chapters; the appendix (A-simulator.ipynb) holds one app, not slider panels, and
+# has a test of its own (test_the_simulator_builds_runs_stops_and_saves).
+CHAPTERS = sorted(p for p in (ROOT / "chapters").glob("*.ipynb") if p.name[0].isdigit())
 SCREENSHOTS = Path(__file__).resolve().parent / "screenshots"
 WIDGET = "application/vnd.jupyter.widget-view+json"
 BROKEN_WIDGET_TEXTS = ("Error displaying widget", "model not found", "Loading widget...")
@@ -418,3 +425,120 @@ def test_a_stored_panel_shows_its_picture_trusted_or_not(lab, driver):
         driver.save_screenshot(str(SCREENSHOTS / "probe-trusted.png"))
         bh.shut_down_kernels(driver)
     assert pixels["width"] > 0 and pixels["height"] > 0
+
+
+# -- the Simulator app (chapters/A-simulator.ipynb) -----------------------------------------------
+
+SIMULATOR = "A-simulator.ipynb"
+STOP_SECONDS = 1.0
+
+
+def simulator_cells(notebook) -> list[int]:
+    """The cells that show the app: the set-up, the cell that makes ``sim`` and the one showing it."""
+    code = [(i, "".join(c["source"]).strip()) for i, c in enumerate(notebook["cells"]) if c["cell_type"] == "code"]
+    setup = code[0][0]
+    make = next(i for i, src in code if src.startswith("sim = Simulator("))
+    show = next(i for i, src in code if src == "sim")
+    return [setup, make, show]
+
+
+def test_the_simulator_builds_runs_stops_and_saves(lab, driver):
+    import numpy as np
+    from selenium.webdriver.common.by import By
+
+    import rlbook as rl
+
+    stored = json.loads((lab.root / SIMULATOR).read_text())
+    bh.open_notebook(driver, lab, SIMULATOR)
+    shot = lambda label: driver.save_screenshot(str(SCREENSHOTS / f"simulator-{label}.png"))  # noqa: E731
+    try:
+        # Before running: the stored app shows its picture, not widget repr text.
+        show = simulator_cells(stored)[-1]
+        mime, img, text = shown_picture(driver, show, 0)
+        assert img and img[0] > 0, f"the stored Simulator shows {mime} {text[:120]!r}, not a picture"
+        bh.run_cells(driver, simulator_cells(stored))
+        app = bh.wait_for(
+            lambda: driver.find_elements(By.CSS_SELECTOR, ".jp-NotebookPanel:not(.lm-mod-hidden) .rlbook-simulator"),
+            60,
+            message="the Simulator app",
+        )[0]
+
+        def status():
+            # Read in one script: the status line's element is replaced at every message.
+            return driver.execute_script(
+                "const e = arguments[0].querySelector('.rlbook-sim-status'); return e ? e.textContent.trim() : '';",
+                app,
+            )
+
+        def wait_status(prefix, timeout=60.0):
+            return bh.wait_for(lambda: status().startswith(prefix) and status(), timeout, 0.05, f"status {prefix!r}")
+
+        def results_canvas():
+            return bh.main_canvas(app.find_element(By.CSS_SELECTOR, ".rlbook-sim-results"))
+
+        # 1. A small maze, by clicks: 5 x 6, seed 2.
+        bh.type_into(driver, bh.labelled(app, "rows"), 5)
+        bh.type_into(driver, bh.labelled(app, "cols"), 6)
+        bh.type_into(driver, bh.labelled(app, "maze seed"), 2)
+        bh.click(driver, bh.button(app, "New random maze"))
+        wait_status("new random maze 5x6")
+        # 2. Three agents: Q-learning, Sarsa(lambda), policy iteration.
+        for option in ("one-step: QLearning", "trace: SarsaLambda", "dynamic programming: PolicyIteration"):
+            bh.choose(app, "learner", option)
+            time.sleep(0.5)  # the form of the learner's parameters is rebuilt
+            bh.click(driver, bh.button(app, "Add agent"))
+            wait_status("added agent")
+        assert len(bh.labelled(app, "agents", "select").find_elements(By.TAG_NAME, "option")) == 3
+        # 3. Run: 30 episodes, 2 runs, seed 5; the result panels draw.
+        bh.type_into(driver, bh.labelled(app, "episodes"), 30)
+        bh.type_into(driver, bh.labelled(app, "runs"), 2)
+        bh.type_into(driver, bh.labelled(app, "seed"), 5)
+        before = bh.canvas_pixels(driver, results_canvas())
+        bh.click(driver, bh.button(app, "Run"))
+        assert wait_status("run finished", 180) == "run finished: 3 agents, 2 runs of 30 episodes"
+        after = bh.wait_for(
+            lambda: (p := bh.canvas_pixels(driver, results_canvas()))["hash"] != before["hash"] and p,
+            30,
+            message="the result panels to draw",
+        )
+        assert after["width"] > 0 and after["colours"] > 1
+        shot("1-results")
+        # 4. Save the results.
+        bh.type_into(driver, bh.labelled(app, "file"), "browser-results")
+        bh.click(driver, bh.button(app, "Save results"))
+        wait_status("saved 3 results")
+        first = rl.Comparison.load(lab.root / "browser-results.npz")
+        # 5. A long run, stopped: within a second of the click the status says so.
+        bh.type_into(driver, bh.labelled(app, "episodes"), 10_000_000)
+        bh.click(driver, bh.button(app, "Run"))
+        wait_status("running")
+        time.sleep(1.5)
+        stop = bh.button(app, "Stop")
+        bh.wait_for(lambda: stop.is_enabled(), 10, message="Stop to be enabled")
+        clicked = time.monotonic()
+        bh.click(driver, stop)
+        wait_status("stopped", 10)
+        took = time.monotonic() - clicked
+        shot("2-stopped")
+        assert took < STOP_SECONDS, f"Stop took {took:.2f} s to stop the run"
+        # 6. Load the saved results and save them again: the same, bit for bit.
+        bh.click(driver, bh.button(app, "Load results"))
+        wait_status("loaded 3 results")
+        bh.type_into(driver, bh.labelled(app, "file"), "browser-reloaded")
+        bh.click(driver, bh.button(app, "Save results"))
+        wait_status("saved 3 results")
+        again = rl.Comparison.load(lab.root / "browser-reloaded.npz")
+        assert again == first
+    finally:
+        shot("3-end")
+        with contextlib.suppress(Exception):
+            bh.shut_down_kernels(driver)
+    # What the app ran is what the library runs for the same maze and seed.
+    meta = json.loads((lab.root / "browser-results.json").read_text())
+    world = rl.GridWorld(meta["problem"]["map"])
+    assert world.text == rl.generators.random_maze(5, 6, density=0.2, seed=2)
+    assert first.names() == ["QLearning", "SarsaLambda", "PolicyIteration"]
+    for name, agent in (("QLearning", rl.QLearning()), ("SarsaLambda", rl.SarsaLambda())):
+        expected = rl.run(world, agent, episodes=30, runs=2, seed=5)
+        for record in ("steps", "reward", "updates", "Q"):
+            assert np.array_equal(getattr(first[name], record), getattr(expected, record)), (name, record)

@@ -5,6 +5,8 @@ What lives where:
 * ``panel.py``: the framework, ``LivePanel`` (sliders + figure + status line, recompute then
   redraw in place), the figure view (an ipympl canvas, or inline PNGs without ipympl) and the
   slider factory;
+* ``simulator/``: ``Simulator``, the course's simulator app (thesis appendix A; its appendix
+  notebook is ``chapters/A-simulator.ipynb``);
 * ``ch1.py``, ``ch2.py``, ...: one module of panels per chapter, each a ``*_compute`` that asks the
   library (or the chapter's figure recipes) for the numbers, a ``*_draw`` and a ``*_panel``.
 
@@ -17,5 +19,6 @@ reproducible, while the numbers a chapter teaches are printed by ordinary cells.
 
 from .._chapters import import_chapters
 from .panel import LivePanel, _figure_view, _slider
+from .simulator import Simulator
 
-__all__ = ["LivePanel", *import_chapters(__name__, __path__, globals())]
+__all__ = ["LivePanel", "Simulator", *import_chapters(__name__, __path__, globals())]

@@ -752,6 +752,13 @@ class GridWorld:
             head += "\n" + textwrap.indent(self.text, "  ")
         return head
 
+    def to_gymnasium(self, **kwargs):
+        """This world as a Gymnasium environment (needs ``pip install rlbook[gym]``); ``kwargs``
+        (``render_mode``, ``max_steps``) go to :func:`rlbook.worlds.gymnasium.to_gymnasium`."""
+        from .gymnasium import to_gymnasium
+
+        return to_gymnasium(self, **kwargs)
+
 
 def _merge_outcomes(nxt, prob, rew):
     """Merge outcomes with the same next state and reward, drop zero-probability ones, compact.
