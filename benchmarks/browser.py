@@ -134,7 +134,7 @@ def measure(repeats: int = 5, chapters=None) -> dict:
     if reason:
         return {"missing": reason}
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    chapters = sorted((ROOT / "chapters").glob("*.ipynb")) if chapters is None else [Path(c) for c in chapters]
+    chapters = sorted((ROOT / "chapters").glob("[0-9]*.ipynb")) if chapters is None else [Path(c) for c in chapters]
     rows, failures, every = [], [], []
     start = time.perf_counter()
     with bh.Lab(ROOT / "chapters") as lab:
