@@ -324,3 +324,124 @@ def test_recipes_draw_labelled_figures_from_small_experiments():
             if plotted and ax.get_label() != "<colorbar>":
                 assert ax.get_xlabel() and ax.get_ylabel(), (fig.get_suptitle(), ax.get_title())
         matplotlib.pyplot.close(fig)
+
+
+# -- the findings: verdicts follow the numbers -----------------------------------------------------
+R = figures.replication
+
+
+def levels(rows):
+    return [r.verdict.level for r in rows]
+
+
+def test_every_chapter_4_figure_has_findings_and_its_study_takes_its_scale():
+    for k in range(1, 12):
+        study = R.study_of(f"4.{k}")
+        assert study.findings.__module__ == "rlbook.figures.ch4"
+    assert R.study_of("4.2") is R.study_of("4.4")
+    assert R.study_of("4.3").thesis_scale == {"runs": 100, "episodes": 1000}
+
+
+def test_exact_findings_need_no_experiment():
+    for number in ("4.1", "4.5", "4.7"):
+        table = R.verdicts(number)
+        assert table.rows and "exact (no sampling)" in table.caption()
+    assert levels(R.evaluate("4.5")) == ["yes", "no"]  # shift invariance: the sign of Q does not matter
+    assert levels(R.evaluate("4.1")) == levels(R.evaluate("4.7")) == ["partly"]  # our maps
+
+
+def fake_sweep(values, per_value_steps, episodes=100):
+    """A Sweep with ``runs`` runs per value, each run's steps spread evenly over the episodes."""
+    from types import SimpleNamespace
+
+    results = []
+    for totals in per_value_steps:
+        totals = np.asarray(totals, dtype=np.float64)
+        steps = np.repeat(totals[:, None] / episodes, episodes, axis=1)
+        results.append(SimpleNamespace(steps=steps, reward=-steps, runs=len(totals)))
+    return figures.Sweep("epsilon", tuple(values), tuple(results), "maze-15x15", episodes, len(totals), 0, 100.0)
+
+
+def test_epsilon_verdicts_follow_the_numbers():
+    values = (0.0, 0.01, 0.1, 0.5, 1.0)
+    rng = np.random.default_rng(0)
+    noise = rng.normal(0, 1, 20)
+    # the claims hold: an interior optimum at 0.5, greedy erratic and slower at the end
+    good = fake_sweep(
+        values, [3000 + 600 * noise, 2600 + 50 * noise, 2550 + 50 * noise, 2400 + 50 * noise, 9e4 + noise]
+    )
+    rows = figures.epsilon_findings(figures.EpsilonStudy(good))
+    assert levels(rows) == ["yes", "yes", "yes", "yes"]
+    # they fail: greedy is best and no more erratic than the others
+    bad = fake_sweep(values, [2000 + 50 * noise, 2600 + 50 * noise, 2700 + 50 * noise, 2800 + 50 * noise, 9e4 + noise])
+    rows = figures.epsilon_findings(bad)
+    assert levels(rows)[:3] == ["no", "no", "no"] and len(rows) == 4  # a bare Sweep: no goal-1 check
+    assert "an end of the range" in rows[0].verdict.why
+
+
+def test_epsilon_study_at_a_tiny_scale_computes_its_verdicts():
+    data = R.study_of("4.3").run(runs=2, episodes=20)
+    assert (data.runs, data.episodes, data.literal.runs) == (2, 20, 2)
+    table = R.verdicts("4.3", data)
+    assert len(table.rows) == 5 and "2 runs x 20 episodes" in table.caption()
+    assert "100 runs x 1,000 episodes" in table.caption()
+    # the recipes draw the study's bundle: fig 4.3 shows the goal-1 check dashed
+    fig = figures.fig_4_3(data)
+    assert any("goal reward 1" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+    matplotlib.pyplot.close(fig)
+
+
+def test_temperature_and_hidden_goal_studies_at_a_tiny_scale():
+    data = R.study_of("4.6").run(runs=2, episodes=20)
+    assert data.reference.episodes == 20 and data.literal.goal == 1.0
+    assert len(R.evaluate("4.6", data)) == 3
+    matplotlib.pyplot.close(figures.fig_4_6(data))
+    hidden = R.study_of("4.8").run(runs=2, episodes=20)
+    rows = R.evaluate("4.8", hidden)
+    # 20 episodes are too few to learn the hidden goal: the balanced agents' verdict says so
+    assert rows[1].verdict.level == "no" and "0%" in rows[1].measured
+
+
+def test_hidden_goal_verdicts_follow_the_numbers():
+    sweep = figures.hidden_goal_sweep((0.1, 10.0, 30.0), episodes=300, runs=6)
+    assert levels(figures.hidden_goal_findings(sweep)) == ["yes", "yes", "yes"]
+    with pytest.raises(ValueError, match="must include temperatures"):
+        figures.hidden_goal_findings(figures.hidden_goal_sweep((0.1, 10.0), episodes=20, runs=2))
+
+
+def test_max_boltzmann_verdicts_follow_the_numbers():
+    cmp = R.study_of("4.9").run(runs=3, episodes=150)
+    rows = figures.max_boltzmann_findings(cmp)
+    assert len(rows) == 3 and "3 runs x 150 episodes" in R.verdicts("4.9", cmp).caption()
+    # without its best agents, Max-Boltzmann (only T = 15) must lose to a far better epsilon-greedy
+    agents = {k: v for k, v in figures.MAX_BOLTZMANN_AGENTS.items() if k.endswith("T=15") or k.startswith("B")}
+    agents["ε-greedy ε=0.01"] = rl.EpsilonGreedy(0.01)
+    worse = figures.max_boltzmann_findings(figures.max_boltzmann_comparison(agents, runs=3, episodes=300))
+    assert worse[0].verdict.level == "no" and "ε-greedy ε=0.01" in worse[0].verdict.why
+
+
+def test_directed_verdicts_at_a_small_scale():
+    cmp = R.study_of("4.10").run(runs=3, episodes=700)
+    rows = figures.directed_findings(cmp)
+    assert levels(rows) == ["yes", "yes", "yes", "no", "no"]
+    assert "our minimum K is 600" in rows[1].verdict.why
+    # too short to pass the K = 600 switch: nobody learns G, and the verdict says so
+    short = figures.directed_findings(figures.directed_comparison(runs=2, episodes=500))
+    assert short[1].verdict.level == "no" and "no frequency agent learns G" in short[1].verdict.why
+
+
+def test_large_maze_verdicts_state_what_a_small_scale_cannot_measure():
+    cmp = R.study_of("4.11").run(runs=1, episodes=3)
+    rows = figures.large_maze_findings(cmp)
+    assert rows[-1].verdict.level == "partly" and "not measurable" in rows[-1].verdict.why
+
+
+def test_annealing_verdicts_follow_the_numbers():
+    cmp = figures.annealing_comparison((0.6, 1.0), episodes=300, runs=10)
+    rows = figures.annealing_findings(cmp)
+    assert rows[0].verdict.level == "yes"  # 1/n is much slower
+    table = figures.annealing_verdicts(cmp)
+    assert "10 runs x 300 episodes" in table.caption()
+    # only strong annealing: none is cheaper than the constant alpha, so the second claim holds
+    strong = figures.annealing_comparison((1.0,), episodes=300, runs=10)
+    assert figures.annealing_findings(strong)[1].verdict.level == "yes"

@@ -17,6 +17,15 @@ and the chapter's other pieces: Wiering's learning-rate annealing against a cons
 directed strategies' switch and discount (``switch_sensitivity``), expected steps by dynamic
 programming (``expected_steps``) and the hidden-goal measures (``found_goal``, ``exploits_goal``).
 
+Each figure's findings (the thesis's claims, what we measure, a verdict computed from the numbers)
+are registered with ``replication.findings`` at the end of this module: ``exploration_maze_findings``
+(4.1), ``epsilon_findings`` (4.2-4.4, from an ``EpsilonStudy``: the sweep and its goal-1 check),
+``boltzmann_scale_findings`` (4.5), ``temperature_findings`` (4.6, from a ``TemperatureStudy``),
+``hidden_goal_task_findings`` (4.7), ``hidden_goal_findings`` (4.8), ``max_boltzmann_findings`` (4.9),
+``directed_findings`` (4.10) and ``large_maze_findings`` (4.11), plus ``annealing_findings`` (section
+4.1, no figure). ``figures.verdicts("4.3", data)`` shows them as the chapter's table, and
+``rlbook figures --all`` at the thesis's scale.
+
 Readings of the extracted text (the notebook says the same, next to each figure):
 
 * **the goal reward.** Chapter 4 runs "the standard reward function": a step costs -1, and the goal
@@ -56,6 +65,7 @@ from ..worlds import problems
 from ..worlds.mdp import greedy_path, policy_path
 from ..worlds.rewards import Rewards
 from . import colours, new_figure, recipe
+from .replication import Finding, VerdictTable, findings, judge, no, partly, yes
 
 __all__ = [
     "CH4_GOAL",
@@ -71,6 +81,13 @@ __all__ = [
     "temperature_sweep",
     "hidden_goal_sweep",
     "epsilon_robustness",
+    "LITERAL_EPSILONS",
+    "REFERENCE_EPSILONS",
+    "LITERAL_TEMPERATURES",
+    "EpsilonStudy",
+    "epsilon_study",
+    "TemperatureStudy",
+    "temperature_study",
     "expected_steps",
     "fastest_policy",
     "found_goal",
@@ -100,6 +117,17 @@ __all__ = [
     "fig_4_11",
     "fig_annealing",
     "fig_switch_sensitivity",
+    "exploration_maze_findings",
+    "epsilon_findings",
+    "boltzmann_scale_findings",
+    "temperature_findings",
+    "hidden_goal_task_findings",
+    "hidden_goal_findings",
+    "max_boltzmann_findings",
+    "directed_findings",
+    "large_maze_findings",
+    "annealing_findings",
+    "annealing_verdicts",
 ]
 
 CH4_GOAL = 100.0  # the goal reward of the standard reward, as chapter 4 reads it (see the docstring)
@@ -277,7 +305,8 @@ class Sweep:
         return x.mean(axis=1), x.std(axis=1) / math.sqrt(self.runs)
 
     def final(self, record="steps", last=100):
-        """Mean per episode over the last ``last`` episodes, and its standard error over the runs."""
+        """Mean per episode over the last ``last`` episodes (all, if fewer), and its standard error over the runs."""
+        last = min(last, self.episodes)
         x = self.per_run(record, last) / last
         return x.mean(axis=1), x.std(axis=1) / math.sqrt(self.runs)
 
@@ -363,6 +392,82 @@ def epsilon_robustness(
     """The epsilon sweep on random 15x15 mazes (8 actions, the same slip and reward), one per
     maze seed: ``{maze_seed: Sweep}``. Is the optimum's place a property of one maze?"""
     return _robustness(tuple(maze_seeds), _values(epsilons), episodes, runs, seed, goal)
+
+
+#: The goal-1 sensitivity sweep's epsilons (the literal reading of the goal reward).
+LITERAL_EPSILONS = (0.0, 0.01, 0.05, 0.1, 0.2, 0.5)
+#: The epsilon-greedy reference of fig 4.6: the small epsilons, where the best one lies on this maze.
+REFERENCE_EPSILONS = (0.0, 0.01, 0.02, 0.05, 0.1, 0.2)
+LITERAL_TEMPERATURES = (0.1, 1.0, 10.0)
+
+
+@dataclass(frozen=True, eq=False)
+class EpsilonStudy:
+    """Figs 4.2-4.4's data: the epsilon sweep under the chapter's reading of the goal (100) and,
+    as the check of that reading, a sweep under the literal one (goal 1; None: not run)."""
+
+    sweep: Sweep
+    literal: Sweep | None = None
+
+    @property
+    def runs(self) -> int:
+        return self.sweep.runs
+
+    @property
+    def episodes(self) -> int:
+        return self.sweep.episodes
+
+
+def epsilon_study(*, runs=100, episodes=1000, literal_runs=None, seed=0, progress=None) -> EpsilonStudy:
+    """Figs 4.2-4.4's experiment: ``epsilon_sweep(runs=runs, episodes=episodes)`` and the goal-1
+    check over ``LITERAL_EPSILONS`` (``literal_runs`` runs; default ``runs``; 0: left out)."""
+    sweep = epsilon_sweep(runs=runs, episodes=episodes, seed=seed, progress=progress)
+    literal_runs = runs if literal_runs is None else literal_runs
+    literal = None
+    if literal_runs:
+        literal = epsilon_sweep(LITERAL_EPSILONS, runs=literal_runs, episodes=episodes, seed=seed, goal=1.0)
+    return EpsilonStudy(sweep, literal)
+
+
+def _epsilon_parts(sweep, other):
+    """(main sweep, other) from what fig 4.2-4.4's recipes were given: a Sweep, a study or None."""
+    if sweep is None:
+        sweep = epsilon_sweep()
+    if isinstance(sweep, EpsilonStudy):
+        return sweep.sweep, sweep.literal if other is None else other
+    return sweep, other
+
+
+@dataclass(frozen=True, eq=False)
+class TemperatureStudy:
+    """Fig 4.6's data: the temperature sweep (goal 100), its epsilon-greedy reference (a Sweep over
+    epsilon; None: left out) and the goal-1 check (a temperature sweep; None: left out)."""
+
+    sweep: Sweep
+    reference: Sweep | None = None
+    literal: Sweep | None = None
+
+    @property
+    def runs(self) -> int:
+        return self.sweep.runs
+
+    @property
+    def episodes(self) -> int:
+        return self.sweep.episodes
+
+
+def temperature_study(*, runs=20, episodes=500, literal_runs=None, reference=None, seed=0) -> TemperatureStudy:
+    """Fig 4.6's experiment: ``temperature_sweep(runs=runs, episodes=episodes)``, the epsilon-greedy
+    reference (``reference``, or a sweep over ``REFERENCE_EPSILONS`` at the same scale) and the goal-1
+    check over ``LITERAL_TEMPERATURES`` (``literal_runs`` runs; default ``runs``; 0: left out)."""
+    sweep = temperature_sweep(runs=runs, episodes=episodes, seed=seed)
+    if reference is None:
+        reference = epsilon_sweep(REFERENCE_EPSILONS, runs=runs, episodes=episodes, seed=seed)
+    literal_runs = runs if literal_runs is None else literal_runs
+    literal = None
+    if literal_runs:
+        literal = temperature_sweep(LITERAL_TEMPERATURES, runs=literal_runs, episodes=episodes, seed=seed, goal=1.0)
+    return TemperatureStudy(sweep, reference, literal)
 
 
 # =============================================================================================
@@ -564,7 +669,7 @@ def fig_4_1(world=None):
 def fig_4_2(sweep=None, *, window=10):
     """The epsilon sweep's learning curves: steps per episode and accumulated steps for each
     epsilon, mean of the runs with +-1 standard error (the thesis: 1000 episodes, 100 runs)."""
-    sweep = epsilon_sweep() if sweep is None else sweep
+    sweep, _ = _epsilon_parts(sweep, None)
     names = {f"ε={v:g}": r for v, r in zip(sweep.values, sweep.results)}
     fig = plot.learning_curves(
         _curves(names),
@@ -586,8 +691,9 @@ def fig_4_2(sweep=None, *, window=10):
 def fig_4_3(sweep=None, other=None, *, last=100):
     """Totals against epsilon: the total steps (= value updates) of the run and the steps per
     episode of its last 100 episodes, mean +-1 standard error; ``other``, a sweep under another
-    reading (the goal worth 1), drawn dashed."""
-    sweep = epsilon_sweep() if sweep is None else sweep
+    reading (the goal worth 1), drawn dashed. ``sweep`` may be an :class:`EpsilonStudy` (its
+    literal sweep is then ``other``)."""
+    sweep, other = _epsilon_parts(sweep, other)
     fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.5, 4.2))
     for sw, style, colour in ((sweep, "o-", "tab:blue"), (other, "s--", "tab:gray")):
         if sw is None:
@@ -621,7 +727,7 @@ def fig_4_3(sweep=None, other=None, *, last=100):
 def fig_4_4(sweep=None, *, small=0.0, moderate=0.1, runs=10):
     """The spread over the runs: the accumulated steps of ``runs`` single runs at a tiny epsilon and
     at a moderate one, and every run's total steps for each epsilon up to 0.3."""
-    sweep = epsilon_sweep() if sweep is None else sweep
+    sweep, _ = _epsilon_parts(sweep, None)
     fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.5, 4.2), width_ratios=(1.1, 1))
     for eps, colour in ((small, "tab:red"), (moderate, "tab:blue")):
         cum = np.cumsum(sweep[eps].steps[:runs], axis=1)
@@ -695,7 +801,14 @@ def fig_4_5(temperatures=(0.1, 1.0, 10.0, 100.0), *, world=None):
 def fig_4_6(sweep=None, reference=None, other=None, *, last=100):
     """The Boltzmann temperature sweep on the 15x15 maze: total steps and the steps per episode at
     the end against T, mean +-1 standard error; ``reference`` (an epsilon sweep) adds its best
-    epsilon as a line, ``other`` (a sweep under the goal-1 reading) is drawn dashed."""
+    epsilon as a line, ``other`` (a sweep under the goal-1 reading) is drawn dashed. ``sweep`` may be
+    a :class:`TemperatureStudy`, which brings both."""
+    if isinstance(sweep, TemperatureStudy):
+        sweep, reference, other = (
+            sweep.sweep,
+            sweep.reference if reference is None else reference,
+            sweep.literal if other is None else other,
+        )
     sweep = temperature_sweep() if sweep is None else sweep
     fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.5, 4.2))
     for sw, style, colour in ((sweep, "o-", "tab:purple"), (other, "s--", "tab:gray")):
@@ -901,3 +1014,663 @@ def fig_switch_sensitivity(data=None, *, kind="frequency"):
     fig.colorbar(im, ax=ax, label="runs whose final greedy path\ngoes to G [%]")
     ax.set_title(f"{kind}-based exploration on the tougher hidden-goal task", fontsize="medium")
     return fig
+
+
+# =============================================================================================
+# Findings: what the thesis reports for each figure, what we measure, and the verdict
+# =============================================================================================
+# Each function below turns a study's data into Finding rows; the chapter's verdict tables and the
+# replication report both call it (through ``figures.verdicts``), so the verdict logic lives here only.
+# Quantitative claims are judged from the numbers, with "clearly" meaning two standard errors.
+def _z(a, se_a, b, se_b) -> float:
+    """(a - b) in standard errors of the difference (inf when both are exact)."""
+    se = math.hypot(se_a, se_b)
+    if se == 0.0:
+        return math.inf if a > b else (-math.inf if a < b else 0.0)
+    return (a - b) / se
+
+
+def _comparison_scale(cmp) -> str:
+    first = next(iter(cmp.results.values()))
+    return f"{first.runs:,} run{'s' if first.runs != 1 else ''} x {first.episodes:,} episodes"
+
+
+def _index(sweep, value):
+    for i, v in enumerate(sweep.values):
+        if math.isclose(v, value, abs_tol=1e-12):
+            return i
+    raise ValueError(f"the {sweep.parameter} sweep must include {value:g}; its values are {list(sweep.values)}")
+
+
+def _settles_at(result, level, window=20):
+    """The first episode from which the mean reward (over the runs, smoothed over ``window``
+    episodes) stays at or above ``level``; None if it never does."""
+    mean = result.reward.mean(axis=0)
+    if mean.size < window:
+        return None
+    smooth = np.convolve(mean, np.ones(window) / window, mode="valid")
+    below = np.flatnonzero(smooth < level)
+    start = 0 if below.size == 0 else int(below[-1]) + 1
+    return None if start >= smooth.size else start
+
+
+@findings("4.1", reading="the thesis's drawing of the maze was lost: maze-15x15 is ours")
+def exploration_maze_findings(data=None) -> list[Finding]:
+    """Fig 4.1: the maze of the exploration tests (exact: dynamic programming, no sampling)."""
+    world = ch4_world()
+    steps = expected_steps(world)
+    settings = world.n_actions == 8 and np.allclose(world.slip, [0.02, 0.05, 0.86, 0.05, 0.02])
+    settings = settings and world.rewards.step == -1.0 and world.shape == (15, 15)
+    return [
+        Finding(
+            "a 15×15 maze, 8 actions, slip [2, 5, 86, 5, 2] %, the standard reward",
+            thesis="fig 4.1 (lost), §4.2",
+            measured=f"our drawing: {world.n_states} states, shortest path {len(world.shortest_path()) - 1} steps, "
+            f"the fastest policy expects {steps['fastest']:.1f}, a random walk {steps['random']:,.0f}",
+            verdict=partly("the settings are the thesis's, the map is ours")
+            if settings
+            else no("the maze's settings differ from the thesis's"),
+        )
+    ]
+
+
+@findings(
+    "4.2",
+    "4.3",
+    "4.4",
+    experiment=epsilon_study,
+    thesis_scale=dict(runs=100, episodes=1000),
+    reading="the goal reward read as 100 (the text's '1' lost its zeros); '1[000] episodes, 1[00] times' per ε; "
+    "the step count (= value updates) stands in for CPU time",
+    scale=lambda d: (
+        f"{d.runs:,} runs x {d.episodes:,} episodes"
+        + (f" (goal-1 check: {d.literal.runs:,} runs)" if d.literal is not None and d.literal.runs != d.runs else "")
+    ),
+)
+def epsilon_findings(data) -> list[Finding]:
+    """Figs 4.2-4.4 from an :class:`EpsilonStudy` (or a bare epsilon Sweep: no goal-1 check)."""
+    sweep, literal = _epsilon_parts(data, None)
+    tot, se = sweep.total("steps")
+    fin, fin_se = sweep.final("steps")
+    sd = sweep.spread("steps")
+    i0, i01, i1, i5 = (_index(sweep, v) for v in (0.0, 0.01, 0.1, 0.5))
+    best = sweep.best("steps")
+    ib = _index(sweep, best)
+    fastest = expected_steps(ch4_world(sweep.problem, goal=sweep.goal))["fastest"]
+    rows = []
+
+    # 1. an interior optimum (the thesis: at 0.5)
+    z_best = _z(tot[i0], se[i0], tot[ib], se[ib])
+    if not 0.0 < best < 1.0:
+        v1 = no(f"the lowest total is at ε = {best:g}, an end of the range")
+    else:
+        gaps = []
+        if abs(best - 0.5) > 0.1 + 1e-9:
+            gaps.append(f"at ε = {best:g}, not 0.5")
+        if z_best < 2.0:
+            gaps.append(f"shallow ({z_best:.1f} SE better than greedy)")
+        v1 = judge(not gaps, otherwise=partly("interior, but " + " and ".join(gaps)), why="interior, near 0.5")
+    rows.append(
+        Finding(
+            "an interior optimum: some 0 < ε < 1 costs the fewest steps",
+            thesis="ε = 0.5 best (fig 4.3)",
+            measured=f"lowest total at ε = {best:g}: {tot[ib]:,.0f} ± {se[ib]:,.0f}, "
+            f"greedy {tot[i0]:,.0f} ± {se[i0]:,.0f}, ε = 0.5 {tot[i5]:,.0f}",
+            verdict=v1,
+        )
+    )
+
+    # 2. tiny epsilon is erratic
+    ratio = sd[i0] / sd[i1] if sd[i1] > 0 else math.inf
+    rows.append(
+        Finding(
+            "tiny ε is erratic: a large spread over the runs",
+            thesis="fig 4.4",
+            measured=f"SD of the runs' totals: greedy {sd[i0]:,.0f}, ε = 0.01 {sd[i01]:,.0f}, ε = 0.1 {sd[i1]:,.0f}",
+            verdict=yes(f"greedy runs spread {ratio:.1f}× as much as ε = 0.1's")
+            if ratio >= 2.0
+            else (partly(f"only {ratio:.1f}× the spread of ε = 0.1") if ratio > 1.2 else no("no larger spread")),
+        )
+    )
+
+    # 3. tiny epsilon keeps sub-optimal routes
+    z_fin = _z(fin[i0], fin_se[i0], fin[i01], fin_se[i01])
+    rows.append(
+        Finding(
+            "tiny ε sticks to sub-optimal routes",
+            thesis="p. 32",
+            measured=f"last {min(100, sweep.episodes)} episodes: greedy {fin[i0]:.1f} ± {fin_se[i0]:.1f} steps, "
+            f"ε = 0.01 {fin[i01]:.1f} ± {fin_se[i01]:.1f} (fastest policy {fastest:.1f})",
+            verdict=yes(f"greedy ends {z_fin:.1f} SE slower")
+            if z_fin >= 2.0
+            else (partly(f"greedy ends slower, but only {z_fin:.1f} SE") if z_fin > 0 else no("greedy ends as fast")),
+        )
+    )
+
+    # 4. the balance: both ends cost more than the optimum
+    rising = bool(np.all(np.diff(tot[ib:]) > 0))
+    rows.append(
+        Finding(
+            "exploration must be balanced against exploitation",
+            thesis="fig 4.3",
+            measured=f"total steps ×{tot[i5] / tot[ib]:.2f} at ε = 0.5, ×{tot[-1] / tot[ib]:.0f} at ε = 1, "
+            f"×{tot[i0] / tot[ib]:.3f} at ε = 0 (against the best)",
+            verdict=judge(
+                0.0 < best < 1.0 and rising and tot[-1] > 2.0 * tot[ib],
+                otherwise=partly("the cost does not rise steadily on both sides of the best ε"),
+                why="both ends cost more, and the cost rises steadily above the best ε",
+            ),
+        )
+    )
+
+    # 5. the check of the reading: with the goal worth 1, greedy is optimistic enough by itself
+    if literal is not None:
+        lit_tot = literal.total("steps")[0]
+        lit_best = literal.best("steps")
+        rows.append(
+            Finding(
+                "(check of the reading) with the goal worth 1, no ε > 0 pays",
+                thesis="— (our check, not the thesis's)",
+                measured=f"goal 1: lowest total at ε = {lit_best:g}; greedy {lit_tot[0]:,.0f} steps, "
+                f"ε = 0.01 {lit_tot[_index(literal, 0.01)]:,.0f}",
+                verdict=judge(
+                    lit_best == 0.0,
+                    otherwise=no(f"ε = {lit_best:g} pays under the goal-1 reading too: the reading does not decide"),
+                    why="greedy is best: the interior optimum needs the goal-100 reading",
+                ),
+            )
+        )
+    return rows
+
+
+@findings("4.5", reading="the standard reward's Q range read as [-100, 100] (a goal worth 100, gamma = 0.99)")
+def boltzmann_scale_findings(data=None) -> list[Finding]:
+    """Fig 4.5: what exp(Q/T) does to a choice (exact)."""
+    p_gap5 = float(boltzmann_probabilities([5.0, 0.0], 1.0)[0])
+    p_shift = float(boltzmann_probabilities([-95.0, -100.0], 1.0)[0])
+    p_cold = float(boltzmann_probabilities([1.0, 0.0], 1.0)[0])
+    return [
+        Finding(
+            "with T = 1 exploration practically stops outside [−1, 1]",
+            thesis="fig 4.5, p. 34",
+            measured=f"two actions 5 apart: the better one is taken with P = {p_gap5:.4f} at T = 1 "
+            f"(1 apart: {p_cold:.3f})",
+            verdict=judge(p_gap5 > 0.99, otherwise=no("the choice stays soft"), why="a gap of 5 makes it greedy"),
+        ),
+        Finding(
+            "negative Q-values keep Boltzmann exploring whatever T is",
+            thesis="p. 34",
+            measured=f"the same gap at −95 and −100: P = {p_shift:.4f}; only gap / T counts",
+            verdict=no("it is the gaps' scale, not the sign")
+            if math.isclose(p_shift, p_gap5, rel_tol=1e-9)
+            else yes("negative values change the choice"),
+        ),
+    ]
+
+
+@findings(
+    "4.6",
+    experiment=temperature_study,
+    thesis_scale=dict(runs=20, episodes=500),
+    reading="the goal read as 100; T from 0.1 to 30 (the printed axis lost its digits); the run count is not "
+    "printed: 20 runs of 500 episodes, the chapter's choice",
+    scale=lambda d: (
+        f"{d.runs:,} runs x {d.episodes:,} episodes"
+        + (f" (goal-1 check: {d.literal.runs:,} runs)" if d.literal is not None and d.literal.runs != d.runs else "")
+    ),
+)
+def temperature_findings(data) -> list[Finding]:
+    """Fig 4.6 from a :class:`TemperatureStudy`."""
+    sweep, reference, literal = data.sweep, data.reference, data.literal
+    sd = sweep.spread("steps")
+    fin, fin_se = sweep.final("steps")
+    steps = expected_steps(ch4_world(sweep.problem, goal=sweep.goal))
+    values = np.array(sweep.values)
+    hot, cold = int(np.argmax(values)), int(np.argmin(values))
+    rows = []
+
+    share = fin[hot] / steps["random"]
+    lit = ""
+    if literal is not None:
+        lit = f"; with the goal worth 1 already T = {max(literal.values):g} gives {literal.final('steps')[0][-1]:,.0f}"
+    rows.append(
+        Finding(
+            "a large T explores almost uniformly (the gaps between values are small against T)",
+            thesis="p. 35",
+            measured=f"T = {values[hot]:g}: {fin[hot]:,.0f} steps an episode at the end, {share:.0%} of the random "
+            f"walk's {steps['random']:,.0f}{lit}",
+            verdict=judge(share >= 0.25, otherwise=partly(f"T = {values[hot]:g} still heads for the goal"), why=""),
+        )
+    )
+
+    middle = [i for i, v in enumerate(values) if values[cold] < v <= 3.0 + 1e-9]
+    if not middle:
+        raise ValueError("the temperature sweep must include values above its smallest and up to 3")
+    worst = max(middle, key=lambda i: sd[i])
+    spread = sd[worst] / sd[cold] if sd[cold] > 0 else math.inf
+    loops = [i for i in middle if _z(fin[i], fin_se[i], fin[cold], fin_se[cold]) >= 2.0]
+    measured = (
+        f"SD of the runs' totals: {sd[worst]:,.0f} at T = {values[worst]:g} against {sd[cold]:,.0f} at "
+        f"T = {values[cold]:g}; steps an episode at the end, T ≤ 3: "
+        + ", ".join(f"{fin[i]:.1f}" for i in [cold, *middle])
+    )
+    if spread > 1.5 and loops:
+        v2 = yes(f"more spread, and lasting detours at T = {', '.join(f'{values[i]:g}' for i in loops)}")
+    elif spread > 1.5:
+        v2 = partly(f"more spread between T = {values[middle[0]]:g} and 3, but no lasting loops")
+    elif loops:
+        v2 = partly("lasting detours, but no more spread")
+    else:
+        v2 = no("no more spread and no lasting loops")
+    rows.append(Finding("small T is erratic (sub-optimal loops at T = 3)", "fig 4.6", measured, v2))
+
+    if reference is not None:
+        n = min(sweep.episodes, reference.episodes)
+        eps = reference.best("steps")
+        eps_tot = reference[eps].steps[:, :n].sum(axis=1).mean()
+        t_first = np.array([r.steps[:, :n].sum(axis=1).mean() for r in sweep.results])
+        usual = [i for i, v in enumerate(values) if v >= 1.0 - 1e-9]  # the thesis's temperatures
+        best_t = int(np.argmin(t_first))
+        margin = t_first[best_t] / eps_tot - 1.0
+        if t_first[best_t] <= eps_tot:
+            v3 = no(f"T = {values[best_t]:g} beats the best ε")
+        elif margin < 0.1:
+            v3 = partly(f"a T of the reward's scale works: T = {values[best_t]:g} is within {margin:.0%}")
+        else:
+            v3 = yes(f"every T costs at least {margin:.0%} more")
+        t1 = f"T = {values[usual[0]]:g} {t_first[usual[0]]:,.0f}; " if usual else ""
+        rows.append(
+            Finding(
+                "Boltzmann is worse than ε-greedy with the standard reward",
+                thesis="pp. 35, 38",
+                measured=f"steps in the first {n} episodes: best ε (= {eps:g}) {eps_tot:,.0f}; {t1}"
+                f"the best T (= {values[best_t]:g}) {t_first[best_t]:,.0f}",
+                verdict=v3,
+            )
+        )
+    return rows
+
+
+@findings("4.7", reading="the layout is our drawing of the lost figure; the goal '1[00]', the obstacle '-1[0]'")
+def hidden_goal_task_findings(data=None) -> list[Finding]:
+    """Fig 4.7: the hidden-goal task's two paths (exact: value iteration)."""
+    world = ch4_world("hidden-goal")
+    paths = hidden_goal_paths(world)
+    best, sub = (path_reward(world, paths[k]) for k in ("optimal", "without G"))
+    through = sum(world.kind_of(s) == "o" for s in paths["optimal"])
+    ok = world.kind_of(paths["optimal"][-1]) == "G" and world.kind_of(paths["without G"][-1]) == "g"
+    return [
+        Finding(
+            "two easy sub-optimal goals, one high-reward goal behind painful but penetrative obstacles",
+            thesis="fig 4.7 (lost)",
+            measured=f"our drawing: optimal {len(paths['optimal']) - 1} steps through {through} obstacles, "
+            f"{best:+.0f}; best without G {len(paths['without G']) - 1} steps, {sub:+.0f}",
+            verdict=partly("the layout is ours, the point is the thesis's")
+            if ok and through > 0 and best > sub
+            else no("the optimal path does not lead through the obstacles to G"),
+        )
+    ]
+
+
+@findings(
+    "4.8",
+    experiment=hidden_goal_sweep,
+    thesis_scale=dict(runs=40, episodes=1000),
+    reading="the thesis's run and episode counts are not printed: 40 runs of 1000 episodes per T, the chapter's choice",
+)
+def hidden_goal_findings(sweep) -> list[Finding]:
+    """Fig 4.8 from the hidden-goal temperature sweep."""
+    world = ch4_world(sweep.problem, goal=None)
+    optimal = path_reward(world, hidden_goal_paths(world)["optimal"])
+    values = np.array(sweep.values)
+    learned = np.array([exploits_goal(r, world).mean() for r in sweep.results])
+    found = np.array([found_goal(r).mean() for r in sweep.results])
+    total = sweep.total("reward")[0]
+    final = sweep.final("reward")[0]
+    cold = [i for i, v in enumerate(values) if v <= 2.0 + 1e-9]
+    mid = [i for i, v in enumerate(values) if 5.0 - 1e-9 <= v <= 15.0 + 1e-9]
+    hot = [i for i, v in enumerate(values) if v >= 20.0 - 1e-9]
+    if not (cold and mid and hot):
+        raise ValueError("the hidden-goal sweep must include temperatures up to 2, from 5 to 15 and from 20")
+    rows = []
+
+    most = learned[cold].max()
+    rows.append(
+        Finding(
+            "greedier agents never find the high-reward goal",
+            thesis="fig 4.8",
+            measured=f"T ≤ 2: at most {most:.0%} of the runs learn G (at T = {values[cold[0]]:g}, "
+            f"{found[cold[0]]:.0%} enter it once, by chance, and forget it)",
+            verdict=yes() if most <= 0.1 else (partly(f"{most:.0%} of the runs learn it") if most <= 0.5 else no()),
+        )
+    )
+
+    least = learned[mid].min()
+    top = max(mid, key=lambda i: total[i])
+    good = final[top] >= 0.9 * optimal
+    rows.append(
+        Finding(
+            "balanced agents find it and use it",
+            thesis="fig 4.8",
+            measured=f"T = 5 to 15: at least {least:.0%} of the runs learn G; T = {values[top]:g} earns "
+            f"{total[top]:+,.0f} in total, {final[top]:+.1f} an episode at the end (optimal {optimal:+.0f})",
+            verdict=judge(
+                least >= 0.9 and good,
+                otherwise=partly("some balanced T falls short") if least >= 0.5 or good else no(),
+                why="",
+            ),
+        )
+    )
+
+    knows = learned[hot].min()
+    wasted = max(final[i] for i in hot) < 0.5 * optimal
+    rows.append(
+        Finding(
+            "very explorative agents find it but do not exploit it",
+            thesis="fig 4.8",
+            measured=f"T ≥ 20: at least {knows:.0%} of the greedy paths lead to G, but the agents act nearly at "
+            f"random: {max(total[i] for i in hot):+,.0f} in total at best",
+            verdict=judge(
+                knows >= 0.9 and wasted,
+                otherwise=partly("they exploit it" if knows >= 0.9 else "they do not learn where G is")
+                if knows >= 0.9 or wasted
+                else no(),
+                why="",
+            ),
+        )
+    )
+    return rows
+
+
+@findings(
+    "4.9",
+    experiment=max_boltzmann_comparison,
+    thesis_scale=dict(runs=30, episodes=1000),
+    reading="the legend read as ε-greedy ε = .5, Boltzmann T = 5, 8, 1[0], Max-Boltzmann ε = .6 with T = 5, 1[0], "
+    "15; the 15x15 maze with the goal read as 100; the run count is not printed: 30 runs",
+    scale=_comparison_scale,
+)
+def max_boltzmann_findings(cmp) -> list[Finding]:
+    """Fig 4.9 from the comparison of ``MAX_BOLTZMANN_AGENTS``."""
+    thesis_mb = "Max-Boltzmann ε=0.6 T=15"
+    total = {n: r.reward.sum(axis=1).mean() for n, r in cmp.items()}
+    mbs = [n for n in total if n.startswith("Max-Boltzmann")]
+    others = [n for n in total if n not in mbs]
+    boltz = [n for n in others if n.startswith("Boltzmann")]
+    if thesis_mb not in total or not others or not boltz:
+        raise ValueError(f"cmp must hold {thesis_mb!r}, Boltzmann and ε-greedy agents; it holds {list(total)}")
+    n = min(100, next(iter(cmp.results.values())).episodes)
+    first = {k: r.steps[:, :n].sum(axis=1).mean() for k, r in cmp.items()}
+    best_other = max(others, key=total.get)
+    best = max(total, key=total.get)
+    if min(total[k] for k in mbs) > total[best_other]:
+        v1 = yes("at every T tried")
+    elif total[thesis_mb] > total[best_other]:
+        v1 = yes("at the thesis's T = 15")
+    else:
+        v1 = no(f"{best_other} earns more")
+    mb_text = " / ".join(f"{total[k]:+,.0f}" for k in mbs)
+    return [
+        Finding(
+            "Max-Boltzmann beats Boltzmann and ε-greedy (at the thesis's settings)",
+            thesis="fig 4.9",
+            measured=f"total reward: {', '.join(mbs)}: {mb_text}; the best other, {best_other}: "
+            f"{total[best_other]:+,.0f}",
+            verdict=v1,
+        ),
+        Finding(
+            "no high initial cost (unlike Boltzmann)",
+            thesis="p. 38",
+            measured=f"steps in the first {n} episodes: "
+            + ", ".join(f"{k} {first[k]:,.0f}" for k in boltz)
+            + f"; {thesis_mb} {first[thesis_mb]:,.0f}",
+            verdict=judge(
+                first[thesis_mb] < min(first[k] for k in boltz),
+                otherwise=no("a Boltzmann agent starts as cheaply"),
+                why="",
+            ),
+        ),
+        Finding(
+            "ε = 0.6, T = 15 is the best combination",
+            thesis="p. 38",
+            measured=f"best: {best} ({total[best]:+,.0f}); {thesis_mb} {total[thesis_mb]:+,.0f}",
+            verdict=judge(best == thesis_mb, otherwise=no(f"on this maze {best} is better"), why=""),
+        ),
+    ]
+
+
+@findings(
+    "4.10",
+    experiment=directed_comparison,
+    thesis_scale=dict(runs=20, episodes=2000),
+    reading="the legend read as frequency-based K = 400, 500, 600 exploring episodes with c = 5, error-based c = 1, 5, "
+    "Boltzmann T = 10, 20, 30, Max-Boltzmann ε = .8 with T = 30, 40; a directed agent explores by Q_exp for K "
+    "episodes, then acts greedily on Q; gamma_exp = 0.9; the map is ours",
+    scale=_comparison_scale,
+)
+def directed_findings(cmp) -> list[Finding]:
+    """Fig 4.10 from the comparison of ``DIRECTED_AGENTS`` on the tougher hidden-goal task."""
+    hard = ch4_world("hidden-goal-hard", goal=None)
+    optimal = path_reward(hard, hidden_goal_paths(hard)["optimal"])
+    results = dict(cmp.items())
+    episodes = next(iter(results.values())).episodes
+    learned = {k: float(exploits_goal(r, hard).mean()) for k, r in results.items()}
+    freq = {int(k.split("K=")[1]): k for k in results if k.startswith("frequency")}
+    errors = [k for k in results if k.startswith("error")]
+    undirected = [k for k in results if k.startswith(("Boltzmann", "Max-Boltzmann"))]
+    if 400 not in freq or not errors or not undirected:
+        raise ValueError(
+            f"cmp must hold 'frequency K=400', error-based and undirected agents; it holds {list(results)}"
+        )
+    rows = []
+
+    n = min(400, episodes)
+    first = {k: r.reward[:, :n].sum(axis=1).mean() for k, r in results.items()}
+    beaten = [k for k in undirected if first[freq[400]] > first[k]]
+    best_und = max(undirected, key=first.get)
+    rows.append(
+        Finding(
+            "frequency-based exploration has low initial costs",
+            thesis="fig 4.10",
+            measured=f"reward in the first {n} episodes: frequency K=400 {first[freq[400]]:+,.0f}; "
+            f"the best undirected, {best_und}, {first[best_und]:+,.0f}",
+            verdict=yes("cheaper than every undirected agent")
+            if len(beaten) == len(undirected)
+            else (partly(f"cheaper than {len(beaten)} of {len(undirected)}") if beaten else no()),
+        )
+    )
+
+    ok = sorted(K for K, k in freq.items() if learned[k] >= 0.9 and K + 15 < episodes)
+    shares = ", ".join(f"K = {K}: {learned[freq[K]]:.0%}" for K in sorted(freq))
+    if not ok:
+        v2 = no(f"no frequency agent learns G in {episodes} episodes")
+        measured = f"runs that learn G: {shares}"
+    else:
+        K = ok[0]
+        mean = results[freq[K]].reward.mean(axis=0)
+        # the mean reward over the runs, 10 episodes before the switch and 10 from just after it
+        before, after = mean[max(0, K - 10) : K].mean(), mean[K + 5 : K + 15].mean()
+        sudden = before < 0.0 < 0.8 * optimal <= after
+        early = [k for k in sorted(freq) if k < K and learned[freq[k]] <= 0.1]
+        note = "" if K <= 400 else f"our minimum K is {K}, not 400"
+        if sudden and early:
+            v2 = yes(note)
+        elif sudden or early:
+            v2 = partly("it converges suddenly, but no K is too early" if sudden else "it converges, but not suddenly")
+        else:
+            v2 = no()
+        measured = (
+            f"K = {K}: mean reward {before:+.0f} an episode just before episode {K}, {after:+.0f} just after "
+            f"(optimal {optimal:+.0f}); runs that learn G: {shares}"
+        )
+    rows.append(
+        Finding(
+            "it converges suddenly, when exploring stops; too early and it does not converge",
+            "fig 4.10, p. 41",
+            measured,
+            v2,
+        )
+    )
+
+    entered = max(float(found_goal(results[k]).mean()) for k in errors)
+    rows.append(
+        Finding(
+            "error-based exploration struggles when the way to the reward hurts",
+            thesis="p. 40",
+            measured=f"error-based agents enter G in at most {entered:.0%} of the runs",
+            verdict=yes() if entered <= 0.1 else (partly(f"it enters G in {entered:.0%}") if entered <= 0.5 else no()),
+        )
+    )
+
+    level = 0.9 * optimal
+    settle = {k: _settles_at(results[k], level) for k in undirected}
+    settled = {k: e for k, e in settle.items() if e is not None}
+    final = {k: results[k].reward[:, -100:].mean() for k in undirected}
+    best_final = max(undirected, key=final.get)
+    if not settled:
+        v4 = no("on our map the undirected agents never settle near the optimum")
+    else:
+        first_settled = min(settled, key=settled.get)
+        v4 = judge(
+            not ok or settled[first_settled] < ok[0],
+            otherwise=partly(f"{first_settled} settles, but after the frequency agent"),
+            why=f"{first_settled} settles from episode {settled[first_settled]}",
+        )
+    rows.append(
+        Finding(
+            "Boltzmann and Max-Boltzmann converge faster than frequency-based",
+            thesis="p. 40",
+            measured="runs that learn G: "
+            + ", ".join(f"{k} {learned[k]:.0%}" for k in undirected[:2])
+            + f"; the best undirected reward of the last 100 episodes: {best_final} {final[best_final]:+.0f} "
+            f"(optimal {optimal:+.0f})",
+            verdict=v4,
+        )
+    )
+
+    if len(errors) >= 2:
+        same = bool(np.array_equal(results[errors[0]].steps, results[errors[1]].steps))
+        rows.append(
+            Finding(
+                "the scaling constant c matters",
+                thesis="legends vary c",
+                measured=f"{errors[0]} and {errors[1]} identical to the last step: {same}",
+                verdict=no("under this switch c cannot matter (chapter section 2.4)")
+                if same
+                else yes("c changes the runs"),
+            )
+        )
+    return rows
+
+
+@findings(
+    "4.11",
+    experiment=large_maze_comparison,
+    thesis_scale=dict(runs=10, episodes=1000, progress=None),
+    reading="the maze '1x1' read as 100x100 with '8.' = 80,000 pairs; 1[0] runs, 1000 episodes read off the "
+    "total-reward axis; the legend read as frequency K = 400, Boltzmann T = 10, 30, Max-Boltzmann; ε-greedy ε = 0.01 "
+    "added (the thesis left it out)",
+    scale=_comparison_scale,
+)
+def large_maze_findings(cmp) -> list[Finding]:
+    """Fig 4.11 from the comparison of ``LARGE_MAZE_AGENTS`` on the random 100x100 maze."""
+    results = dict(cmp.items())
+    freq = next((k for k in results if k.startswith("frequency")), None)
+    eps = [k for k in results if k.startswith("ε-greedy")]
+    compared = [k for k in results if k.startswith(("Boltzmann", "Max-Boltzmann"))]
+    if freq is None or not compared:
+        raise ValueError(f"cmp must hold a frequency agent and undirected ones; it holds {list(results)}")
+    total = {k: r.steps.sum(axis=1).mean() for k, r in results.items()}
+    episodes = results[freq].episodes
+    rows = []
+    beaten = [k for k in compared if total[freq] < total[k]]
+    rows.append(
+        Finding(
+            "frequency-based exploration beats the undirected strategies at scale",
+            thesis="fig 4.11",
+            measured=f"total steps in {episodes} episodes: "
+            + "; ".join(f"{k} {total[k]:,.0f}" for k in [freq, *compared]),
+            verdict=yes("against every strategy the thesis compared")
+            if len(beaten) == len(compared)
+            else (partly(f"against {len(beaten)} of {len(compared)}") if beaten else no()),
+        )
+    )
+    if eps:
+        e = eps[0]
+        ratio = total[freq] / total[e]
+        rows.append(
+            Finding(
+                "... and is superior to undirected methods in general",
+                thesis="p. 42",
+                measured=f"{e}: {total[e]:,.0f} steps, frequency-based ×{ratio:.2f} of it",
+                verdict=judge(
+                    ratio < 0.95,
+                    otherwise=partly(f"{e}, which the thesis left out, is as cheap or cheaper"),
+                    why=f"cheaper than {e} too",
+                ),
+            )
+        )
+    K = int(freq.split("K=")[1]) if "K=" in freq else 400
+    start = K + 50  # a few episodes after the switch, once the exploring episode has ended
+    if episodes <= start:
+        rows.append(
+            Finding(
+                "frequency-based converges faster than anyone else",
+                thesis="fig 4.11",
+                measured=f"the runs end at episode {episodes}, before its switch at {K}",
+                verdict=partly(f"not measurable at this scale: it needs more than {start} episodes"),
+            )
+        )
+    else:
+        after = {k: r.steps[:, start:].mean() for k, r in results.items()}
+        rivals = [k for k in results if k != freq]
+        best_rival = min(rivals, key=after.get)
+        rows.append(
+            Finding(
+                "frequency-based converges faster than anyone else",
+                thesis="fig 4.11",
+                measured=f"steps per episode from episode {start}: frequency {after[freq]:,.0f}; the best other, "
+                f"{best_rival}, {after[best_rival]:,.0f}",
+                verdict=judge(after[freq] < after[best_rival], otherwise=no(f"{best_rival} is faster"), why=""),
+            )
+        )
+    return rows
+
+
+def annealing_findings(cmp) -> list[Finding]:
+    """Section 4.1 (no figure in the thesis): Wiering's annealed learning rate against a constant one,
+    from ``annealing_comparison()``."""
+    total = {n: r.steps.sum(axis=1).mean() for n, r in cmp.items()}
+    se = {n: r.steps.sum(axis=1).std() / math.sqrt(r.runs) for n, r in cmp.items()}
+    base = "constant α=0.2"
+    annealed = [n for n in total if n != base]
+    if base not in total or not annealed:
+        raise ValueError(f"cmp must hold {base!r} and annealed agents; it holds {list(total)}")
+    strong = max(annealed, key=lambda n: float(n.split("^")[1]))
+    mild = min(annealed, key=lambda n: float(n.split("^")[1]))
+    ratio = total[strong] / total[base]
+    z = _z(total[strong], se[strong], total[base], se[base])
+    cheaper = [n for n in annealed if total[n] < total[base]]
+    return [
+        Finding(
+            "annealing with β near 1 is slow: early pairs stop learning before the goal's value arrives",
+            thesis="argued (p. 31), no figure",
+            measured=f"{strong}: {total[strong]:,.0f} ± {se[strong]:,.0f} steps, {ratio:.1f}× the constant α's "
+            f"{total[base]:,.0f}; " + "; ".join(f"{n}: {total[n] / total[base]:.2f}×" for n in annealed if n != strong),
+            verdict=yes() if ratio > 1.2 and z >= 2.0 else (partly("slower, but not clearly") if ratio > 1 else no()),
+        ),
+        Finding(
+            "there is no reason to anneal α",
+            thesis="argued (p. 31)",
+            measured=f"the mildest annealing ({mild}, starting at α = 1) needs {total[mild] / total[base]:.2f}× the "
+            "constant α's steps",
+            verdict=partly("it depends on β; the constant α is the safe choice")
+            if cheaper
+            else yes("every annealed rate tried is slower"),
+        ),
+    ]
+
+
+def annealing_verdicts(cmp) -> VerdictTable:
+    """The verdict table of :func:`annealing_findings` (section 4.1 has no thesis figure)."""
+    return VerdictTable(annealing_findings(cmp), _comparison_scale(cmp))
