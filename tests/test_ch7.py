@@ -111,6 +111,119 @@ def test_the_closing_comparison_picks_on_other_seeds_and_planning_wins_the_maze(
         figures.closing_agent("TD(9)", alpha=0.1, gamma=0.9)
 
 
+# -- findings and verdicts (the chapter's tables and the replication report) -----------------------
+class Summarised:
+    """An experiment whose summary says what a test wants (the findings read only the summary and
+    the records)."""
+
+    def __init__(self, exp, change):
+        self.exp, self.change = exp, change
+
+    def __getattr__(self, name):
+        return getattr(self.exp, name)
+
+    def summary(self):
+        s = self.exp.summary()
+        self.change(s)
+        return s
+
+
+def by_finding(rows):
+    return {r.finding: r.verdict.level for r in rows}
+
+
+def test_the_chapter_7_studies_are_registered_with_their_scales():
+    R = figures.replication
+    assert R.study_of("7.2") is R.study_of("7.3") and R.study_of("7.2").experiment is figures.eta_study
+    assert R.study_of("7.4") is R.study_of("7.5") and R.study_of("7.4").thesis_scale == dict(runs=50, episodes=20)
+    assert R.study_of("7.1").experiment is None
+    tiny = R.study_of("7.2").run(runs=2, episodes=6)
+    assert (tiny.runs, tiny.episodes, tiny.main.runs, tiny.high_alpha.settings["alpha"]) == (2, 6, 2, 0.5)
+    table = figures.verdicts("7.2", tiny)
+    assert "Scale here: 2 runs x 6 episodes (the replication report uses the thesis's: 30 runs x 30 episodes)" in (
+        table.markdown()
+    )
+    assert all(isinstance(r, figures.Finding) for r in table.rows) and len(table.rows) == 7
+    figures.fig_7_2(tiny), figures.fig_7_3(tiny)  # the recipes draw the bundle's main runs
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+def test_the_eta_verdicts_follow_the_numbers(eta_exp):
+    rows = by_finding(figures.eta_findings(eta_exp))
+    assert rows["eta must be below alpha (binary reward) before anything enters the queue"] == "yes"
+    assert rows["eta should be close to zero"] == "yes"
+    assert rows["differences in the first episode are random"] == "no"  # same seeds: identical first episodes
+    assert rows["the extra computation of a small eta still matters"] == "partly"  # CPU time is never judged
+
+    def reversed_totals(s):  # a larger eta faster: the claim fails
+        for eta, d in s.items():
+            d["total_steps"] = 1000 + 10_000 * (0.4 - eta)
+        s[0.3]["empty"] = 0.5  # pairs enter the queue above gamma alpha
+
+    rows = by_finding(figures.eta_findings(Summarised(eta_exp, reversed_totals)))
+    assert rows["eta should be close to zero"] == "no"
+    assert rows["eta must be below alpha (binary reward) before anything enters the queue"] == "no"
+
+    def never_full(s):
+        for d in s.values():
+            d["filled_runs"] = 0
+
+    assert (
+        by_finding(figures.eta_findings(Summarised(eta_exp, never_full)))[
+            "with a small eta the queue fills up after one goal visit"
+        ]
+        == "no"
+    )
+
+
+def test_the_model_verdicts_follow_the_numbers(model_exp):
+    rows = by_finding(figures.model_findings(model_exp))
+    assert rows["Dyna-Q seemingly faster than PS"] == "yes"
+    assert rows["model-based methods are more data-efficient than direct RL"] == "partly"  # PS is not
+    assert rows["without reflections PS works like Q-learning"] == "yes"
+    key = "PS's queue is mostly empty after its reflections, so it reflects fewer than N times"
+    assert rows[key] == "partly"  # empty after about 40 % of the steps, not most
+
+    def ps_wins(s):
+        s["PS(5)"]["total_steps"] = s["PS(10)"]["total_steps"] = 0.5 * s["Dyna-Q(10)"]["total_steps"]
+        s["PS(5)"]["empty"] = s["PS(10)"]["empty"] = 0.7
+
+    rows = by_finding(figures.model_findings(Summarised(model_exp, ps_wins)))
+    assert rows["Dyna-Q seemingly faster than PS"] == "no"
+    assert rows["model-based methods are more data-efficient than direct RL"] == "yes"
+    assert rows[key] == "yes"
+
+
+def test_the_model_sensitivity_verdict_reads_the_sweeps():
+    study = figures.replication.study_of("7.4").run(runs=3, episodes=8)
+    assert set(study.sweeps) == {(w, eta) for w in ("slip", "deterministic") for eta in figures.SWEEP_ETAS}
+    rows = figures.model_findings(study)
+    last = rows[-1]
+    assert last.finding.startswith("(sensitivity)") and "without slip" in last.measured
+    slow = study.sweeps["slip", 0.1].summary()["PS(10)"]["total_steps"]
+    assert f"{slow:,.0f} real steps" in last.measured
+    busy = Summarised(
+        study.sweeps["slip", 0.0], lambda s: s["PS(10)"].update(total_steps=s["Dyna-Q(10)"]["total_steps"])
+    )
+    caught = figures.ModelStudy(study.main, {**study.sweeps, ("slip", 0.0): busy})
+    assert figures.model_findings(caught)[-1].verdict.level == "yes"
+
+
+def test_the_dyna_maze_and_chain_verdicts(dyna_exp):
+    rows = figures.verdicts("S&B 8.2", dyna_exp).rows
+    assert [r.verdict.level for r in rows] == ["yes"] * 4
+
+    def slow_planning(s):
+        s[5]["settled"], s[50]["settled"] = 15, 12
+
+    rows = by_finding(figures.dyna_maze_findings(Summarised(dyna_exp, slow_planning)))
+    assert rows["n = 5 needs about 5 episodes and n = 50 needs about 3 episodes"] == "partly"
+    (chain_row,) = figures.verdicts("7.1").rows
+    assert chain_row.verdict.level == "yes" and "(0.50)" in chain_row.measured and "0.81, 0.9, 1" in chain_row.measured
+
+
 # -- the recipes -------------------------------------------------------------------------------------
 def labelled(fig):
     for ax in fig.axes:

@@ -15,6 +15,14 @@ and Sutton & Barto's Dyna maze (their fig 8.2: Dyna-Q with n = 0, 5 and 50 plann
 ``dyna_maze_experiment``, ``fig_dyna_maze``; their fig 8.3, the values after two episodes,
 ``fig_dyna_values``).
 
+The findings and verdicts (``replication.py``; the chapter's tables and the replication report):
+``planning_findings`` (fig 7.1, exact, on the chain), ``eta_findings`` (figs 7.2-7.3, from
+``eta_study``: the main runs plus the sensitivity runs N = 50, capacity 500 and alpha = 0.5),
+``model_findings`` (figs 7.4-7.5, from ``model_study``: the main runs plus PS(10) against
+Dyna-Q(10) for each eta of ``SWEEP_ETAS``, with and without slip) and ``dyna_maze_findings``
+(Sutton & Barto's figs 8.2-8.3, registered as "S&B 8.2" and "S&B 8.3": not thesis figures, so the
+report leaves them out). The recipes of figs 7.2-7.5 draw a study's main runs.
+
 What the readings are and why (the extracted text lost digits; the notebook says the same):
 
 * figs 7.2-7.3: the "small 1x1 maze" is a 10x10 maze (``random-10x10``, binary reward: the text
@@ -41,6 +49,7 @@ import numpy as np
 from .. import plot
 from ..worlds import problems
 from . import colours, new_figure, recipe
+from .replication import Finding, findings, judge, no, partly, yes
 
 __all__ = [
     "ETA_VALUES",
@@ -57,16 +66,25 @@ __all__ = [
     "eta_world",
     "eta_agents",
     "eta_experiment",
+    "EtaStudy",
+    "eta_study",
+    "eta_findings",
     "fig_7_2",
     "fig_7_3",
     "ModelExperiment",
     "model_world",
     "model_agents",
     "model_experiment",
+    "SWEEP_ETAS",
+    "ModelStudy",
+    "model_study",
+    "model_findings",
     "fig_7_4",
     "fig_7_5",
     "DynaMazeExperiment",
     "dyna_maze_experiment",
+    "dyna_maze_findings",
+    "planning_findings",
     "fig_dyna_maze",
     "fig_dyna_values",
 ]
@@ -140,6 +158,46 @@ def fig_7_1():
     ax.axis("off")
     ax.set_title("Fig 7.1: direct and indirect learning (after the thesis's fig 7.1)", fontsize="medium")
     return fig
+
+
+def _chain():
+    """The chapter's chain s3 -> s2 -> s1 -> goal: one action, reward 1 for entering the goal."""
+    from ..worlds.mdp import MDP
+
+    P = np.zeros((4, 1, 4))
+    P[0, 0, 1] = P[1, 0, 2] = P[2, 0, 3] = P[3, 0, 3] = 1.0
+    R = np.zeros((4, 1, 4))
+    R[2, 0, 3] = 1.0
+    return MDP(P, R, terminal=np.array([False, False, False, True]), name="chain")
+
+
+@findings("7.1", reading="a chain of three states and a goal (the chapter's section 3), one episode; exact")
+def planning_findings(_=None) -> list:
+    """Fig 7.1 (course-only): indirect learning, on a chain small enough to check by hand."""
+    from ..agents.planning import DynaQ
+    from ..explore import Greedy
+    from ..run import run
+
+    alpha, gamma = 0.5, 0.9
+    values = {}
+    for n in (0, 50):
+        res = run(_chain(), DynaQ(alpha=alpha, gamma=gamma, explore=Greedy(), n_planning=n), episodes=1, seed=0)
+        values[n] = res.Q[0, :3, 0]
+    true = np.array([gamma**2, gamma, 1.0])
+    error = float(np.max(np.abs(values[50] - true)))
+    direct_only = values[0][2] > 0 and not np.any(values[0][:2])
+    return [
+        Finding(
+            "planning on the model spreads a reward back without new real steps",
+            "p. 66 and fig. 7.1",
+            f"after one episode (3 real steps, alpha = {alpha:g}, gamma = {gamma:g}): without planning only the state "
+            f"next to the goal has a value ({values[0][2]:.2f}); Dyna-Q(50) is within {error:.4f} of the true values "
+            f"{', '.join(f'{v:g}' for v in true)}",
+            judge(
+                direct_only and error < 0.01, otherwise=no(), why="the model's replays did the work of many episodes"
+            ),
+        )
+    ]
 
 
 # =============================================================================================
@@ -236,6 +294,14 @@ class EtaExperiment:
     def names(self) -> list:
         return [f"eta = {eta:g}" for eta in self.etas]
 
+    @property
+    def runs(self) -> int:
+        return self.comparison[self.names()[0]].runs
+
+    @property
+    def episodes(self) -> int:
+        return self.comparison[self.names()[0]].episodes
+
     def summary(self) -> dict:
         """Per eta: total real steps (mean and standard error over the runs), mean steps of episodes
         2-10, value updates per real step, planning updates, the share of real steps after which
@@ -299,6 +365,218 @@ def eta_experiment(
     return EtaExperiment(world, tuple(etas), settings, cmp)
 
 
+@dataclass
+class EtaStudy:
+    """Figs 7.2-7.3's runs (``main``) with the sensitivity runs their verdicts also rest on, all on
+    the same seeds: N = 50 reflections and a queue of 500 pairs (the other readings of the two
+    lost digits) and alpha = 0.5 (where the largest first error, gamma alpha, rises above 0.3)."""
+
+    main: EtaExperiment
+    reflections: EtaExperiment  # n_planning = 50
+    capacity: EtaExperiment  # capacity = 500
+    high_alpha: EtaExperiment  # alpha = 0.5
+
+    @property
+    def runs(self) -> int:
+        return self.main.runs
+
+    @property
+    def episodes(self) -> int:
+        return self.main.episodes
+
+
+def eta_study(*, runs=ETA_SETTINGS["runs"], episodes=ETA_SETTINGS["episodes"], seed=0, n_jobs=-1) -> EtaStudy:
+    """Figs 7.2-7.3 and their sensitivity runs (:class:`EtaStudy`), ``runs`` x ``episodes`` each."""
+    scale = dict(runs=runs, episodes=episodes, seed=seed, n_jobs=n_jobs)
+    return EtaStudy(
+        main=eta_experiment(**scale),
+        reflections=eta_experiment(n_planning=50, **scale),
+        capacity=eta_experiment(capacity=500, **scale),
+        high_alpha=eta_experiment(alpha=0.5, **scale),
+    )
+
+
+def _main(experiment):
+    """The main experiment of a study bundle (or the experiment itself)."""
+    return getattr(experiment, "main", experiment)
+
+
+def _and(items) -> str:
+    """ "a", "a and b", "a, b and c"."""
+    items = list(items)
+    return ", ".join(items[:-1]) + " and " + items[-1] if len(items) > 1 else "".join(items)
+
+
+def _steps_list(summary, etas) -> str:
+    return ", ".join(f"{summary[eta]['total_steps']:,.0f}" for eta in etas)
+
+
+def _falls(values) -> bool:
+    """True when every value is below the one before it."""
+    return all(b < a for a, b in zip(values, values[1:]))
+
+
+def _q_total(exp) -> float:
+    return float(exp.comparison["Q-learning"].steps.sum(axis=1).mean())
+
+
+@findings(
+    "7.2",
+    "7.3",
+    experiment=eta_study,
+    thesis_scale=dict(runs=ETA_SETTINGS["runs"], episodes=ETA_SETTINGS["episodes"]),
+    reading=(
+        "the 'small 1x1 maze' is random-10x10 with the binary reward; a queue of 50 pairs ('5 elements') "
+        "and 5 reflections a step; eta in {0.3, 0.2, 0.1, 0.05, 0}; alpha = 0.2, gamma = 0.99, "
+        "epsilon-greedy 0.1; the text states neither runs nor episodes: 30 runs x 30 episodes"
+    ),
+)
+def eta_findings(study) -> list:
+    """Figs 7.2-7.3: what the threshold eta does to the queue, the real steps and the cost."""
+    exp = _main(study)
+    s, etas = exp.summary(), sorted(exp.etas, reverse=True)
+    alpha, gamma = exp.settings["alpha"], exp.settings["gamma"]
+    first = gamma * alpha  # the largest TD error of a predecessor after the first goal visit (reward 1)
+    q_total, runs = _q_total(exp), exp.runs
+    rows = []
+
+    large = [eta for eta in etas if eta >= first]
+    if large:
+        shut = all(s[eta]["empty"] > 0.9 and s[eta]["total_steps"] > 0.85 * q_total for eta in large)
+        verdict = judge(shut, otherwise=no("pairs entered the queue and PS left Q-learning behind"))
+    else:
+        verdict = partly(f"no threshold at or above gamma alpha = {first:.3f} was run")
+    rows.append(
+        Finding(
+            "eta must be below alpha (binary reward) before anything enters the queue",
+            "stated (sec. 7.3, p. 70)",
+            f"the largest first priority is gamma alpha = {first:.3f}; "
+            + (
+                "the queue is empty after "
+                + _and(f"{100 * s[eta]['empty']:.0f} % (eta = {eta:g})" for eta in large)
+                + f" of the real steps, and PS learns like Q-learning ({_steps_list(s, large)} against "
+                f"{q_total:,.0f} real steps)"
+                if large
+                else "no such threshold was run"
+            ),
+            verdict,
+        )
+    )
+
+    small = [eta for eta in etas if eta < first / 2]
+    filled = [s[eta]["filled_runs"] for eta in small]
+    rows.append(
+        Finding(
+            "with a small eta the queue fills up after one goal visit",
+            "fig. 7.2",
+            "; ".join(
+                f"eta = {eta:g}: the queue reaches its {exp.settings['capacity']} pairs in "
+                f"{s[eta]['filled_runs']}/{runs} runs"
+                + (
+                    f", a median {s[eta]['filled_after']:.0f} real steps after the first goal visit"
+                    if s[eta]["filled_runs"]
+                    else ""
+                )
+                for eta in small
+            )
+            or "no small threshold was run",
+            yes()
+            if small and all(f == runs for f in filled)
+            else partly("not in every run")
+            if any(filled)
+            else no("the queue never filled"),
+        )
+    )
+
+    totals = [s[eta]["total_steps"] for eta in etas]
+    rows.append(
+        Finding(
+            "eta should be close to zero",
+            "fig. 7.3, steps per episode",
+            f"total real steps for eta = {', '.join(f'{eta:g}' for eta in etas)}: {_steps_list(s, etas)}",
+            judge(
+                _falls(totals),
+                otherwise=partly("the smallest eta is the fastest, but not step by step")
+                if totals[-1] == min(totals)
+                else no("a larger eta needed fewer real steps"),
+                why="the smaller eta, the fewer real steps",
+            ),
+        )
+    )
+
+    lo, hi = s[etas[0]]["updates_per_step"], s[etas[-1]]["updates_per_step"]
+    rows.append(
+        Finding(
+            "the extra computation of a small eta still matters",
+            "fig. 7.3, CPU time",
+            f"value updates per real step rise from {lo:.2f} (eta = {etas[0]:g}) to {hi:.2f} (eta = {etas[-1]:g}); "
+            "the CPU time is plotted, never judged (a wall clock)",
+            partly("in updates per real step; CPU time is not judged")
+            if hi > 1.5 * lo
+            else no("a small eta costs no more updates per step"),
+        )
+    )
+
+    same = all(
+        np.array_equal(exp.comparison[n].steps[:, 0], exp.comparison["Q-learning"].steps[:, 0]) for n in exp.names()
+    )
+    rows.append(
+        Finding(
+            "differences in the first episode are random",
+            "caption of fig. 7.2",
+            "the first episodes of every eta and of Q-learning are identical "
+            f"({s[etas[0]]['first_episode']:,.0f} steps on average)"
+            if same
+            else "the first episodes differ between the thresholds",
+            no("same seeds here, and nothing to prioritise before the goal") if same else partly("they differ here"),
+        )
+    )
+
+    if isinstance(study, EtaStudy):
+        readings = {"N = 50": study.reflections, "capacity 500": study.capacity}
+        ordered = {label: _falls([e.summary()[eta]["total_steps"] for eta in etas]) for label, e in readings.items()}
+        rows.append(
+            Finding(
+                "(the readings) the order does not hang on the lost digits",
+                "'5 reflection updates', 'a priority queue size of 5 elements'",
+                "; ".join(f"{label}: {_steps_list(e.summary(), etas)} real steps" for label, e in readings.items()),
+                judge(
+                    all(ordered.values()),
+                    otherwise=partly("the order changes under " + ", ".join(k for k, v in ordered.items() if not v)),
+                    why="the smaller eta, the fewer real steps, under either reading",
+                ),
+            )
+        )
+        high = study.high_alpha
+        h, first_high = high.summary(), high.settings["gamma"] * high.settings["alpha"]
+        middle = [eta for eta in etas if first <= eta < first_high]
+        helped = [
+            h[eta]["total_steps"] < 0.9 * _q_total(high) and h[eta]["updates_per_step"] > s[eta]["updates_per_step"]
+            for eta in middle
+        ]
+        rows.append(
+            Finding(
+                "eta must be fitted to the reward function (the size of the errors)",
+                "sec. 7.3, p. 71",
+                f"with alpha = {high.settings['alpha']:g} (largest first priority {first_high:.3f}) "
+                + ", ".join(
+                    f"eta = {eta:g} makes {h[eta]['updates_per_step']:.2f} updates per step and needs "
+                    f"{h[eta]['total_steps']:,.0f} real steps"
+                    for eta in middle
+                )
+                + f", against Q-learning's {_q_total(high):,.0f}",
+                (
+                    yes("a threshold that shut the queue at alpha = 0.2 lets pairs in at 0.5")
+                    if all(helped)
+                    else partly("not for every threshold")
+                )
+                if middle
+                else partly("no threshold between the two first priorities was run"),
+            )
+        )
+    return rows
+
+
 def _eta_colours(etas):
     return dict(zip(etas, colours(len(etas))))
 
@@ -307,7 +585,7 @@ def _eta_colours(etas):
 def fig_7_2(experiment=None, *, run=-1, **kwargs):
     """Fig 7.2: the number of pairs in the Prioritized Sweeping queue after every real step of one
     run, for eta = 0.3, 0.2, 0.1, 0.05 and 0 from the top (the thesis plots its last run)."""
-    exp = eta_experiment(**kwargs) if experiment is None else experiment
+    exp = eta_experiment(**kwargs) if experiment is None else _main(experiment)
     fig, axes = new_figure(len(exp.etas), 1, figsize=(10, 1.45 * len(exp.etas) + 1.2), sharex=True, sharey=True)
     axes = np.atleast_1d(axes)
     cap = exp.settings["capacity"]
@@ -366,7 +644,7 @@ def fig_7_3(experiment=None, **kwargs):
     Mean of the runs, bands ±1 standard error; the CPU time is pooled over every run. It is
     measured on this machine with a wall clock and moves by a factor of two or three from one run
     of the cell to the next on a busy machine: read its order of magnitude only."""
-    exp = eta_experiment(**kwargs) if experiment is None else experiment
+    exp = eta_experiment(**kwargs) if experiment is None else _main(experiment)
     fig, axes = new_figure(1, 3, figsize=(14, 4.2), width_ratios=(1.2, 1.2, 0.8))
     tint = _eta_colours(exp.etas)
     runs = exp.comparison[exp.names()[0]].runs
@@ -466,6 +744,14 @@ class ModelExperiment:
     def names(self) -> list:
         return list(self.comparison.names())
 
+    @property
+    def runs(self) -> int:
+        return self.comparison[self.names()[0]].runs
+
+    @property
+    def episodes(self) -> int:
+        return self.comparison[self.names()[0]].episodes
+
     def planners(self) -> list:
         return [n for n in self.names() if "queue_length" in self.comparison[n].step_records]
 
@@ -522,6 +808,190 @@ def model_experiment(
     return ModelExperiment(world, settings, cmp)
 
 
+#: The thresholds of the sensitivity runs of figs 7.4-7.5 (PS(10) against Dyna-Q(10)).
+SWEEP_ETAS = (0.1, 0.01, 0.0)
+
+
+@dataclass
+class ModelStudy:
+    """Figs 7.4-7.5's runs (``main``) and their sensitivity runs on the same seeds: PS(10) and
+    Dyna-Q(10) for each eta of :data:`SWEEP_ETAS`, on the slippery maze and on the same maze
+    without slip (``sweeps[("slip" or "deterministic", eta)]``)."""
+
+    main: ModelExperiment
+    sweeps: dict
+
+    @property
+    def runs(self) -> int:
+        return self.main.runs
+
+    @property
+    def episodes(self) -> int:
+        return self.main.episodes
+
+
+def model_study(*, runs=MODEL_SETTINGS["runs"], episodes=MODEL_SETTINGS["episodes"], seed=0, n_jobs=-1) -> ModelStudy:
+    """Figs 7.4-7.5 and their sensitivity runs (:class:`ModelStudy`), ``runs`` x ``episodes`` each."""
+    scale = dict(runs=runs, episodes=episodes, seed=seed, n_jobs=n_jobs)
+    worlds = {
+        "slip": model_world(),
+        "deterministic": problems.load(MODEL_SETTINGS["problem"], rewards="binary", slip=None),
+    }
+    sweeps = {}
+    for label, world in worlds.items():
+        for eta in SWEEP_ETAS:
+            agents = {k: v for k, v in model_agents(eta=eta).items() if k in ("PS(10)", "Dyna-Q(10)")}
+            sweeps[label, eta] = model_experiment(world=world, agents=agents, **scale)
+    return ModelStudy(model_experiment(**scale), sweeps)
+
+
+_MODEL_BASED = ("PS(5)", "PS(10)", "Dyna-Q(10)")
+_TRACE_LEARNERS = ("Watkins Q(0.8)", "SARSA(0.8)")
+
+
+@findings(
+    "7.4",
+    "7.5",
+    experiment=model_study,
+    thesis_scale=dict(runs=MODEL_SETTINGS["runs"], episodes=MODEL_SETTINGS["episodes"]),
+    reading=(
+        "maze-15x15 with 8 actions and its slip, the binary reward; PS(5) and PS(10) with eta = 0.1 ('.1'), "
+        "Dyna-Q(10) ('DynaQ(1)'), lambda = 0.8 with replacing traces; 20 episodes ('2 episodes'); "
+        "the text states no runs: 50"
+    ),
+)
+def model_findings(study) -> list:
+    """Figs 7.4-7.5: model-based against model-free, and PS's empty queue."""
+    exp = _main(study)
+    s = exp.summary()
+    model = [n for n in _MODEL_BASED if n in s]
+    direct = [n for n in _TRACE_LEARNERS if n in s]
+    total = {n: s[n]["total_steps"] for n in s}
+    rows = []
+
+    beats = [m for m in model if all(total[m] < total[d] for d in direct)]
+    q_part = f" and {total['Q-learning']:,.0f} (Q-learning)" if "Q-learning" in s else ""
+    rows.append(
+        Finding(
+            "model-based methods are more data-efficient than direct RL",
+            "fig. 7.4",
+            "total real steps: "
+            + ", ".join(f"{m} {total[m]:,.0f}" for m in model)
+            + " against "
+            + ", ".join(f"{d} {total[d]:,.0f}" for d in direct)
+            + q_part,
+            yes()
+            if len(beats) == len(model)
+            else partly(f"{', '.join(beats)} yes; {', '.join(m for m in model if m not in beats)} not")
+            if beats
+            else no("every trace learner needed fewer real steps"),
+        )
+    )
+
+    best_last = min(s[n]["last_steps"] for n in s)
+    late = [m for m in model if s[m]["settled"] > 18 or s[m]["last_steps"] > 2 * best_last]
+    rows.append(
+        Finding(
+            "the model-based agents converged around episode 15",
+            "fig. 7.4",
+            "; ".join(
+                f"{m} settles from episode {s[m]['settled']}, {s[m]['last_steps']:,.0f} steps per episode at the end"
+                for m in model
+            ),
+            judge(
+                not late,
+                otherwise=partly(f"{', '.join(late)} late or still far from the best")
+                if len(late) < len(model)
+                else no(),
+                why="every one settled by about episode 15",
+            ),
+        )
+    )
+
+    ps = [m for m in model if m.startswith("PS")]
+    dyna = "Dyna-Q(10)"
+    if dyna in s and ps:
+        factor = min(total[m] for m in ps) / total[dyna]
+        rows.append(
+            Finding(
+                "Dyna-Q seemingly faster than PS",
+                "fig. 7.4",
+                f"{dyna} {total[dyna]:,.0f} real steps against " + ", ".join(f"{m} {total[m]:,.0f}" for m in ps),
+                judge(factor > 1, otherwise=no("PS needed fewer real steps"), why=f"by a factor of {factor:.1f}"),
+            )
+        )
+
+    planners = [m for m in exp.planners() if m in s]
+    if planners:
+        share = {m: empty_share(exp.comparison[m]).mean(axis=0) for m in planners}
+        n_of = {m: int(m[3:-1]) for m in planners}
+        fewer = all(s[m]["updates_per_step"] < 0.8 * n_of[m] for m in planners)
+        mostly = all(s[m]["empty"] > 0.5 for m in planners)
+        never = {m: np.flatnonzero(share[m] > 0) for m in planners}
+        busy_from = {m: int(never[m][-1] + 2) if never[m].size else 1 for m in planners}
+        rows.append(
+            Finding(
+                "PS's queue is mostly empty after its reflections, so it reflects fewer than N times",
+                "fig. 7.5",
+                "; ".join(
+                    f"{m}: empty after {100 * s[m]['empty']:.0f} % of all real steps ({100 * share[m][0]:.0f} % in "
+                    f"episode 1, {100 * share[m][min(4, share[m].size - 1)]:.0f} % in episode {min(5, share[m].size)}"
+                    + (f", never from episode {busy_from[m]} on" if busy_from[m] <= share[m].size else "")
+                    + f"), {s[m]['updates_per_step']:.1f} of {n_of[m]} updates per real step"
+                    for m in planners
+                ),
+                yes()
+                if mostly and fewer
+                else partly(
+                    "it reflects fewer than N times, but the queue is empty after fewer than half the steps, "
+                    "most of them early"
+                )
+                if fewer
+                else no("PS reflects nearly N times"),
+            )
+        )
+        same = [s[m].get("first_episode_is_q_learning", False) for m in planners]
+        rows.append(
+            Finding(
+                "without reflections PS works like Q-learning",
+                "caption of fig. 7.5",
+                f"the first episode (before any error exists) equals Q-learning's, step for step, in "
+                f"{'all' if all(same) else 'not all'} of the {exp.runs} runs",
+                judge(all(same), otherwise=no("the first episodes differ"), why="in the first episode, exactly"),
+            )
+        )
+
+    if isinstance(study, ModelStudy) and ("slip", 0.0) in study.sweeps:
+        sweep = {key: e.summary() for key, e in study.sweeps.items()}
+        slow, busy = sweep["slip", SWEEP_ETAS[0]], sweep["slip", 0.0]
+        flat = sweep.get(("deterministic", 0.0))
+        gain = busy["PS(10)"]["total_steps"] < 0.9 * slow["PS(10)"]["total_steps"]
+        caught = busy["PS(10)"]["total_steps"] <= 1.1 * busy[dyna]["total_steps"]
+        text = (
+            f"PS(10) with eta = {SWEEP_ETAS[0]:g}: {slow['PS(10)']['total_steps']:,.0f} real steps (queue empty "
+            f"{100 * slow['PS(10)']['empty']:.0f} %); with eta = 0: {busy['PS(10)']['total_steps']:,.0f} (empty "
+            f"{100 * busy['PS(10)']['empty']:.0f} %) against Dyna-Q(10)'s {busy[dyna]['total_steps']:,.0f}"
+        )
+        if flat is not None:
+            text += (
+                f"; without slip, eta = 0: PS(10) {flat['PS(10)']['total_steps']:,.0f} against Dyna-Q(10) "
+                f"{flat[dyna]['total_steps']:,.0f}"
+            )
+        rows.append(
+            Finding(
+                "(sensitivity) the empty queue is why PS learns slower than Dyna-Q",
+                "pp. 71-72",
+                text,
+                yes("a busy queue lets PS catch Dyna-Q")
+                if caught
+                else partly("a busier queue helps PS, but on the slippery maze it stays behind Dyna-Q")
+                if gain
+                else no("a busier queue does not help PS"),
+            )
+        )
+    return rows
+
+
 def _agent_colour(name, i):
     return PLANNING_COLOURS.get(name, colours(8)[i % 8])
 
@@ -531,7 +1001,7 @@ def fig_7_4(experiment=None, **kwargs):
     """Fig 7.4: Prioritized Sweeping, Dyna-Q and two trace learners on the 15x15 maze with 8
     actions: steps per episode, accumulated steps and value updates per episode (in place of the
     thesis's CPU time; mean of the runs, bands ±1 standard error)."""
-    exp = model_experiment(**kwargs) if experiment is None else experiment
+    exp = model_experiment(**kwargs) if experiment is None else _main(experiment)
     fig, axes = new_figure(1, 3, figsize=(14, 4.3))
     names = exp.names()
     first = exp.comparison[names[0]]
@@ -581,7 +1051,7 @@ def fig_7_5(experiment=None, *, run=-1, **kwargs):
     """Fig 7.5: why PS looked slower. Top: the queue of PS(5) and PS(10) after every real step of
     one run (the thesis plots its last run). Bottom: over all runs, the share of real steps after
     which the queue was empty, and the value updates each agent made per real step."""
-    exp = model_experiment(**kwargs) if experiment is None else experiment
+    exp = model_experiment(**kwargs) if experiment is None else _main(experiment)
     planners = exp.planners()
     fig = new_figure(figsize=(13, 6.6))[0]
     fig.clear()
@@ -655,6 +1125,14 @@ class DynaMazeExperiment:
     def name(self, n) -> str:
         return f"n = {n}"
 
+    @property
+    def runs(self) -> int:
+        return self.comparison[self.name(self.ns[0])].runs
+
+    @property
+    def episodes(self) -> int:
+        return self.comparison[self.name(self.ns[0])].episodes
+
     def summary(self) -> dict:
         """Per n: mean steps of episode 1, of episodes 2-10 and of the last 10; the episode from
         which the mean stays within 20 % of the last 10 episodes' mean; and after the first
@@ -703,6 +1181,71 @@ def dyna_maze_experiment(
     }
     settings = dict(alpha=alpha, gamma=gamma, epsilon=epsilon, episodes=episodes, runs=runs, seed=seed)
     return DynaMazeExperiment(world, tuple(ns), settings, cmp, after_episodes, after)
+
+
+@findings(
+    "S&B 8.2",
+    "S&B 8.3",
+    experiment=dyna_maze_experiment,
+    thesis_scale=dict(runs=DYNA_MAZE_SETTINGS["runs"], episodes=DYNA_MAZE_SETTINGS["episodes"]),
+    reading="Sutton & Barto's own settings (their Example 8.1); nothing had to be read",
+)
+def dyna_maze_findings(exp) -> list:
+    """Sutton & Barto's figs 8.2-8.3 (course-only: their book, not the thesis): Dyna-Q with n = 0, 5
+    and 50 planning steps on their maze. Registered under "S&B 8.2" and "S&B 8.3", numbers that no
+    thesis figure and no recipe uses, so the replication report leaves them out."""
+    s = exp.summary()
+    ns = sorted(s)
+    rows = []
+    firsts = [s[n]["first"] for n in ns]
+    rows.append(
+        Finding(
+            "the first episode is about equally long for every n",
+            "fig. 8.2",
+            ", ".join(f"{s[n]['first']:,.0f} (n = {n})" for n in ns) + " steps (planning draws random numbers too)",
+            judge(max(firsts) <= 1.3 * min(firsts), otherwise=partly("they differ by more than 30 %")),
+        )
+    )
+    claims = {0: 25, 5: 5, 50: 3}  # about how many episodes each n needs
+    for group in ((0,), (5, 50)):
+        here = [n for n in group if n in s]
+        if not here:
+            continue
+        close = all(abs(s[n]["settled"] - claims[n]) <= max(2, 0.3 * claims[n]) for n in here)
+        rows.append(
+            Finding(
+                " and ".join(f"n = {n} needs about {claims[n]} episodes" for n in here)
+                + (" to reach epsilon-optimal performance" if group == (0,) else ""),
+                "fig. 8.2",
+                "; ".join(
+                    f"n = {n}: within 20 % of its final {s[n]['last']:.1f} steps from episode {s[n]['settled']}"
+                    for n in here
+                ),
+                judge(
+                    close,
+                    otherwise=partly("the order holds, the episode counts differ")
+                    if _falls([s[n]["settled"] for n in ns]) or len(ns) < 2
+                    else no(),
+                ),
+            )
+        )
+    valued = [s[n]["valued_mean"] for n in ns]
+    reach = exp.world.n_states - 1
+    rows.append(
+        Finding(
+            "during the second episode, planning builds a policy that reaches back to the start",
+            "fig. 8.3",
+            f"after {exp.after_episodes} episodes: "
+            + ", ".join(f"{s[n]['valued_mean']:.1f} (n = {n})" for n in ns)
+            + f" of {reach} states valued, means of {exp.runs} runs",
+            yes()
+            if _falls(valued[::-1]) and valued[-1] >= 0.75 * reach
+            else partly("more planning values more states, but not most of the maze")
+            if _falls(valued[::-1])
+            else no(),
+        )
+    )
+    return rows
 
 
 def fig_dyna_maze(experiment=None, **kwargs):

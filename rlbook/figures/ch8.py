@@ -20,6 +20,9 @@ goal-only rewards every episode earns the same). The members are then run on the
 ``closing_run`` keeps every run it has made for the session, so the chapter's live panel never
 recomputes a setting the chapter has already run.
 
+``closing_findings`` (registered as "closing", no thesis figure) judges the comparison against the
+conclusions the thesis drew in its chapters 5-7: the chapter's verdict table.
+
 Everything these functions return is deterministic (seeded); CPU time is never used.
 """
 
@@ -33,6 +36,7 @@ from matplotlib.ticker import MaxNLocator
 from .. import plot
 from ..worlds import problems
 from . import new_figure
+from .replication import Finding, findings, judge, no, partly, yes
 
 __all__ = [
     "FAMILIES",
@@ -46,6 +50,7 @@ __all__ = [
     "ClosingComparison",
     "closing_comparison",
     "fig_closing",
+    "closing_findings",
 ]
 
 #: Each family's members, the first one being the family's usual representative.
@@ -268,3 +273,120 @@ def fig_closing(comparison=None, *, members=None, **kwargs):
         fontsize="medium",
     )
     return fig
+
+
+def _closing_scale(cmp) -> str:
+    episodes = ", ".join(f"{p} {e:,}" for p, e in cmp.episodes.items())
+    return (
+        f"{cmp.runs} runs per member and problem from seed {cmp.seed} (picked on seed {cmp.tune_seed}); "
+        f"episodes: {episodes}"
+    )
+
+
+@findings(
+    "closing",
+    experiment=closing_comparison,
+    scale=_closing_scale,
+    reading=(
+        "the course's own comparison (the thesis's conclusions have no experiment): each family's best member, "
+        "epsilon-greedy 0.1, the settings the course used for each problem; registered under 'closing', "
+        "no thesis figure"
+    ),
+)
+def closing_findings(cmp) -> list:
+    """The closing comparison against the conclusions the thesis drew in chapters 5-7."""
+    s = cmp.summary()
+    probs = list(cmp.problems)
+    rows = []
+
+    def rank_text(family):
+        return ", ".join(f"{p} {s[p][family]['rank']}" for p in probs)
+
+    first = [p for p in probs if s[p]["planning"]["rank"] == 1]
+    rows.append(
+        Finding(
+            "model-based learning is more data-efficient than direct RL (chapter 7)",
+            "fig. 7.4",
+            f"planning's rank (1 = the most reward, then the fewest real steps): {rank_text('planning')}",
+            yes("first on every problem")
+            if len(first) == len(probs)
+            else partly(f"first on {len(first)} of {len(probs)} problems")
+            if first
+            else no("never first"),
+        )
+    )
+
+    def better(p, a, b):
+        return closing_score(cmp.result(p, a)) < closing_score(cmp.result(p, b))
+
+    wins = [p for p in probs if better(p, "trace", "one-step")]
+    example = max(probs, key=lambda p: s[p]["one-step"]["total_steps"] - s[p]["trace"]["total_steps"])
+    rows.append(
+        Finding(
+            "eligibility traces speed up learning over one-step methods (chapter 6)",
+            "figs. 6.6, 7.4",
+            f"the trace member beats the one-step member on {len(wins)} of {len(probs)} problems (on {example}: "
+            f"{s[example]['trace']['total_steps']:,.0f} against {s[example]['one-step']['total_steps']:,.0f} "
+            "real steps)",
+            yes()
+            if len(wins) == len(probs)
+            else partly(f"not on {', '.join(p for p in probs if p not in wins)}")
+            if wins
+            else no(),
+        )
+    )
+
+    hill = "delayed-reward-hill"
+    sig = s[hill]["sigmoidal"]["rank"] if hill in s else None
+    rows.append(
+        Finding(
+            "the sigmoidal credit assignment learns fastest when its lambda is steep enough (chapter 6)",
+            "figs. 6.7-6.8, on the hill",
+            f"the sigmoidal member's rank: {rank_text('sigmoidal')}",
+            partly("the hill is not in this comparison")
+            if sig is None
+            else judge(sig == 1, otherwise=no("at this one setting (-1, 4); chapter 6 sweeps lambda and theta")),
+        )
+    )
+
+    cliff = "thesis-cliff"
+    if cliff in s:
+        q, sarsa = (float(cmp.results[cliff][m].reward.sum(axis=1).mean()) for m in ("Q-learning", "SARSA"))
+        episodes = cmp.episodes[cliff]
+        rows.append(
+            Finding(
+                "SARSA earns more online reward than Q-learning on the cliff (chapter 5)",
+                "fig. 5.2, 2,000 episodes",
+                f"over the first {episodes:,} episodes: SARSA {sarsa:,.0f}, Q-learning {q:,.0f} total reward per run",
+                judge(
+                    sarsa > q,
+                    otherwise=partly(
+                        f"not at the thesis's scale: {episodes:,} episodes are too few (chapter 5 runs 2,000)"
+                    )
+                    if episodes < 2000
+                    else no(),
+                ),
+            )
+        )
+
+    def per_step(p, family):
+        return s[p][family]["total_updates"] / s[p][family]["total_steps"]
+
+    above_one = all(per_step(p, "planning") > per_step(p, "one-step") for p in probs)
+    above_trace = [p for p in probs if per_step(p, "planning") > per_step(p, "trace")]
+    rows.append(
+        Finding(
+            "planning costs more computation per step (chapter 7)",
+            "fig. 7.4, CPU time",
+            "value updates per real step, planning against traces: "
+            + ", ".join(f"{p} {per_step(p, 'planning'):.1f} against {per_step(p, 'trace'):.1f}" for p in probs),
+            (
+                yes()
+                if len(above_trace) == len(probs)
+                else partly("more than one-step learning; against traces, it depends on how long the traces grow")
+            )
+            if above_one
+            else no("not even more than one-step learning"),
+        )
+    )
+    return rows

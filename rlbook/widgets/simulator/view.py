@@ -501,7 +501,7 @@ class Simulator:
         fig = self.editor_figure
         fig.clear()
         ax = fig.add_subplot()
-        title = f"{world.name}: DP values and policy (gamma {self.model.dp_gamma:g})"
+        title = f"{world.name}\nDP values and policy, gamma {self.model.dp_gamma:g}"  # two lines: no clipping
         plot.maze(world, ax=ax, values=solution.V, policy=solution.Q, title=title, legend=False)
         if world.wind is not None:
             for c, strength in enumerate(world.wind):
@@ -552,7 +552,7 @@ class Simulator:
             Q = result.Q[0]
             path = greedy_path(world, Q, max_steps=4 * world.n_states)
             values = np.where(world.terminal, 0.0, Q.max(axis=1))
-            plot.maze(world, ax=ax, values=values, policy=Q, path=path, title=f"{name}: max Q, greedy policy and path")
+            plot.maze(world, ax=ax, values=values, policy=Q, path=path, title=f"{name}\nmax Q, greedy policy and path")
         self._show_agent()
 
     # -- display -------------------------------------------------------------------------------------
