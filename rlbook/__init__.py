@@ -97,8 +97,8 @@ __all__ = [
 def __getattr__(name):
     if name in _LAZY:
         return import_module(f".{name}", __name__)
-    if name == "doctor":  # the function rl.doctor(), loaded on first use (rlbook/doctor.py)
-        from .doctor import doctor
+    if name == "doctor":  # the function rl.doctor(), loaded on first use (rlbook/diagnose.py)
+        from .diagnose import doctor
 
         globals()["doctor"] = doctor
         return doctor

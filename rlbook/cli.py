@@ -222,7 +222,7 @@ def _lab(args) -> int:
 
 
 def _doctor(args) -> int:
-    from .doctor import doctor
+    from .diagnose import doctor
 
     diagnosis = doctor()
     print(diagnosis.text())

@@ -405,13 +405,4 @@ def doctor() -> Diagnosis:
     return Diagnosis(checks)
 
 
-class _CallableModule(type(sys)):
-    """``import rlbook.doctor`` makes ``rl.doctor`` this module: calling it still runs the checks."""
-
-    def __call__(self):
-        return doctor()
-
-
-sys.modules[__name__].__class__ = _CallableModule
-
 __all__ = ["doctor", "Diagnosis", "Check"]

@@ -11,7 +11,7 @@ import rlbook as rl
 from rlbook.cli import main
 
 # The module (rl.doctor and `from rlbook import doctor` are the function).
-doc = importlib.import_module("rlbook.doctor")
+doc = importlib.import_module("rlbook.diagnose")
 
 REAL_VERSION = doc.installed_version
 
@@ -62,9 +62,9 @@ def test_a_healthy_environment_is_all_ok_and_exits_0(healthy, capsys):
     assert len(out) == len(d.checks) + 1 and out[-1] == "Ready for a lesson."
 
 
-def test_rl_doctor_is_callable_even_after_its_module_is_imported(healthy):
-    assert callable(rl.doctor) and rl.doctor().ok
-    assert doc().ok  # the module object itself runs the checks too
+def test_rl_doctor_stays_the_function_after_its_module_is_imported(healthy):
+    # The module is rlbook.diagnose, not rlbook.doctor, so importing it never shadows rl.doctor.
+    assert rl.doctor is doc.doctor and rl.doctor().ok
 
 
 def test_missing_numba_says_the_chapters_still_run(healthy, monkeypatch, capsys):
