@@ -429,3 +429,15 @@ def test_delta_check_verdicts_follow_the_numbers():
 
     mixed = Comparison({"every step": cmp["every step"], "skip delta = 0": other["skip delta = 0"]})
     assert figures.evaluate("6.10", mixed)[2].verdict.level == "no"
+
+
+def test_fig_6_5_findings_follow_the_measured_differences():
+    from rlbook.figures import ch6
+
+    check = ch6.equivalence_check(episodes=30)
+    levels = [f.verdict.level for f in ch6.equivalence_findings(check)]
+    assert levels == ["yes", "yes", "partly"]
+    # A backward view that drifted from the lambda-return must not pass as equal.
+    check.max_abs["TD(lambda) vs lambda-return"] = check.max_abs["TD(lambda) vs lambda-return"] + 1e-3
+    assert ch6.equivalence_findings(check)[0].verdict.level == "no"
+    assert "30 random episodes" in str(rl.figures.verdicts("6.5", check))

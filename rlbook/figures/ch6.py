@@ -1321,3 +1321,51 @@ def delta_check_findings(cmp) -> list:
             judge(same, otherwise=no("the check changes what is learnt")),
         ),
     ]
+
+
+def _equivalence_scale(check) -> str:
+    s = check.settings
+    return f"{s['episodes']:,} random episodes of 1 to {s['max_T']} steps (seed {s['seed']})"
+
+
+@findings(
+    "6.5",
+    experiment=equivalence_check,
+    thesis_scale=dict(episodes=200),
+    reading="the thesis proves the equality (sec. 6.3) and shows no numbers: these episodes are ours",
+    scale=_equivalence_scale,
+)
+def equivalence_findings(check) -> list:
+    """Fig 6.5, numerical: the offline backward view equals the forward view where the algebra
+    says so, and how far TD(lambda, theta) is from the sigmoidal return as printed (eq. 6.8)."""
+    exact = 1e-12  # a few roundings of numbers of order 1
+    worst = dict((name, w) for name, w, _ in check.table())
+    median = dict((name, m) for name, _, m in check.table())
+    n = {name: len(v) for name, v in check.max_abs.items()}
+    acc, rep = "TD(lambda) vs lambda-return", "replacing TD(lambda) vs lambda-return"
+    mc, literal = "TD(lambda,theta) vs tail-to-MC return", "TD(lambda,theta) vs eq. 6.8 as printed"
+    return [
+        Finding(
+            "offline TD(lambda) with accumulating traces makes the lambda-return's updates",
+            "proved (sec. 6.3, the weight matrix of fig 6.5)",
+            f"largest difference {worst[acc]:.1e} over {n[acc]} episodes (lambda in {{0, 1, random}}, "
+            "gamma 1 or random, revisits allowed)",
+            judge(worst[acc] < exact, otherwise=no("the views differ"), why="to rounding"),
+        ),
+        Finding(
+            "with replacing traces the equality needs episodes without revisits",
+            "not stated (our addition)",
+            f"on {n[rep]} episodes with a revisit the updates differ by {100 * median[rep]:.1f} % (median)",
+            judge(median[rep] > 1e-6, otherwise=no("no difference found"), why="as expected"),
+        ),
+        Finding(
+            "TD(lambda, theta)'s traces (eqs. 6.20-6.25) implement the sigmoidal return",
+            "derived (sec. 6.4)",
+            f"exact against the return that hands the rest of the credit to the Monte Carlo tail "
+            f"(largest difference {worst[mc]:.1e}); {100 * median[literal]:.0f} % (median) from eq. 6.8 as printed, "
+            f"a gap that is exactly alpha (1 - W) R^MC per visit (left over: {check.tail_residual:.1e})",
+            partly("exact for the tail-to-MC reading, not for eq. 6.8 as printed")
+            if worst[mc] < exact and check.tail_residual < exact
+            else no("the derivation does not match either return"),
+        ),
+    ]

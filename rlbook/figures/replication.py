@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import os
 import platform
 import re
 import subprocess
@@ -374,6 +375,8 @@ def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=10
 
         bar = tqdm(total=len(wanted), desc="figures", unit="fig")
     sections, summary = [], []
+    # One bar for the report: the runs inside the studies keep quiet (rl.run reads RLBOOK_PROGRESS).
+    quiet, os.environ["RLBOOK_PROGRESS"] = os.environ.get("RLBOOK_PROGRESS"), "0"
     try:
         for key in order:
             study, numbers_here = studies[key]
@@ -392,6 +395,10 @@ def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=10
                 if bar is not None:
                     bar.update(len(numbers_here) - (bar.n - start))
     finally:
+        if quiet is None:
+            os.environ.pop("RLBOOK_PROGRESS", None)
+        else:
+            os.environ["RLBOOK_PROGRESS"] = quiet
         if bar is not None:
             bar.close()
 
