@@ -291,3 +291,22 @@ def test_auto_is_the_dp_default_and_picks_numba_here():
         np.testing.assert_array_equal(auto.V, rl.value_iteration(mdp, gamma=0.9, backend=backend).V)
     with pytest.raises(ValueError, match="backend must be one of 'auto', 'numba', 'reference', got 'gpu'"):
         rl.value_iteration(mdp, gamma=0.9, backend="gpu")
+
+
+# -- every chapter without numba: minutes each on the reference backend, so opt-in ---------------------
+EVERY_CHAPTER = sorted((ROOT / "chapters").glob("*.ipynb"))
+
+
+@pytest.mark.skipif(
+    os.environ.get("RLBOOK_NO_NUMBA_CHAPTERS") != "1",
+    reason="set RLBOOK_NO_NUMBA_CHAPTERS=1 to execute every chapter with numba hidden (about 20 minutes)",
+)
+@pytest.mark.parametrize("chapter", EVERY_CHAPTER, ids=[p.stem for p in EVERY_CHAPTER])
+def test_every_chapter_executes_without_numba(hidden, tmp_path, chapter):
+    out = tmp_path / "executed.ipynb"
+    _run([sys.executable, "-c", EXECUTE_SCRIPT, str(chapter), str(out), str(chapter.parent)], hidden, timeout=1200)
+    import nbformat
+
+    nb = nbformat.read(out, as_version=4)
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
+    assert errors == [], [f"{e.ename}: {e.evalue}" for e in errors]
