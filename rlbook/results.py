@@ -7,11 +7,16 @@ Every record is an array of shape ``(runs, episodes)``; ``Q`` has shape
 is ``values[r, :count[r]]``, and ``cut[r]`` says the cap stopped it). ``save`` writes one ``.npz``
 file (arrays stored bit for bit, the metadata as JSON inside it; never pickle), atomically, so a
 failed save leaves the old file intact, and ``load`` reads it back equal to the last bit, or
-refuses a truncated or foreign file with a ValueError.
+refuses a truncated or foreign file with a ValueError. The archive is written by ``archive_bytes``
+with fixed timestamps, order and compression, so the same results give the same bytes; the
+measured CPU times and the backend are kept in entries of their own (``volatile_entries``), the
+only ones two equal computations may write differently. Files written by ``np.savez_compressed``
+(rlbook before this writer, with the backend in the metadata) load as before.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import zipfile
 import zlib
@@ -176,7 +181,7 @@ class RunResult:
         arrays, meta = _read(path, "RunResult")
         try:
             return cls._from_payload(arrays, meta)
-        except (KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError, ValueError, AttributeError) as error:
             raise ValueError(f"{path} is not a complete RunResult file: {_reason(error)}") from None
 
 
@@ -231,17 +236,28 @@ class Comparison:
         return f"Comparison({', '.join(self.results)})"
 
     def save(self, path) -> Path:
+        """Write one .npz file atomically (the same results give the same bytes but for the CPU times
+        and the backends, see ``archive_bytes``)."""
+        arrays, meta = self.payload()
+        return _write(path, arrays, {"kind": "Comparison", **meta})
+
+    @classmethod
+    def load(cls, path) -> Comparison:
+        arrays, meta = _read(path, "Comparison")
+        return cls.from_payload(arrays, meta, path)
+
+    def payload(self) -> tuple:
+        """The arrays and the JSON metadata (``names``, ``results``) that a file of these results holds."""
         arrays, metas = {}, []
         for i, res in enumerate(self.results.values()):
             a, m = res._payload(prefix=f"{i}/")
             arrays.update(a)
             metas.append(m)
-        meta = {"kind": "Comparison", "names": self.names(), "results": metas}
-        return _write(path, arrays, meta)
+        return arrays, {"names": self.names(), "results": metas}
 
     @classmethod
-    def load(cls, path) -> Comparison:
-        arrays, meta = _read(path, "Comparison")
+    def from_payload(cls, arrays, meta, path="the file") -> Comparison:
+        """The Comparison of ``payload()``'s arrays and metadata; a ValueError if they are incomplete."""
         try:
             return cls(
                 {
@@ -249,7 +265,7 @@ class Comparison:
                     for i, (name, m) in enumerate(zip(meta["names"], meta["results"], strict=True))
                 }
             )
-        except (KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError, ValueError, AttributeError) as error:
             raise ValueError(f"{path} is not a complete Comparison file: {_reason(error)}") from None
 
 
@@ -262,11 +278,81 @@ def _npz_path(path) -> Path:
     return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
 
-def _write(path, arrays, meta) -> Path:
-    """One .npz file, written atomically (``rlbook/files.py``): a failed save keeps the old file."""
+# Zip entries get this timestamp (the earliest a zip can hold), so the same results give the same
+# bytes whenever they are saved; np.savez would stamp each entry with the time of the save.
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+# Entries whose content differs between two saves of the same computation: the measured CPU time and
+# the backend that ran it. They are written last, so every other entry can be compared byte for byte.
+VOLATILE_ENTRY = "volatile"
+
+
+def volatile_entries(names) -> list:
+    """Of an archive's entry names, those that may differ between two equal computations: the CPU
+    times (``cpu_time.npy``, ``0/cpu_time.npy``, ...) and the backend metadata (``volatile.npy``)."""
+    return [n for n in names if n.removesuffix(".npy").rsplit("/", 1)[-1] in ("cpu_time", VOLATILE_ENTRY)]
+
+
+def archive_bytes(arrays: dict, meta: dict, volatile: dict | None = None) -> bytes:
+    """The bytes of an rlbook archive: an .npz (``np.load`` reads it) with one ``.npy`` entry per
+    array, the metadata as a JSON string entry ``meta``, and the ``volatile`` metadata (the
+    backend) as a JSON entry of its own. Deterministic: fixed entry order (the metadata, the arrays
+    as given, then the CPU times and the volatile entry), fixed timestamps and compression, and JSON
+    with sorted keys. Never pickle: an object array is refused."""
+    stable = [(k, v) for k, v in arrays.items() if not volatile_entries([k])]
+    measured = [(k, v) for k, v in arrays.items() if volatile_entries([k])]
+    entries = [("meta", np.array(json.dumps(meta, sort_keys=True)))] + stable + measured
+    entries.append((VOLATILE_ENTRY, np.array(json.dumps(volatile or {}, sort_keys=True))))
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, value in entries:
+            array = np.asarray(value)
+            if array.dtype.hasobject:
+                raise TypeError(f"entry {name!r} holds Python objects; rlbook files hold numbers and text only")
+            npy = io.BytesIO()
+            np.lib.format.write_array(npy, array, allow_pickle=False)
+            info = zipfile.ZipInfo(name + ".npy", date_time=ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.create_system = 3  # the same bytes on every platform
+            info.external_attr = 0o644 << 16
+            archive.writestr(info, npy.getvalue(), compresslevel=6)
+    return buffer.getvalue()
+
+
+def write_archive(path, arrays, meta, volatile=None) -> Path:
+    """One .npz archive (``archive_bytes``), written atomically (``rlbook/files.py``): a failed save
+    keeps the old file."""
     path = _npz_path(path)
-    atomic_write(path, lambda f: np.savez_compressed(f, **arrays, meta=np.array(json.dumps(meta))))
+    atomic_write(path, lambda f: f.write(archive_bytes(arrays, meta, volatile)))
     return path
+
+
+def _write(path, arrays, meta) -> Path:
+    # The backend says where the results were computed, not what they are: it goes to the volatile
+    # entry, out of the part that two equal computations must write byte for byte.
+    meta = dict(meta)
+    if isinstance(meta.get("results"), list):  # a Comparison (or a session): one backend per result
+        volatile = {"backends": [m["backend"] for m in meta["results"]]}
+        meta["results"] = [{k: v for k, v in m.items() if k != "backend"} for m in meta["results"]]
+    else:
+        volatile = {"backend": meta.pop("backend")}
+    return write_archive(path, arrays, meta, volatile)
+
+
+def _merge_volatile(meta, volatile):
+    """Put the backend(s) of the volatile entry back into the metadata (files written before the
+    volatile entry existed have them in the metadata already)."""
+    if not isinstance(volatile, dict):
+        raise ValueError(f"the volatile entry must be a JSON object, got {type(volatile).__name__}")
+    if "backend" in volatile:
+        meta["backend"] = volatile["backend"]
+    if "backends" in volatile:
+        results = meta.get("results")
+        if not isinstance(results, list) or len(results) != len(volatile["backends"]):
+            raise ValueError("the volatile entry names a backend per result, but the results do not match")
+        for m, backend in zip(results, volatile["backends"], strict=True):
+            if isinstance(m, dict):
+                m["backend"] = backend
+    return meta
 
 
 def _reason(error) -> str:
@@ -288,13 +374,23 @@ def _read(path, kind):
     with data:
         try:
             meta = json.loads(str(data["meta"]))
-            arrays = {k: data[k] for k in data.files if k != "meta"}
+            volatile = json.loads(str(data[VOLATILE_ENTRY])) if VOLATILE_ENTRY in data.files else {}
+            arrays = {k: data[k] for k in data.files if k not in ("meta", VOLATILE_ENTRY)}
         except KeyError:
             raise ValueError(
                 f"{path} is an .npz archive but not a result file of rlbook (it has no metadata)"
             ) from None
         except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+            if "pickle" in str(error):  # never suggest unpickling: that runs code from the file
+                raise ValueError(
+                    f"{path} is not a result file of rlbook: it holds Python objects, which rlbook never loads"
+                ) from None
             raise ValueError(f"{path} is damaged or truncated: {error}") from None
+    if isinstance(meta, dict):
+        try:
+            meta = _merge_volatile(meta, volatile)
+        except ValueError as error:
+            raise ValueError(f"{path} is not a consistent result file of rlbook: {error}") from None
     if not isinstance(meta, dict) or meta.get("kind") != kind:
         found = meta.get("kind") if isinstance(meta, dict) else type(meta).__name__
         raise ValueError(f"{path} holds a {found}, not a {kind}")

@@ -286,11 +286,11 @@ def test_a_failed_save_leaves_the_old_file_intact(tmp_path, monkeypatch):
     sim.model.episodes = 7
     sim.run()
 
-    def broken(file, **arrays):
+    def broken(file, *args, **kwargs):
         file.write(b"PK\x03\x04 half an archive")
         raise OSError("disk full")
 
-    monkeypatch.setattr(np, "savez_compressed", broken)
+    monkeypatch.setattr(np.lib.format, "write_array", broken)  # what the results writer calls per entry
     sim.save_results(tmp_path / "set")
     assert sim.status == "OSError: disk full"
     assert npz.read_bytes() == old

@@ -28,6 +28,8 @@ writes a student's verdicts, and ``rlbook verdicts FOLDER -o summary.csv`` colle
 from __future__ import annotations
 
 import contextlib
+import functools
+import inspect
 import math
 import os
 import signal
@@ -84,8 +86,14 @@ class Report:
             lines.append("  All checks passed.")
         return "\n".join(lines)
 
+    def __post_init__(self):
+        _LATEST.report = self  # the report a check is building, for a verdict if the check breaks
+
     def __repr__(self):
         return self.text()
+
+
+_LATEST = threading.local()
 
 
 def grading() -> bool:
@@ -146,8 +154,26 @@ def call(fn, args, case, limit=TIME_LIMIT):
         raise Fail(f"did not return within {limit:g} s on case {case} (an endless loop?)") from None
     except NotImplementedError:
         raise Fail("not written yet (the function raises NotImplementedError)") from None
+    except SystemExit:  # exit() or sys.exit() in the student's code: a verdict, not a dead kernel
+        raise Fail(f"called exit() on case {case}; return a value instead") from None
     except Exception as error:  # noqa: BLE001 - the student's error, reported in one line
-        raise Fail(f"raised {type(error).__name__}: {error} on case {case}") from None
+        raise Fail(f"raised {type(error).__name__}: {_said(error)} on case {case}") from None
+
+
+def _said(error) -> str:
+    """An exception's message, even if making it fails (a hostile ``__str__``)."""
+    try:
+        return str(error)
+    except Exception:  # noqa: BLE001
+        return "(a message that cannot be shown)"
+
+
+def _shown(value, width=60) -> str:
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001
+        text = f"a {type(value).__name__}"
+    return text if len(text) <= width else text[: width - 3] + "..."
 
 
 def criterion(report, name, points, cases, run_case):
@@ -159,7 +185,15 @@ def criterion(report, name, points, cases, run_case):
         report.hidden += len(hidden)
     try:
         for i, case in enumerate(todo, start=1):
-            run_case(i, case)
+            try:
+                run_case(i, case)
+            except Fail:
+                raise
+            except Exception as error:  # noqa: BLE001 - what the student returned broke the comparison
+                raise Fail(
+                    f"case {i}: the check could not use what your function returned "
+                    f"({type(error).__name__}: {_said(error)})"
+                ) from None
     except Fail as fail:
         report.criteria.append(Criterion(name, points, False, str(fail)))
         return False
@@ -250,3 +284,44 @@ from .export import clear_history, export, history, record  # noqa: E402
 __all__ = ["Report", "Criterion", "grading", "strip_source", "strip_notebook", "problem", "random_mdp"]
 __all__ += ["export", "history", "clear_history"]
 __all__ += import_chapters(__name__, __path__, globals())
+
+
+def _guarded(check):
+    """A check that always gives a verdict. An argument that is not a function is replaced by one
+    that raises a TypeError saying so (each criterion then fails with that reason), and an error
+    while the check prepares the student's code (registering a learner from it, say) becomes a
+    failed criterion of the check's report instead of a traceback. Ctrl-C still stops it."""
+    signature = inspect.signature(check)
+
+    @functools.wraps(check)
+    def guarded(*functions, quiet=False, **kwargs):
+        signature.bind(*functions, quiet=quiet, **kwargs)  # a wrong call of the check itself: its TypeError
+        functions = tuple(f if callable(f) else _not_a_function(k, f) for k, f in enumerate(functions, start=1))
+        _LATEST.report = None
+        try:
+            return check(*functions, quiet=quiet, **kwargs)
+        except Fail as fail:
+            reason = str(fail)
+        except SystemExit:
+            reason = "your code called exit(); return a value instead"
+        except Exception as error:  # noqa: BLE001 - shown as the verdict, never as a traceback
+            reason = f"the check could not run your function: {type(error).__name__}: {_said(error)}"
+        report = _LATEST.report or Report(f"rl.check.{check.__name__}")  # the criteria so far, if any
+        report.criteria.append(Criterion("the check can run your function", 1, False, reason))
+        return show(report, quiet)
+
+    return guarded
+
+
+def _not_a_function(k, given):
+    def stand_in(*args, **kwargs):
+        raise TypeError(f"argument {k} must be your function, got {type(given).__name__} {_shown(given)}")
+
+    return stand_in
+
+
+for _name in list(__all__):
+    _check = globals()[_name]
+    if inspect.isfunction(_check) and "quiet" in inspect.signature(_check).parameters:
+        globals()[_name] = _guarded(_check)
+del _name, _check

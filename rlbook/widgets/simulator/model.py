@@ -18,7 +18,9 @@ a test (or a notebook cell) can make, with the same effect.
   (``rlbook.workers.STOP_REQUESTED``) and keeps the agents that had finished.
 * **Files**: a problem is a plain-text map (``NAME.txt``, as ``GridWorld.text``) plus its options
   as JSON (``NAME.json``); a result set is an ``.npz`` (``Comparison.save``) plus JSON metadata
-  (the agents, episodes, runs, seed and the map). Never pickle; every file is written atomically
+  (the agents, episodes, runs, seed and the map); a *session* (``save_session``) is all of it in
+  one file, ``NAME.session.npz``: the problem, the agents, the settings and the results (if any),
+  so it is saved or kept as a whole. Never pickle; every file is written atomically
   (``rlbook.files.atomic_write``); a truncated or foreign file is refused with a ValueError.
 """
 
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import threading
 import time
 from dataclasses import dataclass, field
@@ -36,7 +39,7 @@ import numpy as np
 from ... import workers
 from ...files import atomic_write
 from ...parts import Bool, Choice, Int, Part, PartParam, Real, registered
-from ...results import Comparison, RunResult
+from ...results import Comparison, RunResult, _read, _write
 from ...worlds import GridWorld, Rewards, generators, problems
 from ...worlds.grid import TELEPORT_CELLS
 from ...worlds.rewards import FIELDS as REWARD_FIELDS
@@ -61,6 +64,8 @@ PAINT_KINDS = {
     "wind": "wind of the column",
 }
 PROBLEM_KIND, RESULTS_KIND, FORMAT = "rlbook-problem", "rlbook-results", 1
+SESSION_KIND = "SimulatorSession"
+MAX_SIDE = 100  # the largest random maze: its DP solution is redrawn after every click
 OPTIONS = (
     "actions",
     "slip",
@@ -276,7 +281,11 @@ class SimulatorModel:
         return self.set_world(problems.load(name, seed=seed))
 
     def new_problem(self, rows=10, cols=10, *, density=0.2, seed=0, actions=4, topology=False, max_gradient=None):
-        """A random maze (``rl.generators.random_maze``), optionally on a random landscape."""
+        """A random maze (``rl.generators.random_maze``), optionally on a random landscape; at most
+        ``MAX_SIDE`` cells a side (the editor redraws the solved maze after every click)."""
+        from ..._validate import check_int
+
+        rows, cols = check_int("rows", rows, 2, MAX_SIDE), check_int("cols", cols, 2, MAX_SIDE)
         text = generators.random_maze(rows, cols, density=density, seed=seed)
         heights = generators.random_heights(rows, cols, seed=seed) if topology else None
         world = GridWorld(
@@ -317,9 +326,13 @@ class SimulatorModel:
         if isinstance(col, bool) or not isinstance(col, (int, np.integer)) or not 0 <= col < cols:
             raise ValueError(f"col must be an integer in [0, {cols - 1}], got {col!r}")
         row, col = int(row), int(col)
-        if kind not in PAINT_KINDS:
+        if not isinstance(kind, str) or kind not in PAINT_KINDS:
             raise ValueError(f"kind must be one of {', '.join(map(repr, PAINT_KINDS))}, got {kind!r}")
         if kind == "wind":
+            from ..._validate import check_int
+
+            # A push beyond the grid's height moves no further (and a huge one would be slow to build).
+            strength = check_int("strength", strength, 0, rows)
             wind = [0] * cols if world.wind is None else [int(w) for w in world.wind]
             wind[col] = strength
             return self.change(wind=wind if any(wind) else None)
@@ -492,17 +505,92 @@ class SimulatorModel:
 
     def load_results(self, path) -> Comparison:
         """Read results saved by ``save_results`` (and the agents, settings and problem that made them)."""
+        from ..._validate import check_int
+
         npz, js = _results_paths(path)
         comparison = Comparison.load(npz)
         meta = _read_json(js, RESULTS_KIND) if js.exists() else None
         if meta is not None:
-            agents = [AgentSpec.from_json(a) for a in meta.get("agents", [])]
+            # Everything is checked before anything changes: a bad file leaves the model as it was.
+            agents_json = meta.get("agents", [])
+            if not isinstance(agents_json, list):
+                raise ValueError(f"{js}: agents must be a list, got {type(agents_json).__name__}")
+            agents = [AgentSpec.from_json(a) for a in agents_json]
             problem = meta.get("problem") or {}
-            if "map" in problem:
-                self.set_world(world_from_options(problem["map"], problem.get("options", {})))
+            if not isinstance(problem, dict):
+                raise ValueError(f"{js}: problem must be a JSON object, got {type(problem).__name__}")
+            world = world_from_options(problem["map"], problem.get("options", {})) if "map" in problem else None
+            settings = (
+                check_int("episodes", meta.get("episodes"), 1),
+                check_int("runs", meta.get("runs"), 1),
+                check_int("seed", meta.get("seed"), 0),
+            )
+            if world is not None:
+                self.set_world(world)
             self.agents = {a.name: a for a in agents}
-            self.episodes, self.runs, self.seed = meta.get("episodes"), meta.get("runs"), meta.get("seed")
+            self.episodes, self.runs, self.seed = settings
         self.results = dict(comparison.items())
+        return comparison
+
+    # -- sessions: everything in one file ----------------------------------------------------------
+    def session_json(self) -> dict:
+        """The problem, the agents and the settings, as JSON values."""
+        return {
+            "format": FORMAT,
+            "episodes": self.episodes,
+            "runs": self.runs,
+            "seed": self.seed,
+            "dp_gamma": self.dp_gamma,
+            "stopped": self.stopped,
+            "agents": [spec.to_json() for spec in self.agents.values()],
+            "problem": {"map": self.world.text, "options": world_options(self.world)},
+        }
+
+    def save_session(self, path) -> Path:
+        """Write the whole session (problem, agents, settings and results) to one file,
+        ``NAME.session.npz``, atomically: a failed save leaves the previous session intact."""
+        arrays, meta = self.comparison().payload()
+        return _write(_session_path(path), arrays, {"kind": SESSION_KIND, **meta, "session": self.session_json()})
+
+    def load_session(self, path) -> Comparison:
+        """Read a session written by ``save_session``. Everything is checked before anything
+        changes: a truncated, foreign or inconsistent file is refused with a ValueError and the
+        model is left as it was."""
+        path = _session_path(path)
+        arrays, meta = _read(path, SESSION_KIND)
+        comparison = Comparison.from_payload(arrays, meta, path)
+        session = meta.get("session")
+        if not isinstance(session, dict) or session.get("format") != FORMAT:
+            raise ValueError(f"{path} has no session of format {FORMAT} (the problem, agents and settings)")
+        from ..._validate import check_int
+
+        problem = session.get("problem")
+        if not isinstance(problem, dict) or not isinstance(problem.get("map"), str):
+            raise ValueError(f"{path}: the session has no problem map")
+        world = world_from_options(problem["map"], problem.get("options", {}))
+        agents_json = session.get("agents", [])
+        if not isinstance(agents_json, list):
+            raise ValueError(f"{path}: the session's agents must be a list, got {type(agents_json).__name__}")
+        agents = {}
+        for data in agents_json:
+            spec = AgentSpec.from_json(data)
+            if spec.name in agents:
+                raise ValueError(f"{path}: two agents are named {spec.name!r}")
+            spec.build()  # the parts' own checks: a bad value is refused now, not at Run
+            agents[spec.name] = spec
+        episodes = check_int("episodes", session.get("episodes"), 1)
+        runs = check_int("runs", session.get("runs"), 1)
+        seed = check_int("seed", session.get("seed"), 0)
+        dp_gamma = session.get("dp_gamma", self.dp_gamma)
+        if isinstance(dp_gamma, bool) or not isinstance(dp_gamma, (int, float)) or not 0 <= dp_gamma < 1:
+            raise ValueError(f"{path}: dp_gamma must be a number in [0, 1), got {dp_gamma!r}")
+        unknown = sorted(set(comparison.names()) - set(agents))
+        if unknown:
+            raise ValueError(f"{path}: results of agents {unknown} that the session does not have")
+        self.set_world(world)
+        self.agents, self.results = agents, dict(comparison.items())
+        self.episodes, self.runs, self.seed, self.dp_gamma = episodes, runs, seed, float(dp_gamma)
+        self.stopped = bool(session.get("stopped", False))
         return comparison
 
 
@@ -607,6 +695,16 @@ def _stem(path, suffixes):
 def _problem_paths(path):
     stem = _stem(path, (".txt", ".json"))
     return stem.with_name(stem.name + ".txt"), stem.with_name(stem.name + ".json")
+
+
+def _session_path(path) -> Path:
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path must be a str or a path, got {type(path).__name__}")
+    stem = Path(path)
+    if stem.name.endswith(".session.npz"):
+        return stem
+    stem = _stem(stem, (".npz", ".json"))
+    return stem.with_name(stem.name + ".session.npz")
 
 
 def _results_paths(path):

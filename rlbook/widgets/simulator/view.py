@@ -47,7 +47,8 @@ class Simulator:
     control has a Python twin: ``paint(row, col, kind)``, ``load_problem(name)``,
     ``new_problem(rows, cols, ...)``, ``set_rewards(...)``, ``set_slip(...)``,
     ``add_agent(learner, ...)``, ``start()`` / ``run()`` / ``stop()`` / ``wait()``,
-    ``save_problem(path)``, ``save_results(path)`` and their ``load_*``. ``status`` is the text of
+    ``save_problem(path)``, ``save_results(path)``, ``save_session(path)`` (all of it in one file)
+    and their ``load_*``. ``status`` is the text of
     the status line (the last message or error).
     """
 
@@ -135,6 +136,8 @@ class Simulator:
         self.w_load_problem = w.Button(description="Load problem file")
         self.w_save_results = w.Button(description="Save results")
         self.w_load_results = w.Button(description="Load results")
+        self.w_save_session = w.Button(description="Save session", tooltip="problem, agents, settings and results")
+        self.w_load_session = w.Button(description="Load session", tooltip="problem, agents, settings and results")
 
         self._wire()
         self.widget = w.VBox(
@@ -166,7 +169,7 @@ class Simulator:
                 self.agent_view,
                 w.HTML("<b>5. Files</b>"),
                 w.HBox([self.w_path, self.w_save_problem, self.w_load_problem]),
-                w.HBox([self.w_save_results, self.w_load_results]),
+                w.HBox([self.w_save_results, self.w_load_results, self.w_save_session, self.w_load_session]),
                 self.status_html,
             ]
         )
@@ -196,7 +199,7 @@ class Simulator:
 
     def paint(self, row, col, kind, *, to=None, reward=0.0, strength=1):
         """Change cell (row, col) exactly as a click of the editor does (see ``SimulatorModel.paint``)."""
-        what = PAINT_KINDS.get(kind, kind)
+        what = PAINT_KINDS.get(kind, kind) if isinstance(kind, str) else kind
         return self._act(
             lambda: self.model.paint(row, col, kind, to=to, reward=reward, strength=strength),
             f"painted ({row}, {col}) {what}",
@@ -227,8 +230,10 @@ class Simulator:
             self._sync_agents()
 
     def run(self):
-        """Run every agent now, in this thread (a notebook cell waits for it); returns the results."""
-        self._prepare_run()
+        """Run every agent now, in this thread (a notebook cell waits for it); returns the results
+        (None, with the reason in the status line, if the settings or the agents are not valid)."""
+        if not self._prepare_run():
+            return None
         try:
             return self._run_body()
         finally:
@@ -295,6 +300,31 @@ class Simulator:
             self._say(f"loaded {len(loaded)} results from {path}: {', '.join(loaded.names())}")
         return loaded
 
+    def save_session(self, path):
+        """Save the problem, the agents, the settings and the results in one file, ``NAME.session.npz``."""
+        if self.running:
+            self._say("a run is going on: Stop it before saving the session")
+            return None
+        saved = self._act(lambda: self.model.save_session(path), None, redraw=False)
+        if saved is not None:
+            self._say(
+                f"saved the session ({len(self.model.agents)} agents, {len(self.model.results)} results) to {saved}"
+            )
+        return saved
+
+    def load_session(self, path):
+        """Load a session saved by ``save_session``; a bad file shows in the status line and changes nothing."""
+        if self.running:
+            self._say("a run is going on: Stop it before loading a session")
+            return None
+        loaded = self._act(lambda: self.model.load_session(path), None)
+        if loaded is not None:
+            self._sync_run_settings()
+            self._sync_agents()
+            self._draw_results()
+            self._say(f"loaded the session {path}: {len(self.model.agents)} agents, {len(loaded)} results")
+        return loaded
+
     # -- status ------------------------------------------------------------------------------------
     def _say(self, text):
         self.status, self.error = text, None
@@ -312,6 +342,9 @@ class Simulator:
         try:
             out = action()
         except (ValueError, TypeError, KeyError, OSError) as error:
+            self._fail(error)
+            return None
+        except Exception as error:  # noqa: BLE001 - a bug of ours, still shown and not raised out of a click
             self._fail(error)
             return None
         if redraw:
@@ -347,6 +380,8 @@ class Simulator:
         click(self.w_load_problem, lambda: self.load_problem_file(self.w_path.value))
         click(self.w_save_results, lambda: self.save_results(self.w_path.value))
         click(self.w_load_results, lambda: self.load_results(self.w_path.value))
+        click(self.w_save_session, lambda: self.save_session(self.w_path.value))
+        click(self.w_load_session, lambda: self.load_session(self.w_path.value))
         self.w_learner.observe(lambda _: self._guard(self._show_learner_form), names="value")
         self.w_explore.observe(lambda _: self._guard(self._show_explore_form), names="value")
         self.w_cost.observe(lambda _: self._guard(self._draw_results), names="value")
