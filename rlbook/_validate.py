@@ -50,7 +50,11 @@ def check_int(name: str, value, low=None, high=None) -> int:
 
 def check_choice(name: str, value, choices) -> str:
     """Return ``value`` after checking it is one of ``choices``."""
-    if value not in choices:
+    try:
+        found = value in choices
+    except (TypeError, ValueError):  # an array compares elementwise: no single truth value
+        found = False
+    if not found:
         allowed = ", ".join(repr(c) for c in choices)
         raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
     return value

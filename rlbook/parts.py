@@ -93,7 +93,10 @@ class Real(Param):
         if self.also and isinstance(value, numbers.Real) and not isinstance(value, bool) and value in self.also:
             return float(value)
         try:
-            return check_real(self.name, value, self.low, self.high, low_open=self.low_open, high_open=self.high_open)
+            value = check_real(self.name, value, self.low, self.high, low_open=self.low_open, high_open=self.high_open)
+            if math.isinf(value):  # an open end is still a finite number: inf in a kernel makes NaN
+                raise ValueError(f"{self.name} must be a finite number, got {value!r}")
+            return value
         except ValueError as error:
             if not self.also:
                 raise
@@ -123,15 +126,19 @@ class Real(Param):
         return bad
 
 
+INT_BOUND = 2**62  # where an Int without a declared bound stops: the kernels hold it in an int64
+
+
 class Int(Param):
-    """An integer in [low, high]."""
+    """An integer in [low, high] (an open end stops at +-2**62, which the kernels' int64 holds)."""
 
     def __init__(self, default, low=None, high=None, *, doc=""):
         super().__init__(default, doc)
         self.low, self.high = low, high
 
     def check(self, value):
-        return check_int(self.name, value, self.low, self.high)
+        low = -INT_BOUND if self.low is None else self.low
+        return check_int(self.name, value, low, INT_BOUND if self.high is None else self.high)
 
     def to_kernel(self, value):
         return int(value)

@@ -106,3 +106,12 @@ def test_teleport_cells_need_destinations_and_terminals_are_required_unless_cont
     with pytest.raises(ValueError, match="continuing=True"):
         rl.GridWorld.from_text("S..")
     assert rl.GridWorld.from_text("S..", continuing=True).n_states == 3
+
+
+def test_a_huge_wind_is_refused_at_once():
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match="wind strengths must be at most 1000, got 1000000000000 in column 1"):
+        rl.GridWorld.from_text("S..\n..G", wind=[0, 10**12, 0])
+    assert time.perf_counter() - t0 < 1.0

@@ -346,7 +346,7 @@ class _SigmoidalTrace(Choice):
     """The trace rules of the sigmoidal learners: replacing or aggressive, never accumulating."""
 
     def check(self, value):
-        if value == "accumulating":
+        if isinstance(value, str) and value == "accumulating":
             raise ValueError(
                 "trace='accumulating' is not available for the sigmoidal learners: their credit trace is "
                 "replacing by construction (eq. 6.24 sets it to 1 at every visit); use 'replacing' or 'aggressive'"

@@ -26,6 +26,9 @@ import numpy as np
 from .._validate import check_int, check_real
 from . import graph
 
+MAX_SIDE = 1000  # rows and cols of a generated map: a million cells, far past any tabular experiment
+MAX_TRIES = 10_000  # redraws of random_maze, and blurs of random_heights: each pass costs a full map
+
 
 def _rng(seed):
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
@@ -62,7 +65,7 @@ def random_maze(rows, cols, *, density=0.25, seed=None, start=(0, 0), goal=(-1, 
 
     Parameters
     ----------
-    rows, cols : int >= 2
+    rows, cols : int in [2, 1000]
         Size of the maze (no border is drawn; the outer boundary is a wall anyway).
     density : float in [0, 1)
         Probability that a cell (other than start and goal) is an obstacle.
@@ -72,15 +75,15 @@ def random_maze(rows, cols, *, density=0.25, seed=None, start=(0, 0), goal=(-1, 
         Where ``S`` and ``G`` go; negative indices count from the end (default: corners).
     obstacle : ``"#"`` or ``"o"``
         Solid walls, or penetrative obstacles (crossable, painful) as in the thesis's fig 2.5.
-    tries : int >= 1
+    tries : int in [1, 10000]
         Draws before giving up and carving a path.
     """
-    rows = check_int("rows", rows, 2)
-    cols = check_int("cols", cols, 2)
+    rows = check_int("rows", rows, 2, MAX_SIDE)
+    cols = check_int("cols", cols, 2, MAX_SIDE)
     density = check_real("density", density, 0.0, 1.0, high_open=True)
     if obstacle not in ("#", "o"):
         raise ValueError(f"obstacle must be '#' (solid wall) or 'o' (penetrative obstacle), got {obstacle!r}")
-    tries = check_int("tries", tries, 1)
+    tries = check_int("tries", tries, 1, MAX_TRIES)
     start = _cell("start", start, rows, cols)
     goal = _cell("goal", goal, rows, cols)
     if start == goal:
@@ -114,8 +117,8 @@ def perfect_maze(rows, cols, *, seed=None, loops=0.0) -> str:
     of the remaining inner walls between corridors, opening alternative routes. Odd sizes fit best
     (even sizes leave the last row/column as walls where the tree cannot reach).
     """
-    rows = check_int("rows", rows, 3)
-    cols = check_int("cols", cols, 3)
+    rows = check_int("rows", rows, 3, MAX_SIDE)
+    cols = check_int("cols", cols, 3, MAX_SIDE)
     loops = check_real("loops", loops, 0.0, 1.0)
     rng = _rng(seed)
     cells = np.full((rows, cols), "#", dtype="<U1")
@@ -162,10 +165,10 @@ def random_heights(rows, cols, *, seed=None, levels=10, smoothness=2) -> np.ndar
     Uniform noise blurred ``smoothness`` times by a 3x3 box filter, then stretched to the levels.
     Pass it as ``topology=`` to a GridWorld (8 actions, gradient rewards).
     """
-    rows = check_int("rows", rows, 1)
-    cols = check_int("cols", cols, 1)
+    rows = check_int("rows", rows, 1, MAX_SIDE)
+    cols = check_int("cols", cols, 1, MAX_SIDE)
     levels = check_int("levels", levels, 2)
-    smoothness = check_int("smoothness", smoothness, 0)
+    smoothness = check_int("smoothness", smoothness, 0, MAX_TRIES)
     rng = _rng(seed)
     z = rng.random((rows, cols))
     for _ in range(smoothness):

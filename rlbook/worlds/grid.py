@@ -233,6 +233,9 @@ def slip_probabilities(slip) -> np.ndarray | None:
     return check_distribution("slip", arr / arr.sum(), len(SLIP_OFFSETS))
 
 
+MAX_WIND = 1000  # a wind stronger than the tallest map could be blows to the wall anyway
+
+
 def parse_wind(wind, n_cols) -> np.ndarray | None:
     """Check ``wind`` and return one non-negative integer strength per column (or None)."""
     if wind is None:
@@ -258,6 +261,9 @@ def parse_wind(wind, n_cols) -> np.ndarray | None:
                 raise ValueError(f"wind strengths must be non-negative integers, got {w!r} in column {c}")
         if w < 0:
             raise ValueError(f"wind strengths must be non-negative integers, got {w} in column {c}")
+        if w > MAX_WIND:
+            # the wind is applied cell by cell: a huge strength would only burn time against the wall
+            raise ValueError(f"wind strengths must be at most {MAX_WIND}, got {w} in column {c}")
         out.append(int(w))
     arr = np.array(out, dtype=np.int64)
     arr.setflags(write=False)
