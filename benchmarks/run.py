@@ -52,6 +52,10 @@ def find_c_reference():
 C_SOURCE = find_c_reference()
 
 C_RATIO_BUDGET = 0.5  # fast Q-learning / C, steps per second
+C_RATIO_GOAL = 0.8  # issue 11: the public call single-threaded, wall time
+OUTSIDE_GOAL = 0.05  # issue 11: time outside the episodes, share of the call
+CORES_GOAL, CORES_C_GOAL = 1.8, 1.5  # issue 11: n_jobs=-1 on 2 cores against one core, and against C
+SARSA_MAZE_BUDGET = 10.0  # issue 11: SARSA(0.9), random-100x100, 100 episodes x 10 runs, seconds
 REFERENCE_BUDGET = 100_000  # reference one-step learners, steps per second
 COLD_BUDGET, CACHED_BUDGET = 20.0, 2.0  # seconds
 MEMORY_BUDGET = 200.0  # MB
@@ -389,6 +393,173 @@ def section_c(repeats=5):
     }
 
 
+def c_missing():
+    """Why the C reference cannot run here, or None when gcc and the source are both found."""
+    if shutil.which("gcc") is None:
+        return "gcc not found"
+    if C_SOURCE is None:
+        return f"the C reference ({C_NAME}) was not found; set RLBOOK_C_BENCH to its file or folder"
+    return None
+
+
+def run_c(exe):
+    """One run of the C program at the section-2 size: its JSON line."""
+    out = subprocess.run([str(exe), str(C_EPISODES), str(C_RUNS)], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+CORES_EPISODES, CORES_RUNS = 25_000, 20  # a 20-run sweep, each run long enough to outweigh the set-up
+
+
+def section_cores(repeats=5):
+    """``n_jobs=1`` against ``n_jobs=-1`` against the single-threaded C, alternated; medians of the
+    pairs. Also the CPU seconds per wall second of the all-cores call: near the core count when the
+    threads really ran at once, lower when the machine was busy with other work."""
+    missing = c_missing()
+    if missing:
+        return {"error": missing}
+    world = rl.problems.load("sutton-cliff")
+    agent = rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))
+    for n_jobs in (1, -1):
+        rl.run(world, agent, episodes=10, runs=2, n_jobs=n_jobs)  # warm
+    rates = {"one": [], "all": [], "c": []}
+    pairs = {"all/one": [], "all/c": [], "one/c": []}
+    busy = []
+    identical = True
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "qlearning_cliff"
+        subprocess.run([shutil.which("gcc"), "-O2", "-march=native", "-o", str(exe), str(C_SOURCE)], check=True)
+        for i in range(repeats):
+            c_rate = run_c(exe)["steps_per_s"]
+            out = {}
+            for key, n_jobs in (("one", 1), ("all", -1)):
+                t0, cpu0 = time.perf_counter(), time.process_time()
+                res = rl.run(world, agent, episodes=CORES_EPISODES, runs=CORES_RUNS, seed=i, n_jobs=n_jobs)
+                wall = time.perf_counter() - t0
+                out[key] = (int(res.steps.sum()) / wall, (time.process_time() - cpu0) / wall, res)
+            identical &= bool(np.array_equal(out["one"][2].Q, out["all"][2].Q))
+            rates["c"].append(c_rate)
+            rates["one"].append(out["one"][0])
+            rates["all"].append(out["all"][0])
+            busy.append(out["all"][1])
+            pairs["all/one"].append(out["all"][0] / out["one"][0])
+            pairs["all/c"].append(out["all"][0] / c_rate)
+            pairs["one/c"].append(out["one"][0] / c_rate)
+    med = statistics.median
+    return {
+        "rates": {k: med(v) for k, v in rates.items()},
+        "pairs": {k: (med(v), min(v), max(v)) for k, v in pairs.items()},
+        "cpu_per_wall": med(busy),
+        "identical": identical,
+        "cores": os.cpu_count() or 1,
+        "repeats": repeats,
+    }
+
+
+PLANNING_STEPS = (1, 2, 5, 10, 20, 50, 100)
+
+
+def section_planning_cost():
+    """Cost per real step against n_planning (numba, Dyna maze), with the cost per planning update
+    over one-step Q-learning with the same parameters (N = 0)."""
+    world = rl.problems.load("sutton-dyna-maze")
+    q = steps_per_second(world, rl.QLearning(alpha=0.1, gamma=0.95), "numba", min_seconds=0.3, repeats=3, episodes=50)
+    base = 1e9 / q["wall"]
+    rows = [("Q-learning", 0, base, 0.0, None, 1.0)]
+    for name, cls in (("Dyna-Q", rl.DynaQ), ("Prioritized Sweeping", rl.PrioritizedSweeping)):
+        for n in PLANNING_STEPS:
+            agent = cls(alpha=0.1, gamma=0.95, n_planning=n)
+            rate = steps_per_second(world, agent, "numba", min_seconds=0.3, repeats=3, episodes=50)
+            res = rl.run(world, agent, episodes=50, runs=2, seed=0)
+            planned = float(res.episode_records["planning_updates"].sum()) / max(1, int(res.steps.sum()))
+            step_ns = 1e9 / rate["wall"]
+            update_ns = (step_ns - base) / planned if planned > 0 else None
+            rows.append((name, n, step_ns, planned, update_ns, step_ns / base))
+    return rows
+
+
+def section_sarsa_maze():
+    """SARSA(lambda=0.9) on random-100x100 (8 actions, slip), 100 episodes x 10 runs: wall seconds."""
+    world = rl.problems.load("random-100x100")
+    agent = rl.SarsaLambda(lam=0.9)
+    rl.run(world, agent, episodes=1, runs=1, max_steps=100)  # compile or load first
+    out = {"agent": repr(agent)}
+    for key, n_jobs in (("one", 1), ("all", -1)):
+        t0, cpu0 = time.perf_counter(), time.process_time()
+        res = rl.run(world, agent, episodes=100, runs=10, seed=0, n_jobs=n_jobs, progress=False)
+        out[key], out[key + "_cpu"] = time.perf_counter() - t0, time.process_time() - cpu0
+    out["steps"] = int(res.steps.sum())
+    return out
+
+
+def report_scale(cores, planning_cost, sarsa_maze) -> list:
+    lines = []
+    add = lines.append
+    add("## 11. All cores")
+    add("")
+    if "error" in cores:
+        add(f"Not measured: {cores['error']}.")
+        add("")
+    else:
+        r, p = cores["rates"], cores["pairs"]
+        add(
+            f"Q-learning on sutton-cliff as in section 2, a sweep of {CORES_RUNS} runs x {CORES_EPISODES:,} "
+            f"episodes, `n_jobs=1` then `n_jobs=-1` ({cores['cores']} cores), each pair after one run of the "
+            f"C program; medians of the {cores['repeats']} triples, ratios pair by pair. The C program uses "
+            "one core; we may use all."
+        )
+        add("")
+        add("| | steps/s (median) | ratio (pairs) | goal |")
+        add("|---|---:|---:|---|")
+        add(f"| C reference, one core | {fmt_rate(r['c'])} | | |")
+        lo_hi = f"{p['one/c'][1]:.2f}-{p['one/c'][2]:.2f}"
+        add(f"| rlbook, `n_jobs=1` | {fmt_rate(r['one'])} | {p['one/c'][0]:.2f}x C ({lo_hi}) | |")
+        ok_one, ok_c = p["all/one"][0] >= CORES_GOAL, p["all/c"][0] >= CORES_C_GOAL
+        add(
+            f"| rlbook, `n_jobs=-1` | {fmt_rate(r['all'])} | {p['all/one'][0]:.2f}x one core "
+            f"({p['all/one'][1]:.2f}-{p['all/one'][2]:.2f}) | >= {CORES_GOAL}x: {verdict(ok_one)} |"
+        )
+        add(
+            f"| | | {p['all/c'][0]:.2f}x C ({p['all/c'][1]:.2f}-{p['all/c'][2]:.2f}) | "
+            f">= {CORES_C_GOAL}x: {verdict(ok_c)} |"
+        )
+        add("")
+        add(
+            f"Identical numbers on one core and on all: {'yes' if cores['identical'] else 'NO'}. The all-cores "
+            f"call used {cores['cpu_per_wall']:.2f} CPU seconds per wall second (the kernels release the GIL; "
+            f"below {cores['cores']} means the machine was busy with other work and the ratios understate "
+            "the scaling). The runs are handed out one at a time from a shared counter, so the threads stay "
+            "balanced whatever the runs' lengths."
+        )
+        add("")
+    add("## 12. Cost per step against n_planning")
+    add("")
+    add(
+        "Numba, Sutton & Barto's Dyna maze, 50 episodes, alpha 0.1, gamma 0.95, epsilon-greedy 0.1: wall "
+        "time per real step; *updates/step*: planning updates per real step (fewer than N for Prioritized "
+        "Sweeping when its queue runs dry); *ns per update*: the extra time per planning update over one-step "
+        "Q-learning (N = 0)."
+    )
+    add("")
+    add("| learner | N | ns per real step | updates/step | ns per update | vs Q-learning |")
+    add("|---|---:|---:|---:|---:|---:|")
+    for name, n, step_ns, planned, update_ns, rel in planning_cost:
+        upd = "" if update_ns is None else f"{update_ns:.0f}"
+        add(f"| {name} | {n} | {step_ns:.0f} | {planned:.1f} | {upd} | {rel:.1f}x |")
+    add("")
+    add("## 13. SARSA(0.9) on the 100x100 maze")
+    add("")
+    one, every = sarsa_maze["one"], sarsa_maze["all"]
+    add(
+        f"`{sarsa_maze['agent']}` on random-100x100 (8 actions, slip), 100 episodes x 10 runs "
+        f"({sarsa_maze['steps']:,} steps): **{one:.1f} s** on one core ({sarsa_maze['one_cpu']:.1f} CPU s), "
+        f"{every:.1f} s with `n_jobs=-1` (budget {SARSA_MAZE_BUDGET:.0f} s wall, one core): "
+        f"{verdict(one < SARSA_MAZE_BUDGET)}."
+    )
+    add("")
+    return lines
+
+
 # -- (3) plain Python ------------------------------------------------------------------------------
 
 
@@ -722,16 +893,29 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds, m
         lo, hi = c["ratio_range"]
         add(
             f"**Ratio {c['ratio']:.2f}x (pairs {lo:.2f}-{hi:.2f}; budget >= {C_RATIO_BUDGET}x): "
-            f"{verdict(c['ratio'] >= C_RATIO_BUDGET)}.** SARSA: {c['sarsa_ratio']:.2f}x. Time outside the "
-            f"episodes (seeding, set-up, threads): {q['outside'] * 100:.0f} % of the call."
+            f"{verdict(c['ratio'] >= C_RATIO_BUDGET)}; issue 11's goal >= {C_RATIO_GOAL}x: "
+            f"{verdict(c['ratio'] >= C_RATIO_GOAL)}.** SARSA: {c['sarsa_ratio']:.2f}x. Time outside the "
+            f"episodes (seeding, set-up, threads): {q['outside'] * 100:.1f} % of the call (goal < "
+            f"{OUTSIDE_GOAL * 100:.0f} %: {verdict(q['outside'] < OUTSIDE_GOAL)})."
         )
         add("")
         add(
             "Where the rest goes: the C program hard-codes the 4x12 grid and uses xorshift128+; the kernel "
             "reads the general outcome tables (any world, slip, start distribution), draws NumPy's PCG64 "
             "stream (bit-identical to the reference backend), records five numbers and a clock reading per "
-            "episode and polls the stop flag. `rl.run` derives one PCG64 state per run from the SeedSequence "
-            "and makes one kernel call per worker thread for all runs."
+            "episode and polls the stop flag. `rl.run` derives every run's PCG64 state from the SeedSequence "
+            "at once, in numpy (`seed_streams`: 0.3 ms for 2000 runs, where one Generator per run took "
+            "21 ms, 5 % of the call), and makes one kernel call per worker thread for all runs. "
+            "Profiled with `perf` (cpu-clock samples mapped onto the loop's machine code): numba's "
+            "negative-index wraparound on every state and action index (a shift, a mask and an add on the "
+            "step's critical path; removed with an `llvm.assume` that they are >= 0) cost 14 %; the episode "
+            "left as a call passing ~120 words of arguments per episode cost 6 % (now inlined for the "
+            "one-step learners); reading `clock_gettime` (25-50 ns) after every episode of ~20 steps 10 % "
+            "(now the cycle counter per episode, turned into seconds with two clock readings per run); keeping "
+            "the PCG64 state in registers (a private copy on the stack) 2 %. "
+            "What remains is the step's chain of dependent loads, state -> Q row -> greedy action -> "
+            "next_state table -> next state, where C computes the next cell arithmetically, and the "
+            "128-bit multiply of PCG64 against xorshift128+."
         )
     add("## 3. Plain Python, for context")
     add("")
@@ -838,7 +1022,17 @@ def main():
     planning = section_planning()
     log("(10) slider to visible change in a real browser")
     browser = section_browser()
-    more = report_more(families, lambdas, planning) + report_browser(browser)
+    log("(11) all cores")
+    cores = section_cores()
+    log("(12) cost per step against n_planning")
+    planning_cost = section_planning_cost()
+    log("(13) SARSA(0.9) on the 100x100 maze")
+    sarsa_maze = section_sarsa_maze()
+    more = (
+        report_more(families, lambdas, planning)
+        + report_browser(browser)
+        + report_scale(cores, planning_cost, sarsa_maze)
+    )
     text = report(info, learners_rows, c, python, compile_, memory, sliders, time.perf_counter() - start, more)
     out = OUT if "--record" in sys.argv[1:] else ROOT / "work" / "BENCHMARKS.md"
     out.parent.mkdir(parents=True, exist_ok=True)

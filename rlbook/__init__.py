@@ -9,6 +9,7 @@ res = rl.run(world, agent, episodes=500, runs=10, seed=0)
 from importlib import import_module
 
 from .agents.base import Learner
+from .agents.loop import DivergenceError
 from .agents.onestep import QLearning, Sarsa
 from .agents.planning import DynaQ, PrioritizedSweeping
 from .agents.prediction import mc_batch, monte_carlo, td0, td0_batch
@@ -37,6 +38,7 @@ from .parts import Bool, Choice, Int, Real, register, registered
 from .results import Comparison, RunResult
 from .run import compare, run
 from .scale import ReferenceBackendWarning, sized
+from .sweep import SweepResult, sweep
 from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems
 from .worlds.gymnasium import from_gymnasium  # gymnasium itself is imported only when called
 from .worlds.mdp import greedy_path
@@ -87,6 +89,9 @@ __all__ = [
     "compare",
     "RunResult",
     "Comparison",
+    "DivergenceError",
+    "sweep",
+    "SweepResult",
     "sized",
     "ReferenceBackendWarning",
     *_LAZY,

@@ -29,7 +29,7 @@ import numpy as np
 
 from ._validate import check_choice, check_int
 from .agents.base import Learner
-from .agents.loop import Records, run_runs
+from .agents.loop import Records, raise_if_diverged, run_runs
 from .parts import entry, kernel_missing
 from .results import Comparison, RunResult
 from .scale import note_reference_backend, numba_available
@@ -106,14 +106,105 @@ def choose_backend(agent, backend: str) -> str:
     return backend
 
 
+# NumPy's SeedSequence (bit_generator.pyx) and PCG64 seeding constants, for ``seed_streams``.
+_M32 = 0xFFFFFFFF
+_INIT_A, _MULT_A, _INIT_B, _MULT_B = 0x43B0D7E5, 0x931E8875, 0x8B51F9DD, 0x58F38DED
+_MIX_L, _MIX_R = 0xCA01F9DD, 0x4973F715
+_POOL = 4
+_PCG_MULT_HI, _PCG_MULT_LO = 2549297995355413924, 4865540595714422341
+
+
+def _words(n):
+    """An integer's 32-bit words, least significant first (SeedSequence's ``_int_to_uint32_array``)."""
+    out = [0] if n == 0 else []
+    while n > 0:
+        out.append(n & _M32)
+        n >>= 32
+    return out
+
+
+class _Hash:
+    """SeedSequence's hashmix on uint32 arrays, with its running multiplier."""
+
+    def __init__(self):
+        self.const = _INIT_A
+
+    def __call__(self, value):
+        value = value ^ np.uint32(self.const)
+        self.const = (self.const * _MULT_A) & _M32
+        value = value * np.uint32(self.const)
+        return value ^ (value >> np.uint32(16))
+
+
+def _mix(x, y):
+    result = x * np.uint32(_MIX_L) - y * np.uint32(_MIX_R)
+    return result ^ (result >> np.uint32(16))
+
+
+def _mul64(a, b):
+    """Full 64 x 64 -> 128-bit products of uint64 arrays: (high, low)."""
+    m = np.uint64(_M32)
+    s32 = np.uint64(32)
+    a0, a1, b0, b1 = a & m, a >> s32, b & m, b >> s32
+    p00, p01, p10, p11 = a0 * b0, a0 * b1, a1 * b0, a1 * b1
+    mid = (p00 >> s32) + (p01 & m) + (p10 & m)
+    return p11 + (p01 >> s32) + (p10 >> s32) + (mid >> s32), (p00 & m) | (mid << s32)
+
+
+def _pcg_step(hi, lo, inc_hi, inc_lo):
+    """state * multiplier + increment, mod 2**128, on uint64 word arrays."""
+    c_hi, c_lo = np.uint64(_PCG_MULT_HI), np.uint64(_PCG_MULT_LO)
+    p_hi, p_lo = _mul64(lo, np.full_like(lo, c_lo))
+    p_hi = p_hi + lo * c_hi + hi * c_lo
+    new_lo = p_lo + inc_lo
+    return p_hi + inc_hi + (new_lo < p_lo).astype(np.uint64), new_lo
+
+
 def seed_streams(seed: int, runs: int) -> np.ndarray:
-    """The PCG64 state of every run, ``(runs, 4)`` uint64: state low, high word; increment low, high."""
-    streams = np.empty((runs, 4), dtype=np.uint64)
-    mask = (1 << 64) - 1
-    for r, child in enumerate(np.random.SeedSequence(seed).spawn(runs)):
-        pcg = np.random.PCG64(child).state["state"]
-        streams[r] = (pcg["state"] & mask, pcg["state"] >> 64, pcg["inc"] & mask, pcg["inc"] >> 64)
-    return streams
+    """The PCG64 state of every run, ``(runs, 4)`` uint64: state low, high word; increment low, high.
+
+    Row ``r`` is the state of ``PCG64(SeedSequence(seed).spawn(runs)[r])``, computed for all runs at
+    once with numpy's wrapping integer arithmetic: SeedSequence's entropy mixing and
+    ``generate_state``, then PCG64's seeding (two LCG steps in 128 bits, as 64-bit words). Building
+    one SeedSequence and one PCG64 per run cost about 10 us a run, 5 % of a cliff-walk call;
+    this takes well under 1 us a run. tests/test_stream.py checks it against NumPy itself.
+    """
+    if runs >= 2**32:  # a child index of two words; never reached (the records' size bound is lower)
+        raise ValueError(f"runs must be below 2**32, got {runs}")
+    run_entropy = _words(seed)
+    run_entropy += [0] * (_POOL - len(run_entropy))  # spawned children pad the seed to the pool size
+    children = np.arange(runs, dtype=np.uint32)
+    hashmix = _Hash()
+    # SeedSequence.mix_entropy over run_entropy + [child]: the first pool words are the same for
+    # every child, the later words (the seed's beyond 128 bits, then the child's index) differ.
+    pool = [hashmix(np.full(runs, w, dtype=np.uint32)) for w in run_entropy[:_POOL]]
+    for i_src in range(_POOL):
+        for i_dst in range(_POOL):
+            if i_src != i_dst:
+                pool[i_dst] = _mix(pool[i_dst], hashmix(pool[i_src]))
+    for word in [np.full(runs, w, dtype=np.uint32) for w in run_entropy[_POOL:]] + [children]:
+        for i_dst in range(_POOL):
+            pool[i_dst] = _mix(pool[i_dst], hashmix(word))
+    # generate_state(4, uint64): 8 hashed words cycling over the pool, paired little-endian.
+    const = _INIT_B
+    out = []
+    for i in range(8):
+        v = pool[i % _POOL] ^ np.uint32(const)
+        const = (const * _MULT_B) & _M32
+        v = v * np.uint32(const)
+        out.append((v ^ (v >> np.uint32(16))).astype(np.uint64))
+    val = [out[2 * k] | (out[2 * k + 1] << np.uint64(32)) for k in range(4)]
+    # PCG64's seeding: state = (val[0] << 64) | val[1], inc = ((val[2] << 64) | val[3]) * 2 + 1;
+    # pcg_setseq_128_srandom_r: state = 0, step, state += seed, step.
+    one = np.uint64(1)
+    inc_hi = (val[2] << one) | (val[3] >> np.uint64(63))
+    inc_lo = (val[3] << one) | one
+    zero = np.zeros(runs, dtype=np.uint64)
+    hi, lo = _pcg_step(zero, zero, inc_hi, inc_lo)
+    lo2 = lo + val[1]
+    hi = hi + val[0] + (lo2 < lo).astype(np.uint64)
+    hi, lo = _pcg_step(hi, lo2, inc_hi, inc_lo)
+    return np.stack([lo, hi, inc_lo, inc_hi], axis=1)
 
 
 def new_records(runs, episodes, agent, step_cap) -> Records:
@@ -194,6 +285,7 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
 
         run_workers([lambda a=a: kernel(*a) for a in args], control, on_poll)
 
+    raise_if_diverged(records, Q, agent)  # a run whose numbers left the floats: DivergenceError
     names = agent.EPISODE_RECORDS
     episode_records = {n: records.episode_extra[:, :, k] for k, n in enumerate(names)}
     step_records = {}

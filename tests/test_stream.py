@@ -48,3 +48,34 @@ def test_spawned_seed_sequences_work():
 def test_other_bit_generators_are_refused():
     with pytest.raises(TypeError, match="PCG64"):
         Stream(np.random.Generator(np.random.MT19937(0)))
+
+
+def numpy_streams(seed, runs):
+    """The oracle: every run's PCG64 state from NumPy's own SeedSequence.spawn and PCG64."""
+    rows = []
+    for child in np.random.SeedSequence(seed).spawn(runs):
+        pcg = np.random.PCG64(child).state["state"]
+        rows.append([pcg["state"] % 2**64, pcg["state"] >> 64, pcg["inc"] % 2**64, pcg["inc"] >> 64])
+    return np.array(rows, dtype=np.uint64)
+
+
+# Seeds of one to seven 32-bit words: below, at and beyond the pool size of four words.
+@pytest.mark.parametrize("seed", [0, 1, 5, 2**32 - 1, 2**32, 2**64 + 5, 2**96 + 1, 2**127, 2**128 + 3, 2**200 + 12345])
+def test_seed_streams_equal_numpys_spawned_pcg64(seed):
+    from rlbook.run import seed_streams
+
+    got = seed_streams(seed, 37)
+    assert got.dtype == np.uint64 and got.shape == (37, 4) and got.flags.c_contiguous
+    np.testing.assert_array_equal(got, numpy_streams(seed, 37))
+
+
+def test_seed_streams_give_the_generators_draws_and_do_not_depend_on_the_run_count():
+    from rlbook.run import seed_streams
+
+    streams = seed_streams(2024, 300)
+    np.testing.assert_array_equal(streams[:7], seed_streams(2024, 7))
+    for r in (0, 1, 299):
+        stream = Stream(np.random.default_rng(0))
+        stream.state = streams[r].copy()
+        expected = np.random.default_rng(np.random.SeedSequence(2024).spawn(300)[r]).random(100)
+        np.testing.assert_array_equal(draw(stream, 100), expected)

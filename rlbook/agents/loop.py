@@ -12,11 +12,17 @@ Per run, the loop
 2. runs the episodes, each with a ``Context``: the run's global episode index, the extra-records
    channel and the control array, and writes the per-episode records (steps, reward, CPU time,
    updates, truncation);
-3. counts progress in ``control[PROGRESS + worker]``, and returns early if ``control[STOP]`` is set.
+3. counts progress in ``control[PROGRESS + worker]``, and returns early if ``control[STOP]`` is set;
+4. checks that the numbers stayed finite (``diverged``): the episode's return and extra records after
+   every episode, the whole Q table once as many steps and updates as it has entries have passed
+   since the last look, and at the run's end (so the check costs at most one comparison a step). A
+   run that left the floats stops there, marked in its last ``steps`` record (``-1 - episode``);
+   the other runs go on, and ``raise_if_diverged`` turns the first mark into a ``DivergenceError``.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from typing import NamedTuple
 
@@ -60,6 +66,54 @@ def restore(workspace, pristine) -> None:
             arr[...] = arr0
 
 
+class DivergenceError(ValueError):
+    """A run whose action values or returns left the floating-point range (inf or NaN): the learner's
+    parameters make it diverge (accumulating traces with lambda near 1 and a large alpha), or the
+    world's rewards are too large. ``run``, ``episode``: where it was found (0-based, as in the records)."""
+
+    def __init__(self, message, run=None, episode=None):
+        super().__init__(message)
+        self.run, self.episode = run, episode
+
+
+def finite_table(Q_r) -> bool:
+    """Whether every entry of a run's Q table (lists of rows) is finite."""
+    return all(all(map(math.isfinite, row)) for row in Q_r)
+
+
+def diverged(reward, extra, Q_r, look) -> bool:
+    """Whether an episode left the floats: its return or extra records, or (``look``) the Q table."""
+    return not (math.isfinite(reward) and all(map(math.isfinite, extra)) and (not look or finite_table(Q_r)))
+
+
+def raise_if_diverged(records, Q, agent) -> None:
+    """Raise a ``DivergenceError`` naming the agent's parameters for the first run marked diverged."""
+    if records.steps.shape[1] == 0:
+        return
+    marked = np.flatnonzero(records.steps[:, -1] < 0)
+    if marked.size == 0:
+        return
+    r = int(marked[0])
+    e = int(-1 - records.steps[r, -1])
+    reward, extra = float(records.reward[r, e]), records.episode_extra[r, e]
+    if not math.isfinite(reward):
+        what = f"the episode's return reached {reward}; the world's rewards are too large to add up (scale them down)"
+        raise DivergenceError(f"{agent!r} diverged in run {r}, episode {e}: {what}", run=r, episode=e)
+    if not np.all(np.isfinite(extra)):
+        names = [n for n, v in zip(agent.EPISODE_RECORDS, extra) if not math.isfinite(v)]
+        what = f"its record {names[0]!r} reached {float(extra[agent.EPISODE_RECORDS.index(names[0])])}"
+    else:
+        what = "Q reached nan" if np.isnan(Q[r]).any() else "Q reached inf"
+    params = agent.get_params()
+    advice = "lower alpha"
+    if params.get("lam", -1.0) >= 0.0:  # the sigmoidal learners' lam is a steepness, not a decay
+        advice += " or lam"
+    if params.get("trace") == "accumulating":
+        advice += ", or use trace='replacing'"
+    advice += "; or scale down the rewards and q0"
+    raise DivergenceError(f"{agent!r} diverged in run {r}, episode {e}: {what}; {advice}", run=r, episode=e)
+
+
 def generator(state) -> np.random.Generator:
     """A Generator continuing the PCG64 stream stored as ``uint64[4]`` (state low, high; inc low, high)."""
     bit_generator = np.random.PCG64()
@@ -78,6 +132,12 @@ def run_runs(world, learner, learner0, explore, explore0, Q, streams, records, c
 
     ``world``: the MDP tables as lists; ``Q``: (runs, S, A) array, every run's initial table;
     ``tick(n)``: called after every episode (the progress bar)."""
+    # Overflow is reported once, by the divergence check, as on the numba backend: no NumPy warnings.
+    with np.errstate(over="ignore", invalid="ignore"):
+        _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, control, worker, tick)
+
+
+def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, control, worker, tick):
     episode = entry(type(learner).part).reference["episode"]
     n_runs, n_episodes = records.steps.shape
     while True:
@@ -89,6 +149,7 @@ def run_runs(world, learner, learner0, explore, explore0, Q, streams, records, c
         restore(explore, explore0)
         rng = generator(streams[r])
         Q_r = Q[r].tolist()  # plain lists: Python indexes them several times faster than numpy
+        table_size, unchecked = len(Q_r) * len(Q_r[0]), 0
         t0 = time.perf_counter_ns()
         for e in range(n_episodes):
             ctx = Context(
@@ -105,6 +166,13 @@ def run_runs(world, learner, learner0, explore, explore0, Q, streams, records, c
             records.updates[r, e], records.truncated[r, e] = updates, truncated
             records.cpu_time[r, e] = (t1 - t0) * 1e-9
             t0 = t1
+            unchecked += steps + updates
+            look = unchecked >= table_size or e == n_episodes - 1
+            if look:
+                unchecked = 0
+            if diverged(reward, ctx.episode_extra, Q_r, look):
+                records.steps[r, n_episodes - 1] = -1 - e  # the mark raise_if_diverged reads
+                break
             control[PROGRESS + worker] += 1
             if tick is not None:
                 tick(1)

@@ -58,6 +58,41 @@ def clock_ns(typingctx):
     return types.int64(), codegen
 
 
+@intrinsic
+def nonnegative(typingctx, x):
+    """``x``, with the promise to the compiler that it is >= 0 (an ``llvm.assume``): a state or
+    action used as an index then skips numba's negative-index wraparound (a compare and an add
+    on every index, on the step's critical path). Only for values that are indices by
+    construction (states read from the tables, actions chosen by a strategy)."""
+    if not isinstance(x, types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        value = args[0]
+        assume = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), [ir.IntType(1)]), "llvm.assume"
+        )
+        builder.call(assume, [builder.icmp_signed(">=", value, ir.Constant(value.type, 0))])
+        return value
+
+    return x(x), codegen
+
+
+@intrinsic
+def cycle_count(typingctx):
+    """The processor's cycle counter (``llvm.readcyclecounter``: rdtsc on x86), a few nanoseconds to
+    read where ``clock_gettime`` takes 25-50: the run loop times episodes with it and converts the
+    ticks to seconds with the monotonic clock read at the run's start and end. 0 on a processor
+    without one; the loop then falls back to the clock."""
+
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i64, []), "llvm.readcyclecounter")
+        return builder.call(fn, [])
+
+    return types.int64(), codegen
+
+
 # -- the random stream ---------------------------------------------------------------------------
 
 _MASK64 = (1 << 64) - 1
@@ -168,19 +203,54 @@ def _stream_random(stream):
 
 @intrinsic
 def stream_of(typingctx, state):
-    """A Stream over one row of a ``(runs, 4)`` array of PCG64 states, made inside compiled code
-    (the run loop takes run ``r``'s stream as ``stream_of(streams[r])``; nothing is allocated)."""
+    """A Stream over a private copy of one row of a ``(runs, 4)`` array of PCG64 states, made inside
+    compiled code (the run loop takes run ``r``'s stream as ``stream_of(streams[r])``).
+
+    The copy lives on the kernel's stack, where nothing else can point: the compiler keeps the
+    state in registers across the episode instead of storing and reloading it at every draw
+    (the row itself could alias Q or the records, as far as it can tell). ``stream_save`` writes
+    the advanced state back into the row when the run ends.
+    """
     if state != _STATE_ARRAY:
         return None
 
     def codegen(context, builder, signature, args):
-        if context.enable_nrt:
-            context.nrt.incref(builder, signature.args[0], args[0])
+        aryty = signature.args[0]
+        row = context.make_array(aryty)(context, builder, args[0])
+        i64 = ir.IntType(64)
+        local = cgutils.alloca_once(builder, ir.ArrayType(i64, 4))
+        for k in range(4):
+            word = builder.load(builder.gep(row.data, [ir.Constant(ir.IntType(32), k)]))
+            builder.store(word, builder.gep(local, [ir.Constant(ir.IntType(32), 0), ir.Constant(ir.IntType(32), k)]))
+        copy = context.make_array(aryty)(context, builder)
+        data = builder.bitcast(local, row.data.type)
+        context.populate_array(
+            copy, data=data, shape=row.shape, strides=row.strides, itemsize=row.itemsize, meminfo=None, parent=None
+        )
         stream = cgutils.create_struct_proxy(signature.return_type)(context, builder)
-        stream.state = args[0]
+        stream.state = copy._getvalue()
         return stream._getvalue()
 
     return stream_type(state), codegen
+
+
+@intrinsic
+def stream_save(typingctx, stream, state):
+    """Write a stream's advanced state back into its row (the run loop does it when a run ends)."""
+    if stream != stream_type or state != _STATE_ARRAY:
+        return None
+
+    def codegen(context, builder, signature, args):
+        source = context.make_array(_STATE_ARRAY)(
+            context, builder, cgutils.create_struct_proxy(stream_type)(context, builder, args[0]).state
+        )
+        row = context.make_array(signature.args[1])(context, builder, args[1])
+        for k in range(4):
+            index = [ir.Constant(ir.IntType(32), k)]
+            builder.store(builder.load(builder.gep(source.data, index)), builder.gep(row.data, index))
+        return context.get_dummy_value()
+
+    return types.none(stream, state), codegen
 
 
 # -- the control array: stop flag, work queue and progress, shared with Python threads -------------

@@ -10,8 +10,10 @@ takes an array (Q, the stream's state, a workspace's arrays) costs an atomic inc
 decrement of that array's count at every call, which numba's pruning does not remove once the
 helper has branches: two to four per step, as much as the step itself.
 
-One clock reading per episode: the end of one episode is the start of the next. The loop is
-resumable at run boundaries only; a stop request abandons the runs in progress.
+One cycle-counter reading per episode (the end of one episode is the start of the next), turned
+into seconds with two clock readings per run. The loop is
+resumable at run boundaries only; a stop request abandons the runs in progress. The finiteness
+check after each episode, and the mark of a diverged run, are the reference's (``rlbook/agents/loop.py``).
 
 ``run_runs_uncached`` is the same loop without the on-disk cache, for parts whose kernels live
 outside the package (a test's or a notebook's): numba's cache checks only this file, so a cached
@@ -20,12 +22,14 @@ loop would keep running an edited kernel's old code.
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 from numba.extending import overload
 
 from ..agents.core import NEXT_RUN, PROGRESS, STOP
 from ..agents.loop import Context
-from .core import atomic_add, atomic_load, clock_ns, stream_of
+from .core import atomic_add, atomic_load, clock_ns, cycle_count, stream_of, stream_save
 from .registry import kernel_of
 
 
@@ -39,7 +43,18 @@ def restore(workspace, pristine):
     raise NotImplementedError("rlbook.fast.loop.restore is called from compiled kernels only")
 
 
-@overload(episode, inline="never")
+def _inline_episode(expr, caller_info, callee_info):
+    """Whether numba inlines this learner's episode into the loop: the one-step learners' only.
+
+    Left to LLVM, the episode stayed a call that passed its ~120 words of arguments on the stack at
+    every episode: a tenth of a cliff-walk episode of 20 steps. The other learners' steps cost far
+    more than that, and numba's IR inliner fails on the trace kernels (an unsupported op-code).
+    """
+    fn = kernel_of(callee_info.signature.args[1], "episode")
+    return getattr(getattr(fn, "py_func", fn), "__module__", "") == "rlbook.fast.onestep"
+
+
+@overload(episode, inline=_inline_episode)
 def _episode(world, learner, explore, Q, rng, ctx):
     fn = kernel_of(learner, "episode")
 
@@ -66,6 +81,25 @@ def _restore(workspace, pristine):
     return namespace["impl"]
 
 
+@njit(cache=True, nogil=True, inline="never")
+def _finite_table(Q_r):
+    for s in range(Q_r.shape[0]):
+        for a in range(Q_r.shape[1]):
+            if not math.isfinite(Q_r[s, a]):
+                return False
+    return True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _diverged(reward, extra, Q_r, look):
+    if not math.isfinite(reward):
+        return True
+    for k in range(extra.shape[0]):
+        if not math.isfinite(extra[k]):
+            return True
+    return look and not _finite_table(Q_r)
+
+
 def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, control, worker):
     n_runs, n_episodes = records.steps.shape
     steps, reward, cpu_time, updates, truncated = (
@@ -83,7 +117,9 @@ def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, 
         restore(explore, explore0)
         rng = stream_of(streams[r])
         Q_r = Q[r]
-        t0 = clock_ns()
+        table_size, unchecked = Q_r.shape[0] * Q_r.shape[1], 0
+        start, c0 = clock_ns(), cycle_count()
+        c_start, done = c0, 0
         for e in range(n_episodes):
             ctx = Context(
                 e,
@@ -94,12 +130,38 @@ def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, 
                 control,
             )
             steps[r, e], reward[r, e], updates[r, e], truncated[r, e] = episode(world, learner, explore, Q_r, rng, ctx)
-            t1 = clock_ns()
-            cpu_time[r, e] = (t1 - t0) * 1e-9
-            t0 = t1
+            c1 = cycle_count()
+            cpu_time[r, e] = c1 - c0  # ticks, in seconds at the run's end (_ticks_to_seconds)
+            c0, done = c1, e + 1
+            unchecked += steps[r, e] + updates[r, e]
+            look = unchecked >= table_size or e == n_episodes - 1
+            if look:
+                unchecked = 0
+            if _diverged(reward[r, e], records.episode_extra[r, e], Q_r, look):
+                steps[r, n_episodes - 1] = -1 - e
+                break
             atomic_add(control, PROGRESS + worker, 1)
             if atomic_load(control, STOP) != 0:
+                stream_save(rng, streams[r])
+                _ticks_to_seconds(cpu_time[r], done, start, c_start)
                 return
+        stream_save(rng, streams[r])  # the stream is a private copy (fast/core.py): hand its state back
+        _ticks_to_seconds(cpu_time[r], done, start, c_start)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ticks_to_seconds(times, done, start, c_start):
+    # One clock reading per run instead of one per episode (clock_gettime costs 25-50 ns, a tenth of a
+    # cliff-walk episode): the cycle counter's ticks, scaled by the clock's nanoseconds over the run.
+    ticks = cycle_count() - c_start
+    seconds = (clock_ns() - start) * 1e-9
+    if ticks <= 0:  # no usable cycle counter: spread the run's time evenly
+        for e in range(done):
+            times[e] = seconds / done
+        return
+    scale = seconds / ticks
+    for e in range(done):
+        times[e] *= scale
 
 
 run_runs = njit(cache=True, nogil=True, _nrt=False)(_run_runs)

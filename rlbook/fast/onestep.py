@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from .core import sample_outcome, sample_start, step_size, stop_requested
+from .core import nonnegative, sample_outcome, sample_start, step_size, stop_requested
 from .explore import observe, select
 from .greedy import max_value
 
@@ -24,14 +24,14 @@ def sarsa_episode(world, learner, explore, Q, rng, ctx):
         world.terminal,
     )
     gamma = learner.gamma
-    s = sample_start(world, rng)
-    a = select(explore, Q, s, rng, ctx)
+    s = nonnegative(sample_start(world, rng))
+    a = nonnegative(select(explore, Q, s, rng, ctx))
     total, updates = 0.0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):
             break
         k = 0 if n_outcomes[s, a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
-        s2, r = next_state[s, a, k], reward[s, a, k]
+        s2, r = nonnegative(next_state[s, a, k]), reward[s, a, k]
         total += r
         alpha = step_size(learner, s, a)  # alpha, or annealed (beta > 0)
         if terminal[s2]:
@@ -39,7 +39,7 @@ def sarsa_episode(world, learner, explore, Q, rng, ctx):
             Q[s, a] += alpha * delta
             observe(explore, s, a, r, s2, alpha * delta, ctx)
             return t + 1, total, updates + 1, False
-        a2 = select(explore, Q, s2, rng, ctx)
+        a2 = nonnegative(select(explore, Q, s2, rng, ctx))
         delta = r + gamma * Q[s2, a2] - Q[s, a]
         Q[s, a] += alpha * delta
         updates += 1
@@ -58,14 +58,14 @@ def qlearning_episode(world, learner, explore, Q, rng, ctx):
         world.terminal,
     )
     gamma = learner.gamma
-    s = sample_start(world, rng)
+    s = nonnegative(sample_start(world, rng))
     total, updates = 0.0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):
             break
-        a = select(explore, Q, s, rng, ctx)
+        a = nonnegative(select(explore, Q, s, rng, ctx))
         k = 0 if n_outcomes[s, a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
-        s2, r = next_state[s, a, k], reward[s, a, k]
+        s2, r = nonnegative(next_state[s, a, k]), reward[s, a, k]
         total += r
         alpha = step_size(learner, s, a)  # alpha, or annealed (beta > 0)
         if terminal[s2]:

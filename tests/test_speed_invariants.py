@@ -1,0 +1,94 @@
+"""What keeps the public call fast: no kernel compiled twice for the same types (issue 11, part 6),
+one kernel call per worker for all runs, the same numbers however the runs are spread."""
+
+import numpy as np
+import pytest
+
+import rlbook as rl
+from rlbook.fast import loop
+
+
+def _signatures_of(kernel, agent, world):
+    """The run loop's signatures whose learner and strategy workspaces are this agent's."""
+    mdp = world.to_mdp()
+    names = (type(agent.workspace(mdp)).__name__, type(agent.explore.workspace(mdp)).__name__)
+    return [sig for sig in kernel.signatures if all(n in str(sig) for n in names)]
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda alpha: rl.QLearning(alpha=alpha, explore=rl.EpsilonGreedy(0.1)),
+        lambda alpha: rl.Sarsa(alpha=alpha, explore=rl.Boltzmann(0.5)),
+        lambda alpha: rl.SarsaLambda(alpha=alpha, lam=0.9),
+    ],
+    ids=["QLearning", "Sarsa-Boltzmann", "SarsaLambda"],
+)
+def test_a_learner_is_compiled_once_per_type_signature(make):
+    world = rl.problems.load("maze-15x15")
+    rl.run(world, make(0.5), episodes=2, runs=2, backend="numba")
+    before = _signatures_of(loop.run_runs, make(0.5), world)
+    assert len(before) == 1, before
+    compiled = len(loop.run_runs.overloads)
+    # Other parameter values, more runs and episodes, several threads, another world of the same
+    # table types: the same machine code, nothing compiled again.
+    rl.run(world, make(0.1), episodes=3, runs=5, seed=4, backend="numba", n_jobs=-1)
+    rl.run(rl.problems.load("sutton-cliff"), make(0.2), episodes=2, runs=1, backend="numba")
+    assert _signatures_of(loop.run_runs, make(0.5), world) == before
+    assert len(loop.run_runs.overloads) == compiled
+
+
+def test_the_loop_compiles_for_new_types_only():
+    world = rl.problems.load("sutton-cliff")
+    rl.run(world, rl.QLearning(alpha=0.5), episodes=1, backend="numba")
+    n = len(loop.run_runs.overloads)
+    rl.run(world, rl.QLearning(alpha=0.5, explore=rl.Uniform()), episodes=1, backend="numba")
+    # A new strategy is a new workspace type: exactly one more signature, and only the first time.
+    assert len(loop.run_runs.overloads) in (n, n + 1)
+    m = len(loop.run_runs.overloads)
+    rl.run(world, rl.QLearning(alpha=0.3, explore=rl.Uniform()), episodes=1, backend="numba")
+    assert len(loop.run_runs.overloads) == m
+
+
+def test_the_kernels_release_the_gil():
+    # Two worker threads can only run at once if the compiled loop lets go of the GIL.
+    assert loop.run_runs.targetoptions.get("nogil") is True
+    assert loop.run_runs_uncached.targetoptions.get("nogil") is True
+
+
+def test_runs_spread_over_threads_give_the_same_numbers_and_all_progress():
+    world = rl.problems.load("sutton-cliff")
+    agent = rl.QLearning(alpha=0.5, explore=rl.EpsilonGreedy(0.1))
+    one = rl.run(world, agent, episodes=30, runs=20, seed=11, n_jobs=1)
+    every = rl.run(world, agent, episodes=30, runs=20, seed=11, n_jobs=-1)
+    np.testing.assert_array_equal(one.Q, every.Q)
+    np.testing.assert_array_equal(one.steps, every.steps)
+    np.testing.assert_array_equal(one.reward, every.reward)
+    # Run r's numbers are run r's whatever the run count (the seeding is per run).
+    first = rl.run(world, agent, episodes=30, runs=3, seed=11)
+    np.testing.assert_array_equal(first.steps, one.steps[:3])
+
+
+def test_seed_streams_are_cheap_and_exact_for_many_runs():
+    from rlbook.run import seed_streams
+
+    streams = seed_streams(123, 5000)
+    child = np.random.SeedSequence(123).spawn(5000)[4321]
+    state = np.random.PCG64(child).state["state"]
+    assert int(streams[4321, 0]) | int(streams[4321, 1]) << 64 == state["state"]
+    assert int(streams[4321, 2]) | int(streams[4321, 3]) << 64 == state["inc"]
+
+
+def test_episode_times_are_seconds_that_add_up_to_the_call():
+    # The loop times episodes with the cycle counter and turns ticks into seconds once per run.
+    import time
+
+    world = rl.problems.load("sutton-cliff")
+    agent = rl.QLearning(alpha=0.5, explore=rl.EpsilonGreedy(0.1))
+    rl.run(world, agent, episodes=1, backend="numba")
+    t0 = time.perf_counter()
+    res = rl.run(world, agent, episodes=300, runs=4, seed=2, backend="numba")
+    wall = time.perf_counter() - t0
+    assert np.all(res.cpu_time >= 0) and 0 < res.cpu_time.sum() <= wall
+    long, short = res.cpu_time[res.steps > 100], res.cpu_time[res.steps < 20]
+    assert long.size and short.size and long.mean() > 3 * short.mean()  # time follows the steps taken
