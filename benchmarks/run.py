@@ -194,7 +194,7 @@ def section_learners():
 
 # -- (7) every learner family, (8) traces and lambda, (9) planning ----------------------------------
 
-FAMILY_WORLDS = ("maze-15x15", "random-100x100")
+FAMILY_WORLDS = ("sutton-cliff", "maze-15x15", "random-100x100")
 
 
 def section_families():
@@ -705,9 +705,9 @@ def report_more(families, lambdas, planning) -> list:
     add("## 7. Every learner family, both backends")
     add("")
     add(
-        "`rl.run` wall-clock steps per second (numba: 100 episodes on the 15x15 maze, 20 on the 100x100 maze, "
-        "runs grown to 0.3 s; reference: 10 episodes on the 15x15 maze, 1 episode capped at 20,000 steps "
-        "on the 100x100 maze). alpha 0.2, gamma 0.99."
+        "`rl.run` wall-clock steps per second (numba: 100 episodes on the cliff and the 15x15 maze, 20 on the "
+        "100x100 maze, runs grown to 0.3 s; reference: 10 episodes on the cliff and the 15x15 maze, 1 episode "
+        "capped at 20,000 steps on the 100x100 maze). alpha 0.2, gamma 0.99."
     )
     add("")
     add("| world | learner | numba | reference | numba / reference |")
