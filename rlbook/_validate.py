@@ -36,14 +36,23 @@ def check_real(name: str, value, low=None, high=None, *, low_open=False, high_op
     return value
 
 
+def _bound(n: int) -> str:
+    """A bound as a person reads it: 2**62 rather than its 19 digits."""
+    return (
+        f"{'-' if n < 0 else ''}2**{abs(n).bit_length() - 1}"
+        if abs(n) >= 2**32 and abs(n) & (abs(n) - 1) == 0
+        else str(n)
+    )
+
+
 def check_int(name: str, value, low=None, high=None) -> int:
     """Return ``value`` as an int after checking it is an integer in [low, high]."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"{name} must be an integer, got {value!r} of type {type(value).__name__}")
     value = int(value)
     if (low is not None and value < low) or (high is not None and value > high):
-        lo = "-inf" if low is None else str(low)
-        hi = "inf" if high is None else str(high)
+        lo = "-inf" if low is None else _bound(low)
+        hi = "inf" if high is None else _bound(high)
         raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {value}")
     return value
 

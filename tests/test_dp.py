@@ -444,7 +444,7 @@ BAD = [
         value_iteration,
         {"gamma": 0.9, "max_sweeps": 0},
         ValueError,
-        r"max_sweeps must be an integer in \[1, 4611686018427387904\], got 0",
+        r"max_sweeps must be an integer in \[1, 2\*\*62\], got 0",
     ),
     (
         value_iteration,
@@ -488,7 +488,7 @@ BAD = [
         average_reward,
         {"max_sweeps": 0},
         ValueError,
-        r"max_sweeps must be an integer in \[1, 4611686018427387904\], got 0",
+        r"max_sweeps must be an integer in \[1, 2\*\*62\], got 0",
     ),
 ]
 

@@ -139,7 +139,7 @@ def test_the_sample_model_keeps_the_last_outcome_seen():
         (lambda: rl.DynaQ(n_planning=-1), r"n_planning must be an integer in \[0,"),
         (lambda: rl.PrioritizedSweeping(n_planning=0), r"n_planning must be an integer in \[1,"),
         (lambda: rl.PrioritizedSweeping(eta=-0.1), r"eta must be in \[0, inf\]"),
-        (lambda: rl.PrioritizedSweeping(capacity=0), r"capacity must be an integer in \[1, inf\], got 0"),
+        (lambda: rl.PrioritizedSweeping(capacity=0), r"capacity must be an integer in \[1, 2\*\*62\], got 0"),
         (lambda: rl.PrioritizedSweeping(capacity=2.5), "capacity must be an integer"),
     ],
 )

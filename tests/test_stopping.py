@@ -95,8 +95,8 @@ def test_sizes_are_bounded_at_the_door():
     world = rl.problems.load("sutton-cliff")
     with pytest.raises(
         ValueError,
-        match=r"max_steps must be an integer in \[1, 4611686018427387904\], got 2\*\*63|"
-        r"max_steps must be an integer in \[1, 4611686018427387904\], got 9223372036854775808",
+        match=r"max_steps must be an integer in \[1, 2\*\*62\], got 2\*\*63|"
+        r"max_steps must be an integer in \[1, 2\*\*62\], got 9223372036854775808",
     ):
         rl.run(world, rl.QLearning(), episodes=1, max_steps=2**63)
     with pytest.raises(ValueError, match="max_steps"):

@@ -300,7 +300,7 @@ def test_reward_argument_errors():
         ("SG", dict(slip=[2, 10, float("nan"), 10, 2]), ValueError, "slip must contain finite"),
         ("SG", dict(slip="76"), TypeError, "slip must be"),
         ("SG", dict(slip=76), TypeError, "slip must be"),
-        ("SG", dict(max_steps=0), ValueError, r"max_steps must be an integer in \[1, 4611686018427387904\], got 0"),
+        ("SG", dict(max_steps=0), ValueError, r"max_steps must be an integer in \[1, 2\*\*62\], got 0"),
         ("SG", dict(max_steps=2.5), TypeError, "max_steps must be an integer"),
         ("SG", dict(topology=[[1, 2, 3]]), ValueError, r"topology must have the map's shape \(1, 2\)"),
         ("SG", dict(topology=[[1, float("nan")]]), ValueError, "topology must contain only finite"),

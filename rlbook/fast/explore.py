@@ -22,7 +22,7 @@ from .registry import kernel_of
 def annealed(value, decay, floor, episode):
     if decay == 1.0:
         return value
-    return max(floor, value * math.pow(decay, episode))
+    return max(floor, value * math.pow(decay, float(episode)))  # a float exponent, as math.pow in Python
 
 
 @njit(cache=True, nogil=True, inline="always")
