@@ -1074,6 +1074,12 @@ def exploration_maze_findings(data=None) -> list[Finding]:
     ]
 
 
+def _study_scale(d) -> str:
+    """A sweep study's scale, with its goal-1 check's run count where that differs."""
+    extra = f" (goal-1 check: {d.literal.runs:,} runs)" if d.literal is not None and d.literal.runs != d.runs else ""
+    return f"{d.runs:,} runs x {d.episodes:,} episodes" + extra
+
+
 @findings(
     "4.2",
     "4.3",
@@ -1082,10 +1088,7 @@ def exploration_maze_findings(data=None) -> list[Finding]:
     thesis_scale=dict(runs=100, episodes=1000),
     reading="the goal reward read as 100 (the text's '1' lost its zeros); '1[000] episodes, 1[00] times' per ε; "
     "the step count (= value updates) stands in for CPU time",
-    scale=lambda d: (
-        f"{d.runs:,} runs x {d.episodes:,} episodes"
-        + (f" (goal-1 check: {d.literal.runs:,} runs)" if d.literal is not None and d.literal.runs != d.runs else "")
-    ),
+    scale=_study_scale,
 )
 def epsilon_findings(data) -> list[Finding]:
     """Figs 4.2-4.4 from an :class:`EpsilonStudy` (or a bare epsilon Sweep: no goal-1 check)."""
@@ -1214,10 +1217,7 @@ def boltzmann_scale_findings(data=None) -> list[Finding]:
     thesis_scale=dict(runs=20, episodes=500),
     reading="the goal read as 100; T from 0.1 to 30 (the printed axis lost its digits); the run count is not "
     "printed: 20 runs of 500 episodes, the chapter's choice",
-    scale=lambda d: (
-        f"{d.runs:,} runs x {d.episodes:,} episodes"
-        + (f" (goal-1 check: {d.literal.runs:,} runs)" if d.literal is not None and d.literal.runs != d.runs else "")
-    ),
+    scale=_study_scale,
 )
 def temperature_findings(data) -> list[Finding]:
     """Fig 4.6 from a :class:`TemperatureStudy`."""
