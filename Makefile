@@ -19,7 +19,7 @@ export MPLBACKEND := Agg
 # What lint and format look at (notebooks are excluded in pyproject.toml's [tool.ruff]).
 LINTED := rlbook tests benchmarks
 # The packages constraints.txt pins: everything that changes results, outputs or the tooling.
-PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest tqdm ruff selenium gymnasium hypothesis dask distributed
+PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest pytest-xdist tqdm ruff selenium gymnasium hypothesis dask distributed
 
 .PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean browser bundle
 
@@ -64,8 +64,14 @@ reset-work:
 # Lint runs last, so a style error never hides a test result.
 test: unit notebooks lint
 
+# The tests run on up to 4 worker processes (pytest-xdist), one per core: most of a cold run is numba
+# compiling kernels, one core each. tests/conftest.py keeps each module on one worker, but for the
+# compile-bound ones. TEST_JOBS=1 runs them in this process.
+TEST_JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 2); [ $$n -gt 4 ] && n=4; echo $$n)
+XDIST = $(if $(filter 1,$(TEST_JOBS)),-p no:xdist,-n $(TEST_JOBS) --dist loadgroup)
+
 unit: $(STAMP)
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q $(XDIST) tests
 
 # Debian's Chromium and its driver, for tests/test_browser.py (part of `make unit`): installed with
 # apt (sudo when not root) only when missing; the test itself never downloads anything. Without
@@ -81,9 +87,11 @@ browser:
 		$$sudo apt-get update && $$sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y chromium chromium-driver; \
 	fi
 
-# Strict nbval: every stored text output must be reproduced; see tests/nbval_sanitize.cfg.
+# Strict nbval: every stored text output must be reproduced; see tests/nbval_sanitize.cfg. The
+# notebooks too are spread over TEST_JOBS workers, each notebook on one (nbval needs --dist loadscope).
+NBXDIST = $(if $(filter 1,$(TEST_JOBS)),-p no:xdist,-n $(TEST_JOBS) --dist loadscope)
 notebooks: $(STAMP)
-	env -u MPLBACKEND $(BIN)/python -m pytest -q --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg \
+	env -u MPLBACKEND $(BIN)/python -m pytest -q $(NBXDIST) --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg \
 		-p no:cacheprovider chapters/ solutions/
 
 # The exercises are generated from the solutions (solution blocks become stubs), so they cannot

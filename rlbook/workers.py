@@ -17,8 +17,13 @@ from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 
 import numpy as np
 
-# Slots of the control array every kernel shares with the calling thread.
-STOP, NEXT_RUN, PROGRESS = 0, 1, 2  # stop flag; next run to take; episodes done, one slot per worker
+# Slots of the control array every kernel shares with the calling thread, one 64-byte cache line
+# (LINE int64s) apart: each worker adds to its progress slot after every episode, and when two
+# workers' slots shared a line, the line moved between the cores at every episode (n_jobs=-1 on two
+# cores was 1.76x one core, not ~1.9x).
+LINE = 8
+# The stop flag; the next run to take; worker w's episodes done, at PROGRESS + LINE * w.
+STOP, NEXT_RUN, PROGRESS = 0, LINE, 2 * LINE
 POLL_SECONDS = 0.05
 # A stop asked for from another thread (the Simulator's Stop button): every call waiting in
 # run_workers stops as on an interrupt and raises KeyboardInterrupt. Whoever sets it clears it.
@@ -26,12 +31,12 @@ STOP_REQUESTED = threading.Event()
 
 
 def new_control(workers: int = 1) -> np.ndarray:
-    """The control array: ``[STOP, NEXT_RUN, PROGRESS of worker 0, 1, ...]`` (int64)."""
-    return np.zeros(PROGRESS + workers, dtype=np.int64)
+    """The control array (int64): the stop flag, the next run, and each worker's progress, a line apart."""
+    return np.zeros(PROGRESS + LINE * workers, dtype=np.int64)
 
 
 def progress(control) -> int:
-    return int(control[PROGRESS:].sum())
+    return int(control[PROGRESS::LINE].sum())
 
 
 _POOL = None
@@ -83,4 +88,4 @@ def call_stoppable(fn, *args, control):
     return result[0]
 
 
-__all__ = ["NEXT_RUN", "STOP", "PROGRESS", "new_control", "progress", "run_workers", "call_stoppable"]
+__all__ = ["LINE", "NEXT_RUN", "STOP", "PROGRESS", "new_control", "progress", "run_workers", "call_stoppable"]

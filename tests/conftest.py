@@ -24,3 +24,17 @@ try:
     settings.load_profile("long" if os.environ.get("RLBOOK_FUZZ") == "long" else "default")
 except ImportError:  # hypothesis is in the test extra; without it only tests/test_properties.py skips
     pass
+
+
+# `make test` spreads the tests over the machine's cores (pytest-xdist, --dist loadgroup). Each
+# module stays on one worker, so its module-scoped fixtures (experiments, a JupyterLab) run once,
+# except these, whose tests are independent and mostly compile kernels: spread one by one.
+SPREAD = {"test_conformance.py", "test_properties.py", "test_learners.py", "test_traces.py", "test_planning.py"}
+
+
+def pytest_collection_modifyitems(config, items):
+    import pytest
+
+    for item in items:
+        if item.path.name not in SPREAD:
+            item.add_marker(pytest.mark.xdist_group(item.path.name))

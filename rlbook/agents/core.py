@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from ..workers import NEXT_RUN, PROGRESS, STOP  # noqa: F401 - the control array's slots, re-exported
+from ..workers import LINE, NEXT_RUN, PROGRESS, STOP  # noqa: F401 - the control array's slots, re-exported
 
 POLL_MASK = 1023  # an episode looks at the stop flag every 1024 steps
 

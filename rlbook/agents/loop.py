@@ -12,7 +12,7 @@ Per run, the loop
 2. runs the episodes, each with a ``Context``: the run's global episode index, the extra-records
    channel and the control array, and writes the per-episode records (steps, reward, CPU time,
    updates, truncation);
-3. counts progress in ``control[PROGRESS + worker]``, and returns early if ``control[STOP]`` is set;
+3. counts progress in ``control[PROGRESS + LINE * worker]``, and returns early if ``control[STOP]`` is set;
 4. checks that the numbers stayed finite (``diverged``): the episode's return and extra records after
    every episode, the whole Q table once as many steps and updates as it has entries have passed
    since the last look, and at the run's end (so the check costs at most one comparison a step). A
@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..parts import entry
-from .core import NEXT_RUN, PROGRESS, STOP
+from .core import LINE, NEXT_RUN, PROGRESS, STOP
 
 
 class Records(NamedTuple):
@@ -173,7 +173,7 @@ def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, 
             if diverged(reward, ctx.episode_extra, Q_r, look):
                 records.steps[r, n_episodes - 1] = -1 - e  # the mark raise_if_diverged reads
                 break
-            control[PROGRESS + worker] += 1
+            control[PROGRESS + LINE * worker] += 1
             if tick is not None:
                 tick(1)
             if control[STOP] != 0:

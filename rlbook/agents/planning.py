@@ -211,10 +211,38 @@ def add_predecessor(learner, s, a, s2) -> None:
             return
 
 
+def sweep(learner, Q, terminal, s, a, r, s2):
+    """Learn the real step (s, a, r, s2) into the model and queue (s, a) first, then make up to
+    n_planning updates in priority order, queueing each updated state's predecessors by their
+    errors; returns (updates made, the change of the first one: the real pair's)."""
+    gamma, A = learner.gamma, len(Q[0])
+    learn_model(learner, s, a, r, s2)
+    add_predecessor(learner, s, a, s2)
+    queue_push(learner, s * A + a, math.inf)  # the real pair first, whatever its error
+    done, first = 0, 0.0
+    for n in range(learner.n_planning):
+        if learner.heap_n[0] == 0:
+            break
+        p = queue_pop(learner)
+        ps, pa = p // A, p % A
+        change = model_update(learner, Q, terminal, ps, pa)
+        if n == 0:
+            first = change
+        done += 1
+        node = learner.pred_head[ps]
+        while node >= 0:
+            q = learner.pool_pair[node]
+            qs, qa = q // A, q % A
+            priority = abs(learner.model_reward[qs, qa] + gamma * max_value(Q[ps]) - Q[qs][qa])
+            if priority > learner.eta:
+                queue_push(learner, q, priority)
+            node = learner.pool_next[node]
+    return done, first
+
+
 def prioritized_sweeping_episode(world, learner, explore, Q, rng, ctx):
     """One Prioritized Sweeping episode (the thesis's variant); returns (steps, reward, updates, truncated)."""
     next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
-    gamma, A = learner.gamma, len(Q[0])
     s = sample_start(world, rng)
     total, real, planned = 0.0, 0, 0
     for t in range(world.max_steps):
@@ -224,28 +252,10 @@ def prioritized_sweeping_episode(world, learner, explore, Q, rng, ctx):
         k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
         s2, r = next_state[s][a][k], reward[s][a][k]
         total += r
-        learn_model(learner, s, a, r, s2)
-        add_predecessor(learner, s, a, s2)
-        queue_push(learner, s * A + a, math.inf)  # the real pair first, whatever its error
-        for n in range(learner.n_planning):
-            if learner.heap_n[0] == 0:
-                break
-            p = queue_pop(learner)
-            ps, pa = p // A, p % A
-            change = model_update(learner, Q, terminal, ps, pa)
-            if n == 0:
-                real += 1
-                observe(explore, s, a, r, s2, change, ctx)
-            else:
-                planned += 1
-            node = learner.pred_head[ps]
-            while node >= 0:
-                q = learner.pool_pair[node]
-                qs, qa = q // A, q % A
-                priority = abs(learner.model_reward[qs, qa] + gamma * max_value(Q[ps]) - Q[qs][qa])
-                if priority > learner.eta:
-                    queue_push(learner, q, priority)
-                node = learner.pool_next[node]
+        done, change = sweep(learner, Q, terminal, s, a, r, s2)
+        if done > 0:  # the first update was the real pair's
+            real, planned = real + 1, planned + done - 1
+            observe(explore, s, a, r, s2, change, ctx)
         record_step(ctx, 0, learner.heap_n[0])
         if terminal[s2]:
             ctx.episode_extra[0], ctx.episode_extra[1] = real, planned

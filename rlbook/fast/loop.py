@@ -27,7 +27,7 @@ import math
 from numba import njit
 from numba.extending import overload
 
-from ..agents.core import NEXT_RUN, PROGRESS, STOP
+from ..agents.core import LINE, NEXT_RUN, PROGRESS, STOP
 from ..agents.loop import Context
 from .core import atomic_add, atomic_load, clock_ns, cycle_count, stream_of, stream_save
 from .registry import kernel_of
@@ -140,7 +140,7 @@ def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, 
             if _diverged(reward[r, e], records.episode_extra[r, e], Q_r, look):
                 steps[r, n_episodes - 1] = -1 - e
                 break
-            atomic_add(control, PROGRESS + worker, 1)
+            atomic_add(control, PROGRESS + LINE * worker, 1)
             if atomic_load(control, STOP) != 0:
                 stream_save(rng, streams[r])
                 _ticks_to_seconds(cpu_time[r], done, start, c_start)
