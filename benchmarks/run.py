@@ -422,8 +422,8 @@ def section_cores(repeats=5):
     agent = rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))
     for n_jobs in (1, -1):
         rl.run(world, agent, episodes=10, runs=2, n_jobs=n_jobs)  # warm
-    rates = {"one": [], "all": [], "c": []}
-    pairs = {"all/one": [], "all/c": [], "one/c": []}
+    rates = {"one": [], "all": [], "c": [], "c2": []}
+    pairs = {"all/one": [], "all/c": [], "one/c": [], "c2/c": []}
     busy = []
     identical = True
     with tempfile.TemporaryDirectory() as tmp:
@@ -431,6 +431,12 @@ def section_cores(repeats=5):
         subprocess.run([shutil.which("gcc"), "-O2", "-march=native", "-o", str(exe), str(C_SOURCE)], check=True)
         for i in range(repeats):
             c_rate = run_c(exe)["steps_per_s"]
+            # Two copies of the C program at once: how well the machine itself runs two cores.
+            both = [
+                subprocess.Popen([str(exe), str(C_EPISODES), str(C_RUNS)], stdout=subprocess.PIPE) for _ in range(2)
+            ]
+            two = [json.loads(proc.communicate()[0]) for proc in both]
+            rates["c2"].append(sum(o["steps"] for o in two) / max(o["seconds"] for o in two))
             out = {}
             for key, n_jobs in (("one", 1), ("all", -1)):
                 t0, cpu0 = time.perf_counter(), time.process_time()
@@ -445,6 +451,7 @@ def section_cores(repeats=5):
             pairs["all/one"].append(out["all"][0] / out["one"][0])
             pairs["all/c"].append(out["all"][0] / c_rate)
             pairs["one/c"].append(out["one"][0] / c_rate)
+            pairs["c2/c"].append(rates["c2"][-1] / c_rate)
     med = statistics.median
     return {
         "rates": {k: med(v) for k, v in rates.items()},
@@ -524,12 +531,18 @@ def report_scale(cores, planning_cost, sarsa_maze) -> list:
             f">= {CORES_C_GOAL}x: {verdict(ok_c)} |"
         )
         add("")
+        c2 = p["c2/c"]
         add(
             f"Identical numbers on one core and on all: {'yes' if cores['identical'] else 'NO'}. The all-cores "
             f"call used {cores['cpu_per_wall']:.2f} CPU seconds per wall second (the kernels release the GIL; "
-            f"below {cores['cores']} means the machine was busy with other work and the ratios understate "
-            "the scaling). The runs are handed out one at a time from a shared counter, so the threads stay "
-            "balanced whatever the runs' lengths."
+            f"the part below {cores['cores']} is the serial set-up, the wait for the last run, and any other work "
+            "on the machine). Two copies of the C program run at once reached "
+            f"{c2[0]:.2f}x one copy ({c2[1]:.2f}-{c2[2]:.2f}): "
+            "the machine's own ceiling for two cores. The runs are handed out one at a time from a shared "
+            "counter, so the threads stay balanced whatever the runs' lengths, and each worker counts its "
+            "episodes in its own cache line of the control array (`rlbook/workers.py`): when the counters "
+            "shared one line, that line moved between the cores after every episode, and `n_jobs=-1` ran "
+            "1.81x one core instead of 1.88x (medians of 7 alternated pairs, the same sweep, 2026-12-14)."
         )
         add("")
     add("## 12. Cost per step against n_planning")
