@@ -6,6 +6,10 @@ folder (the same file system, where a rename is atomic), which is flushed and sy
 and only then renamed over the target with ``os.replace``. A reader sees the old file or the new
 one, never a mixture. Every file rlbook writes for a student (results, the Simulator's problems)
 goes through here.
+
+A process killed mid-write (SIGKILL, a power cut) cannot remove its temporary file. The file's
+name carries the writer's process id, and the next successful save of the same target removes the
+temporaries of writers that are no longer running; a live writer's is never touched.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ def atomic_write(path, data) -> Path:
         raise ValueError(f"path {str(path)!r}: the folder {str(folder)!r} does not exist")
     if path.is_dir():
         raise ValueError(f"path {str(path)!r} is a folder, not a file")
-    fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, "wb") as f:
             if callable(data):
@@ -54,7 +58,34 @@ def atomic_write(path, data) -> Path:
             os.unlink(temporary)
         raise
     _sync_folder(folder)
+    _remove_dead_writers_temporaries(path)
     return path
+
+
+def _remove_dead_writers_temporaries(path: Path) -> None:
+    """Remove ``.NAME.<pid>.*.tmp`` beside ``path`` whose process ``pid`` no longer runs."""
+    prefix = f".{path.name}."
+    with contextlib.suppress(OSError):
+        for leftover in path.parent.iterdir():
+            name = leftover.name
+            if not (name.startswith(prefix) and name.endswith(".tmp")):
+                continue
+            pid = name[len(prefix) :].split(".", 1)[0]
+            if pid.isdigit() and not _running(int(pid)):
+                with contextlib.suppress(OSError):
+                    leftover.unlink()
+
+
+def _running(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)  # signal 0: only asks whether the process exists
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True  # it exists (another user's), or we cannot tell: keep its file
+    return True
 
 
 def _mode_for(path: Path) -> int:

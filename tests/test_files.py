@@ -291,6 +291,11 @@ def test_a_save_killed_midway_leaves_the_old_file_intact(tmp_path, mode):
     leftovers = [p for p in tmp_path.iterdir() if p != target]
     assert len(leftovers) == 1 and leftovers[0].name.startswith(".result.npz.") and leftovers[0].suffix == ".tmp"
     assert leftovers[0].stat().st_size > 0  # the kill came mid-write: only the hidden temporary is partial
+    # The next save removes the dead writer's temporary, but never a live writer's.
+    live = tmp_path / f".result.npz.{os.getppid()}.abc.tmp"
+    live.write_bytes(b"partial")
+    old.save(target)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["result.npz", live.name])
 
 
 # -- problems and Simulator sessions ----------------------------------------------------------------------
