@@ -238,8 +238,13 @@ PROGRESS_DELAY = 2.0
 
 
 def _progress(total, progress_arg, desc):
+    if callable(progress_arg):
+        return _Callback(total, progress_arg)
     if progress_arg is not None and not isinstance(progress_arg, bool):
-        raise TypeError(f"progress must be True, False or None (a bar for long runs only), got {progress_arg!r}")
+        raise TypeError(
+            "progress must be True, False, None (a bar for long runs only) or a function "
+            f"progress(done, total) of episodes, got {progress_arg!r}"
+        )
     if progress_arg is False or (progress_arg is None and os.environ.get("RLBOOK_PROGRESS") == "0"):
         return None
     return _Bar(total, desc, forced=bool(progress_arg))
@@ -318,6 +323,25 @@ def _compile(kernel, args):
         kernel.compile(signature)
 
 
+class _Callback:
+    """``progress=fn``: ``fn(done, total)`` with the episodes done so far, from the calling thread,
+    as often as a bar would be updated (every episode on the reference backend, every poll of the
+    worker threads on numba). The Simulator draws its own bar with it."""
+
+    def __init__(self, total, fn):
+        self.total, self.fn, self.done = total, fn, 0
+
+    def start(self):
+        return self
+
+    def update(self, n):
+        self.done += n
+        self.fn(self.done, self.total)
+
+    def close(self):
+        pass
+
+
 class _Bar:
     """A progress bar that appears only once ``start()`` is called (after compilation), only on
     calls that run longer than ``PROGRESS_DELAY`` unless asked for, and never when the environment
@@ -355,7 +379,7 @@ def run(
     backend: str = "auto",
     n_jobs: int = 1,
     max_steps: int | None = None,
-    progress: bool | None = None,
+    progress=None,
     step_records: bool | int = False,
 ) -> RunResult:
     """Run ``agent`` on ``world`` for ``episodes`` episodes, ``runs`` times from independent seeds.
@@ -365,7 +389,8 @@ def run(
     reference (without numba: one ``rl.ReferenceBackendWarning`` per process); both give identical
     records and Q tables. ``n_jobs`` spreads runs over threads (-1: every core) with identical results.
     ``max_steps`` overrides the world's episode bound. ``progress``: True shows a progress bar (on
-    stderr), False never, None (default) only once the call has run 2 s. ``step_records``: keep the
+    stderr), False never, None (default) only once the call has run 2 s; a function is called as
+    ``progress(done, total)`` with the episodes done instead. ``step_records``: keep the
     learner's per-step series (``True``: up to 100,000 entries a run, or that many), flagged where
     the cap cut them short. Jupyter's interrupt stops the call (``KeyboardInterrupt``).
     """
@@ -392,7 +417,7 @@ def compare(
     backend: str = "auto",
     n_jobs: int = 1,
     max_steps: int | None = None,
-    progress: bool | None = None,
+    progress=None,
     step_records: bool | int = False,
 ) -> Comparison:
     """Run several named agents on the same world with the same per-run seeds."""

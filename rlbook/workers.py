@@ -72,7 +72,7 @@ def run_workers(jobs, control, on_poll=None):
                 raise KeyboardInterrupt("stop requested")
             if any(f.exception() is not None for f in done):
                 control[STOP] = 1
-    except KeyboardInterrupt:
+    except BaseException:  # an interrupt, or an error in on_poll (a progress function): stop the workers first
         control[STOP] = 1
         wait(futures)
         raise

@@ -163,8 +163,30 @@ def test_progress_bar_only_when_asked_or_long(cliff, capsys):
     assert "ep" in capsys.readouterr().err
     rl.run(cliff, rl.QLearning(), episodes=20)  # quick: the default bar never appears
     assert capsys.readouterr().err == ""
-    with pytest.raises(TypeError, match="progress must be True, False or None"):
+    with pytest.raises(TypeError, match="progress must be True, False, None"):
         rl.run(cliff, rl.QLearning(), episodes=2, progress="yes")
+
+
+@pytest.mark.parametrize("backend", ["reference", "numba"])
+def test_progress_function_gets_the_episodes_done(cliff, backend):
+    calls = []
+    rl.run(cliff, rl.QLearning(), episodes=30, runs=3, backend=backend, progress=lambda d, t: calls.append((d, t)))
+    assert calls and calls[-1] == (90, 90)  # it ends with every episode counted
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls) and {t for _, t in calls} == {90}
+    if backend == "reference":  # one call per episode
+        assert [d for d, _ in calls] == list(range(1, 91))
+    # A progress function that raises stops the call with its error, the workers stopped first.
+    def broken(done, total):
+        raise RuntimeError("progress broke")
+
+    with pytest.raises(RuntimeError, match="progress broke"):
+        rl.run(cliff, rl.QLearning(), episodes=10**6, runs=2, backend=backend, n_jobs=2, progress=broken)
+    assert rl.run(cliff, rl.QLearning(), episodes=3, backend=backend).episodes == 3
+    calls.clear()
+    rl.compare(
+        cliff, {"a": rl.QLearning(), "b": rl.Sarsa()}, episodes=5, runs=2, progress=lambda d, t: calls.append((d, t))
+    )
+    assert calls[-1] == (20, 20)
 
 
 def test_comparison_plots_the_update_count(cliff):

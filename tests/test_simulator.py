@@ -173,7 +173,8 @@ def test_three_agents_give_what_rl_run_gives_for_the_same_seed():
     # The panels were drawn: six result axes, and an agent's maze with its greedy path.
     assert len([ax for ax in sim.results_figure.axes if ax.get_title()]) == 6
     assert sim.agent_figure.axes[0].lines, "no greedy path drawn"
-    assert sim.w_progress.value == 3
+    # The bar counts episodes over all three agents (15 episodes x 3 runs each), and ends full.
+    assert sim.w_progress.max == sim.w_progress.value == 3 * 15 * 3
 
 
 def test_stop_from_another_thread_ends_a_long_run_within_a_second():
@@ -189,6 +190,8 @@ def test_stop_from_another_thread_ends_a_long_run_within_a_second():
     assert sim.wait(5)
     assert time.perf_counter() - started < 1.0
     assert sim.model.stopped and sim.status == "stopped: 0 of 2 agents finished"
+    # The bar moved while the first agent ran: it counts episodes, not agents.
+    assert 0 < sim.w_progress.value < sim.w_progress.max == 2 * 10**7 * 2
     assert not workers.STOP_REQUESTED.is_set()  # the next call of the library runs normally
     assert rl.run(sim.model.world, rl.QLearning(), episodes=3).episodes == 3
     sim.model.episodes = 5

@@ -263,6 +263,9 @@ class SimulatorModel:
         self.stopped = False
         self.running = False
         self.done_agents = 0
+        self.episodes_done = (
+            0  # over every agent of the run in progress (a DP agent counts all its episodes at its end)
+        )
         self._stop = threading.Event()
         self._solution = None
 
@@ -416,25 +419,38 @@ class SimulatorModel:
             raise ValueError("no agents to run: add at least one")
         return self.built_agents()
 
-    def run(self, on_result=None) -> Comparison:
+    @property
+    def episodes_total(self) -> int:
+        return self.episodes * self.runs * len(self.agents)
+
+    def run(self, on_result=None, on_progress=None) -> Comparison:
         """Run every agent in turn (see the module docstring); ``on_result(name, result)`` after
-        each one. Returns the results that finished; ``stopped`` says whether ``stop()`` cut it short."""
+        each one, ``on_progress(episodes_done, episodes_total)`` as the episodes of all agents
+        finish. Returns the results that finished; ``stopped`` says whether ``stop()`` cut it short."""
         agents = self.check_run()
         self._stop.clear()
         workers.STOP_REQUESTED.clear()
         self.results, self.stopped, self.running, self.done_agents = {}, False, True, 0
+        self.episodes_done, per_agent, total = 0, self.episodes * self.runs, self.episodes_total
+
+        def progress(done, _total, base=0):
+            self.episodes_done = base + done
+            if on_progress is not None:
+                on_progress(self.episodes_done, total)
+
         try:
-            for name, agent in agents.items():
+            for i, (name, agent) in enumerate(agents.items()):
                 if self._stop.is_set():
                     break
                 try:
-                    result = self._run_one(agent)
+                    result = self._run_one(agent, lambda d, t, base=i * per_agent: progress(d, t, base))
                 except KeyboardInterrupt:
                     if not self._stop.is_set():
                         raise
                     break
                 self.results[name] = result
                 self.done_agents += 1
+                progress(per_agent, total, i * per_agent)
                 if on_result is not None:
                     on_result(name, result)
         finally:
@@ -443,12 +459,12 @@ class SimulatorModel:
             workers.STOP_REQUESTED.clear()
         return self.comparison()
 
-    def _run_one(self, agent) -> RunResult:
+    def _run_one(self, agent, progress) -> RunResult:
         if isinstance(agent, _DPAgent):
             return dp_result(agent, self.world, self.episodes, self.seed, stop=self._stop)
         from ...run import run
 
-        return run(self.world, agent, episodes=self.episodes, runs=self.runs, seed=self.seed, progress=False)
+        return run(self.world, agent, episodes=self.episodes, runs=self.runs, seed=self.seed, progress=progress)
 
     def stop(self):
         """Stop a run from any thread: the call that is running ends within a poll (50 ms of the

@@ -17,6 +17,7 @@ import html
 import io
 import math
 import threading
+import time
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -120,7 +121,7 @@ class Simulator:
         self.w_seed = w.BoundedIntText(value=seed, min=0, max=2**31, description="seed", style=style)
         self.w_run = w.Button(description="Run", button_style="success")
         self.w_stop = w.Button(description="Stop", button_style="danger", disabled=True)
-        self.w_progress = w.IntProgress(value=0, min=0, max=1, description="agents done")
+        self.w_progress = w.IntProgress(value=0, min=0, max=1, description="episodes")
 
         # -- results --
         self.w_cost = w.ToggleButtons(options=["CPU time", "updates"], value="updates", description="cost")
@@ -478,7 +479,7 @@ class Simulator:
             self._fail(error)
             return False
         self._sync_run_settings()
-        self.w_progress.max = max(1, len(self.model.agents))
+        self.w_progress.max = max(1, self.model.episodes_total)
         self.w_progress.value = 0
         self.w_run.disabled, self.w_stop.disabled = True, False
         self._say(f"running {len(self.model.agents)} agents ...")
@@ -493,12 +494,20 @@ class Simulator:
             self._finish_run()
 
     def _run_body(self):
-        def on_result(name, result):
-            self.w_progress.value = self.model.done_agents
-            self._draw_results()
-            self._say(f"{name} done ({self.model.done_agents} of {len(self.model.agents)})")
+        shown = [0.0]
 
-        return self.model.run(on_result)
+        def on_progress(done, total):
+            # At most ten widget updates a second (the reference backend reports every episode).
+            now = time.monotonic()
+            if done == total or now - shown[0] >= 0.1:
+                self.w_progress.value, shown[0] = done, now
+
+        def on_result(name, result):
+            self.w_progress.value = self.model.episodes_done
+            self._draw_results()
+            self._say(f"{name} done ({self.model.done_agents} of {len(self.model.agents)} agents)")
+
+        return self.model.run(on_result, on_progress)
 
     def _finish_run(self):
         self.w_run.disabled, self.w_stop.disabled = False, True
