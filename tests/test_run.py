@@ -175,6 +175,7 @@ def test_progress_function_gets_the_episodes_done(cliff, backend):
     assert [d for d, _ in calls] == sorted(d for d, _ in calls) and {t for _, t in calls} == {90}
     if backend == "reference":  # one call per episode
         assert [d for d, _ in calls] == list(range(1, 91))
+
     # A progress function that raises stops the call with its error, the workers stopped first.
     def broken(done, total):
         raise RuntimeError("progress broke")

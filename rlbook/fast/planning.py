@@ -210,11 +210,12 @@ def sweep(learner, Q, terminal, s, a, r, s2):
         if n == 0:
             first = change
         done += 1
+        value_next = gamma * max_value(Q[ps])  # the same for every predecessor of ps
         node = learner.pred_head[ps]
         while node >= 0:
             q = learner.pool_pair[node]
             qs, qa = q // A, q % A
-            priority = abs(learner.model_reward[qs, qa] + gamma * max_value(Q[ps]) - Q[qs, qa])
+            priority = abs(learner.model_reward[qs, qa] + value_next - Q[qs, qa])
             if priority > learner.eta:
                 queue_push(learner, q, priority)
             node = learner.pool_next[node]
