@@ -83,8 +83,8 @@ def _running(pid: int) -> bool:
         os.kill(pid, 0)  # signal 0: only asks whether the process exists
     except ProcessLookupError:
         return False
-    except (PermissionError, OSError):
-        return True  # it exists (another user's), or we cannot tell: keep its file
+    except OSError:
+        return True  # it exists (another user's: PermissionError), or we cannot tell: keep its file
     return True
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable
 
 import numpy as np
 
@@ -379,7 +380,7 @@ def run(
     backend: str = "auto",
     n_jobs: int = 1,
     max_steps: int | None = None,
-    progress=None,
+    progress: bool | Callable[[int, int], object] | None = None,
     step_records: bool | int = False,
 ) -> RunResult:
     """Run ``agent`` on ``world`` for ``episodes`` episodes, ``runs`` times from independent seeds.
@@ -417,7 +418,7 @@ def compare(
     backend: str = "auto",
     n_jobs: int = 1,
     max_steps: int | None = None,
-    progress=None,
+    progress: bool | Callable[[int, int], object] | None = None,
     step_records: bool | int = False,
 ) -> Comparison:
     """Run several named agents on the same world with the same per-run seeds."""

@@ -263,9 +263,8 @@ class SimulatorModel:
         self.stopped = False
         self.running = False
         self.done_agents = 0
-        self.episodes_done = (
-            0  # over every agent of the run in progress (a DP agent counts all its episodes at its end)
-        )
+        # Over every agent of the run in progress (a DP agent counts all its episodes at its end).
+        self.episodes_done = 0
         self._stop = threading.Event()
         self._solution = None
 
@@ -431,26 +430,26 @@ class SimulatorModel:
         self._stop.clear()
         workers.STOP_REQUESTED.clear()
         self.results, self.stopped, self.running, self.done_agents = {}, False, True, 0
-        self.episodes_done, per_agent, total = 0, self.episodes * self.runs, self.episodes_total
+        self.episodes_done, per_agent = 0, self.episodes * self.runs
 
-        def progress(done, _total, base=0):
-            self.episodes_done = base + done
+        def count(done):
+            self.episodes_done = done
             if on_progress is not None:
-                on_progress(self.episodes_done, total)
+                on_progress(done, self.episodes_total)
 
         try:
             for i, (name, agent) in enumerate(agents.items()):
                 if self._stop.is_set():
                     break
                 try:
-                    result = self._run_one(agent, lambda d, t, base=i * per_agent: progress(d, t, base))
+                    result = self._run_one(agent, lambda done, _total, base=i * per_agent: count(base + done))
                 except KeyboardInterrupt:
                     if not self._stop.is_set():
                         raise
                     break
                 self.results[name] = result
                 self.done_agents += 1
-                progress(per_agent, total, i * per_agent)
+                count((i + 1) * per_agent)
                 if on_result is not None:
                     on_result(name, result)
         finally:

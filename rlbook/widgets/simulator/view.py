@@ -342,10 +342,8 @@ class Simulator:
         """Do one step of the model; show its message, or its error (never raise it)."""
         try:
             out = action()
-        except (ValueError, TypeError, KeyError, OSError) as error:
-            self._fail(error)
-            return None
-        except Exception as error:  # noqa: BLE001 - a bug of ours, still shown and not raised out of a click
+        # A bad input (ValueError, TypeError, OSError) or a bug of ours: shown, never raised out of a click.
+        except Exception as error:  # noqa: BLE001
             self._fail(error)
             return None
         if redraw:
