@@ -39,6 +39,7 @@ from .results import Comparison, RunResult
 from .run import compare, run
 from .scale import ReferenceBackendWarning, sized
 from .sweep import SweepResult, sweep
+from . import stats  # noqa: I001  (scipy itself is imported on first use)
 from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems
 from .worlds.gymnasium import from_gymnasium  # gymnasium itself is imported only when called
 from .worlds.mdp import greedy_path
@@ -94,6 +95,7 @@ __all__ = [
     "SweepResult",
     "sized",
     "ReferenceBackendWarning",
+    "stats",
     *_LAZY,
     "doctor",
 ]

@@ -6,7 +6,8 @@ rlbook problems                 the problem library, one line each
 rlbook show sutton-cliff        a problem's map, ready to copy into GridWorld.from_text
 rlbook figures                  the figures that have a recipe
 rlbook figure 2.8               draw a thesis figure (the same recipe the chapter uses) to a PNG
-rlbook figures --all -o DIR     every figure, and DIR/REPORT.md: the findings at the thesis's scale
+rlbook figures --all -o DIR     every figure, DIR/REPORT.md and DIR/verdicts.json: the findings at the thesis's scale
+rlbook figures --all --store    ... and replace the committed verdict store (rlbook/figures/verdicts.json)
 rlbook figures --only 2.3,2.8 --quick -o DIR    a subset, at a small scale (a smoke test)
 rlbook bundle OUT.zip           a student bundle: chapters, exercises, README, requirements (no solutions)
 rlbook verdicts FOLDER -o summary.csv   collect the students' rl.check.export JSON files into one table
@@ -138,14 +139,16 @@ def _figure_numbers(figures, text) -> list:
 
 def _figures(args) -> int:
     if not (args.all or args.only):
-        if args.out or args.quick:
-            raise UsageError("-o and --quick go with --all or --only")
+        if args.out or args.quick or args.store:
+            raise UsageError("-o, --quick and --store go with --all or --only")
         figures = _figures_module()
         for number, summary in figures.listing().items():
             print(f"{number:>6}  {summary}")
         return 0
     if args.all and args.only:
         raise UsageError("give --all or --only, not both")
+    if args.store and args.quick:
+        raise UsageError("--store keeps verdicts judged at the thesis's scale; it does not go with --quick")
     figures = _figures_module()
     numbers = _figure_numbers(figures, args.only) if args.only else None
     out = writable_folder(args.out or "figures-out")  # made only once the numbers are known good
@@ -159,6 +162,11 @@ def _figures(args) -> int:
         errors=failed,
     )
     print(report)
+    if args.store and not failed:
+        from .figures.replication import STORE, read_store, write_store
+
+        # --only replaces its studies' entries and keeps the rest; --all replaces the whole store.
+        print(write_store(STORE, read_store(report.parent / "verdicts.json"), merge=bool(args.only)))
     if failed:
         first, reason = failed[0]
         more = f" and {len(failed) - 1} more" if len(failed) > 1 else ""
@@ -297,6 +305,7 @@ def _parser() -> argparse.ArgumentParser:
     figs.add_argument("--only", metavar="N,N", help="draw these figures only, e.g. 2.3,2.8 (with their report)")
     figs.add_argument("--quick", action="store_true", help=f"a smoke test at a small scale ({QUICK})")
     figs.add_argument("-o", "--out", metavar="DIR", help="the output folder (default figures-out)")
+    figs.add_argument("--store", action="store_true", help="also write the findings into the committed verdict store")
     figs.set_defaults(run=_figures)
     fig = sub.add_parser("figure", help="draw a thesis figure to a PNG file")
     fig.add_argument("id", help='a figure number such as "2.8"')

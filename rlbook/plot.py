@@ -26,6 +26,7 @@ from matplotlib.patches import Patch, Rectangle
 
 from ._validate import check_choice, check_int
 from .greedy import tied_best
+from .stats import MIN_BAND_RUNS, band, band_label
 
 #: Colour and legend label of each cell type.
 CELL_STYLE = {
@@ -370,9 +371,13 @@ def _auto_title(curves, spread):
     runs = {_runs(c, n) for n, c in curves.items()}
     if runs == {1}:
         return "Learning curves: one run"
-    what = f"mean of {runs.pop()} runs" if len(runs) == 1 else "mean over the runs"
-    if spread is not None:
-        what += f" (band: \u00b1 1 {'standard deviation' if spread == 'std' else 'standard error'})"
+    fewest = min(runs)
+    what = f"mean of {fewest} runs" if len(runs) == 1 else "mean over the runs"
+    if spread is not None and fewest < MIN_BAND_RUNS:
+        what += f" ({band_label(fewest)})"
+    elif spread is not None:
+        kind = {"ci": "95 % interval of the mean", "std": "\u00b1 1 standard deviation", "sem": "\u00b1 1 standard error"}
+        what += f" (band: {kind[spread]})"
     return f"Learning curves: {what}"
 
 
@@ -431,7 +436,7 @@ def learning_curves(
     curves,
     axes=None,
     panels=PANELS,
-    spread="std",
+    spread="ci",
     smooth=1,
     title=None,
     colors=None,
@@ -452,7 +457,9 @@ def learning_curves(
     axes : sequence of Axes (at least one per panel) or None (a new figure, ``ncols`` panels a row)
     panels : which panels, in order: "reward", "steps", "cpu_time", "updates", each optionally
         prefixed "cum_" for the accumulated version
-    spread : "std" (mean +- one standard deviation over runs), "sem" (standard error) or None
+    spread : "ci" (the 95 % t interval of the mean over the runs, ``rl.stats.band``), "std" (mean
+        +- one standard deviation over runs), "sem" (+- one standard error) or None. With fewer
+        than ``rl.stats.MIN_BAND_RUNS`` runs no band is drawn, and the title says why
     smooth : trailing moving-average window over episodes for the per-episode panels (the legend
         says so when it is above 1)
     title : the figure's title; by default (on a new figure) it says what the line and band are
@@ -485,7 +492,7 @@ def learning_curves(
     for p in log:
         check_choice("log", p, panels)
     if spread is not None:
-        check_choice("spread", spread, ("std", "sem"))
+        check_choice("spread", spread, ("ci", "std", "sem"))
     smooth = check_int("smooth", smooth, 1)
     ncols = check_int("ncols", ncols, 1)
     styles = {} if styles is None else dict(styles)
@@ -532,12 +539,13 @@ def learning_curves(
             mean = data.mean(axis=0)
             (line,) = ax.plot(x, mean, **({"color": color, "linewidth": 1.4} | styles.get(name, {})), label=str(name))
             low = high = mean
-            if spread is not None and data.shape[0] > 1:
-                band = data.std(axis=0)
-                if spread == "sem":
-                    band = band / np.sqrt(data.shape[0])
-                ax.fill_between(x, mean - band, mean + band, color=color, alpha=0.2, linewidth=0)
-                low, high = mean - band, mean + band
+            if spread is not None and data.shape[0] >= MIN_BAND_RUNS:
+                if spread == "ci":
+                    _, low, high = band(data)
+                else:
+                    width = data.std(axis=0) / (np.sqrt(data.shape[0]) if spread == "sem" else 1.0)
+                    low, high = mean - width, mean + width
+                ax.fill_between(x, low, high, color=color, alpha=0.2, linewidth=0)
             drawn[j].append((x, mean, line.get_color(), float(np.min(low)), float(np.max(high))))
         handles.append(line)
     for j, (ax, panel, shown_as) in enumerate(zip(axes, panels, shown)):
@@ -575,6 +583,11 @@ def learning_curves(
         fig.legend(handles, labels, loc="lower center", ncol=ncol, frameon=False, title=legend_title)
     if title is None and own_figure:
         title = _auto_title(curves, spread)
+    elif spread is not None:
+        fewest = min(_runs(c, n) for n, c in curves.items())
+        if 1 < fewest < MIN_BAND_RUNS:  # a given title cannot say it: the first panel does
+            axes[0].text(0.01, 0.99, band_label(fewest), transform=axes[0].transAxes, ha="left", va="top",
+                         fontsize="x-small", color="0.3")  # fmt: skip
     if title:
         fig.suptitle(title)
     return fig
