@@ -8,6 +8,7 @@ res = rl.run(world, agent, episodes=500, runs=10, seed=0)
 
 from importlib import import_module
 
+from . import stats  # intervals and tests on scipy.stats (imported on first use)
 from .agents.base import Learner
 from .agents.loop import DivergenceError
 from .agents.onestep import QLearning, Sarsa
@@ -39,7 +40,6 @@ from .results import Comparison, RunResult
 from .run import compare, run
 from .scale import ReferenceBackendWarning, sized
 from .sweep import SweepResult, sweep
-from . import stats  # noqa: I001  (scipy itself is imported on first use)
 from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems
 from .worlds.gymnasium import from_gymnasium  # gymnasium itself is imported only when called
 from .worlds.mdp import greedy_path

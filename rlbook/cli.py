@@ -131,9 +131,11 @@ def _figure_numbers(figures, text) -> list:
     numbers = [part.strip() for part in text.split(",") if part.strip()]
     if not numbers:
         raise UsageError("--only needs figure numbers such as 2.3,2.8")
-    unknown = [n for n in numbers if n not in figures.FIGURES]
+    known = set(figures.FIGURES) | set(figures.BY_FIGURE)  # recipes, and findings without a picture ("closing")
+    unknown = [n for n in numbers if n not in known]
     if unknown:
-        raise ValueError(f"no recipe for figure {', '.join(unknown)}; available: {', '.join(figures.listing())}")
+        shown = ", ".join(sorted(known, key=figures.replication._thesis_order))
+        raise ValueError(f"no recipe or findings for figure {', '.join(unknown)}; available: {shown}")
     return numbers
 
 

@@ -376,7 +376,11 @@ def _auto_title(curves, spread):
     if spread is not None and fewest < MIN_BAND_RUNS:
         what += f" ({band_label(fewest)})"
     elif spread is not None:
-        kind = {"ci": "95 % interval of the mean", "std": "\u00b1 1 standard deviation", "sem": "\u00b1 1 standard error"}
+        kind = {
+            "ci": "95 % interval of the mean",
+            "std": "\u00b1 1 standard deviation",
+            "sem": "\u00b1 1 standard error",
+        }
         what += f" (band: {kind[spread]})"
     return f"Learning curves: {what}"
 

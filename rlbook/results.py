@@ -108,6 +108,16 @@ class RunResult:
             "cpu_time": float(self.cpu_time.sum(axis=1).mean()),
         }
 
+    def per_run(self, key: str = "total_reward") -> np.ndarray:
+        """One value per run, the independent samples every statistic uses: ``total_reward``,
+        ``total_steps``, ``total_updates`` (each run's sum over its episodes) or ``final_steps`` (its
+        mean steps per episode over the last tenth of the episodes, at least one)."""
+        if key == "final_steps":
+            return self.steps[:, -max(1, self.episodes // 10) :].astype(np.float64).mean(axis=1)
+        if key.startswith("total_") and key[6:] in RECORDS + tuple(self.episode_records):
+            return self._record(key[6:]).sum(axis=1)
+        raise ValueError(f"key must be final_steps or total_ followed by a record ({', '.join(RECORDS)}), got {key!r}")
+
     def curves(self) -> dict:
         """Every per-episode record by name, as the learning-curve panels take them."""
         return {
@@ -212,14 +222,54 @@ class Comparison:
     def summary(self) -> dict:
         return {name: res.summary() for name, res in self.results.items()}
 
-    def table(self, keys=("total_reward", "total_steps", "final_steps", "total_updates")) -> str:
-        """A plain-text table of the deterministic summaries (safe to print in a notebook)."""
-        width = max(len(n) for n in self.results)
-        lines = [" " * width + "".join(f"{k:>16}" for k in keys)]
+    def table(self, keys=("total_reward", "total_steps", "final_steps", "total_updates"), *, confidence=0.95) -> str:
+        """A plain-text table of the deterministic summaries (safe to print in a notebook): per agent
+        the mean over the runs of each per-run value (``RunResult.per_run``) and its t interval."""
+        from .stats import _number, interval
+
+        cells = {}
         for name, res in self.results.items():
-            s = res.summary()
-            lines.append(f"{name:<{width}}" + "".join(f"{s[k]:>16.1f}" for k in keys))
+            row = []
+            for k in keys:
+                values = res.per_run(k)
+                if values.size < 2:
+                    row.append(_number(float(values.mean())))
+                else:
+                    iv = interval(values, confidence=confidence)
+                    row.append(f"{_number(iv.mean)} [{_number(iv.low)}, {_number(iv.high)}]")
+            cells[name] = row
+        width = max(len(n) for n in self.results)
+        widths = [max(len(k), *(len(cells[n][i]) for n in cells)) + 2 for i, k in enumerate(keys)]
+        lines = [" " * width + "".join(f"{k:>{w}}" for k, w in zip(keys, widths))]
+        for name, row in cells.items():
+            lines.append(f"{name:<{width}}" + "".join(f"{c:>{w}}" for c, w in zip(row, widths)))
+        runs = sorted({res.runs for res in self.results.values()})
+        shown = "/".join(str(r) for r in runs)
+        if max(runs) >= 2:
+            lines.append(f"(mean per run [{confidence:.0%} t interval] over {shown} runs)")
+        else:
+            lines.append("(one run: no interval)")
         return "\n".join(lines)
+
+    def difference(self, name_a, name_b, metric="reward", episodes=None, *, confidence=0.95, method="welch", seed=0):
+        """``rl.stats.difference`` of the two agents' per-run totals of ``metric`` (a record such as
+        ``"reward"``, ``"steps"`` or ``"updates"``) over ``episodes`` (None: all of them; a slice
+        such as ``slice(-100, None)`` for the last 100): runs are the independent samples. For
+        costs (steps, updates) the probability of improvement counts the lower value as the win."""
+        a, b = self[name_a], self[name_b]
+        chosen = slice(None) if episodes is None else episodes
+        if not isinstance(chosen, slice):
+            raise TypeError(f"episodes must be a slice (such as slice(-100, None)) or None, got {episodes!r}")
+        totals = []
+        for name, res in ((name_a, a), (name_b, b)):
+            values = res._record(metric)[:, chosen]
+            if values.shape[1] == 0:
+                raise ValueError(f"episodes={episodes!r} selects no episode of {name!r}'s {res.episodes}")
+            totals.append(values.sum(axis=1))
+        from .stats import difference
+
+        better = "lower" if metric in ("steps", "updates", "cpu_time", "truncated") else "higher"
+        return difference(*totals, confidence=confidence, method=method, seed=seed, better=better)
 
     def plot(self, **kwargs):
         """The thesis's six learning-curve panels with one line per agent."""

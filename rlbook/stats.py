@@ -260,7 +260,8 @@ def power(d, runs, *, alpha=0.05) -> float:
     df = 2 * int(runs) - 2
     nc = abs(float(d)) * math.sqrt(runs / 2.0)
     crit = stats.t.ppf(1.0 - alpha / 2.0, df)
-    return float(stats.nct.sf(crit, df, nc) + stats.nct.cdf(-crit, df, nc))
+    # The lower tail P(T < -crit) written as P(T > crit) under -nc: scipy's cdf gives NaN far out.
+    return float(stats.nct.sf(crit, df, nc) + stats.nct.sf(crit, df, -nc))
 
 
 MAX_RUNS = 10_000_000

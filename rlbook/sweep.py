@@ -269,24 +269,36 @@ class SweepResult:
                 out[key] = values[:, -n:].sum(axis=1) / n
         return out
 
-    def summary(self, measure="steps", reduce="total", last=None) -> dict:
-        """Per agent and grid point, the mean over the runs of ``per_run(measure, reduce, last)`` and
-        its standard error (SD over the runs / sqrt(runs), as ``rlbook.figures.ch4.Sweep``): a dict
-        of columns, the grid names, ``agent``, ``mean``, ``se`` and ``runs``."""
+    def summary(self, measure="steps", reduce="total", last=None, *, confidence=0.95) -> dict:
+        """Per agent and grid point, the mean over the runs of ``per_run(measure, reduce, last)``,
+        its standard error (SD with ddof = 1 over sqrt(runs), ``scipy.stats.sem``) and its t
+        interval at ``confidence`` (``rl.stats.interval``; NaN from a single run): a dict of
+        columns, the grid names, ``agent``, ``mean``, ``se``, ``low``, ``high`` and ``runs``."""
+        from .stats import interval
+
         per_run = self.per_run(measure, reduce, last)
         keys = [(name, point) for name in self.names for point in self.points]
         columns = {k: _column([point[i] for _, point in keys]) for i, k in enumerate(self.grid)}
         columns["agent"] = np.array([name for name, _ in keys])
         columns["mean"] = np.array([per_run[k].mean() for k in keys])
-        columns["se"] = np.array([per_run[k].std() / math.sqrt(len(per_run[k])) for k in keys])
-        columns["runs"] = np.array([len(per_run[k]) for k in keys], dtype=np.int64)
+        runs = [len(per_run[k]) for k in keys]
+        columns["se"] = np.array(
+            [per_run[k].std(ddof=1) / math.sqrt(n) if n > 1 else math.nan for k, n in zip(keys, runs)]
+        )
+        bounds = [interval(per_run[k], confidence=confidence) if n > 1 else None for k, n in zip(keys, runs)]
+        columns["low"] = np.array([b.low if b else math.nan for b in bounds])
+        columns["high"] = np.array([b.high if b else math.nan for b in bounds])
+        columns["runs"] = np.array(runs, dtype=np.int64)
         return columns
 
-    def plot(self, measure="steps", against=None, *, reduce="total", last=None, band="se", logx=False, ax=None):
+    def plot(self, measure="steps", against=None, *, reduce="total", last=None, band="ci", logx=False, ax=None):
         """``measure`` (reduced per run, see ``per_run``) against the grid parameter ``against``:
         one line per agent (and per combination of the other grid parameters), the mean over the
-        runs with a shaded band of +-1 standard error (``band="se"``) or standard deviation of the
-        runs (``"sd"``). Returns the Axes."""
+        runs with a shaded band: the 95 % t interval of the mean (``band="ci"``), +-1 standard
+        error (``"se"``) or +-1 standard deviation of the runs (``"sd"``). With fewer than
+        ``rl.stats.MIN_BAND_RUNS`` runs no band is drawn and the title says why. Returns the Axes."""
+        from .stats import MIN_BAND_RUNS, band_label
+
         if against is None:
             numeric = [k for k, v in self.grid.items() if all(_is_real(x) for x in v)]
             if len(numeric) != 1:
@@ -296,8 +308,8 @@ class SweepResult:
             raise ValueError(f"against must be one of the grid names {list(self.grid)}, got {against!r}")
         if not all(_is_real(x) for x in self.grid[against]):
             raise ValueError(f"against={against!r} needs numeric values, got {self.grid[against]}")
-        if band not in ("se", "sd"):
-            raise ValueError(f"band must be 'se' or 'sd', got {band!r}")
+        if band not in ("ci", "se", "sd"):
+            raise ValueError(f"band must be 'ci', 'se' or 'sd', got {band!r}")
         per_run = self.per_run(measure, reduce, last)
         if ax is None:
             import matplotlib.pyplot as plt
@@ -313,10 +325,17 @@ class SweepResult:
                 points = [rest[:axis] + (x,) + rest[axis:] for x in x_values]
                 runs = [per_run[(name, p)] for p in points]
                 mean = np.array([r.mean() for r in runs])[order]
-                spread = np.array([r.std() / (math.sqrt(len(r)) if band == "se" else 1.0) for r in runs])[order]
                 label = name + "".join(f", {k} = {_short(v)}" for k, v in zip(others, rest))
                 (line,) = ax.plot(xs, mean, "o-", label=label)
-                ax.fill_between(xs, mean - spread, mean + spread, color=line.get_color(), alpha=0.2, lw=0)
+                fewest = min(len(r) for r in runs)
+                if fewest < MIN_BAND_RUNS:
+                    continue
+                if band == "ci":
+                    low, high = np.array([(b.low, b.high) for b in map(_interval, runs)])[order].T
+                else:
+                    spread = np.array([r.std(ddof=1) / (math.sqrt(len(r)) if band == "se" else 1.0) for r in runs])
+                    low, high = mean - spread[order], mean + spread[order]
+                ax.fill_between(xs, low, high, color=line.get_color(), alpha=0.2, lw=0)
         if logx:
             ax.set_xscale("log")
         res = next(iter(self.results.values()))
@@ -326,10 +345,19 @@ class SweepResult:
             n = max(1, res.episodes // 10) if last is None else min(last, res.episodes)
             ylabel = f"{measure} per episode, last {n} episodes"
         ax.set_xlabel(against)
-        ax.set_ylabel(f"{ylabel} (mean, +-1 {band.upper()})")
-        ax.set_title(f"{self.world}: {res.runs} runs x {res.episodes} episodes", fontsize="medium")
+        what = {"ci": "band: 95 % interval of the mean", "se": "band: +-1 SE", "sd": "band: +-1 SD of the runs"}[band]
+        if res.runs < MIN_BAND_RUNS:
+            what = band_label(res.runs)
+        ax.set_ylabel(f"{ylabel} (mean)")
+        ax.set_title(f"{self.world}: {res.runs} runs x {res.episodes} episodes\n{what}", fontsize="medium")
         ax.legend(fontsize="small")
         return ax
+
+
+def _interval(values):
+    from .stats import interval
+
+    return interval(values)
 
 
 def _short(value) -> str:

@@ -29,7 +29,14 @@ except ImportError:  # hypothesis is in the test extra; without it only tests/te
 # `make test` spreads the tests over the machine's cores (pytest-xdist, --dist loadgroup). Each
 # module stays on one worker, so its module-scoped fixtures (experiments, a JupyterLab) run once,
 # except these, whose tests are independent and mostly compile kernels: spread one by one.
-SPREAD = {"test_conformance.py", "test_properties.py", "test_learners.py", "test_traces.py", "test_planning.py"}
+SPREAD = {
+    "test_conformance.py",
+    "test_properties.py",
+    "test_learners.py",
+    "test_traces.py",
+    "test_planning.py",
+    "test_verdict_store.py",  # one thesis-scale study per test
+}
 
 
 def pytest_collection_modifyitems(config, items):

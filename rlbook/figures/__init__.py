@@ -64,7 +64,8 @@ def recipe(number):
 
 
 def _thesis_order(number):
-    return tuple(int(part) for part in number.split("."))
+    parts = str(number).split(".")
+    return (0, *map(int, parts)) if all(p.isdigit() for p in parts) else (1, str(number))
 
 
 def listing() -> dict:
@@ -122,12 +123,12 @@ from .replication import (  # noqa: E402
     Finding,
     by_rule,
     compared,
-    not_shown,
     evaluate,
     expected_figures,
     findings,
     judge,
     no,
+    not_shown,
     partly,
     verdicts,
     write_report,

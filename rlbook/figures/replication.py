@@ -459,7 +459,8 @@ class VerdictTable:
             ]
             for r in course:
                 result = f"**{_COURSE_LABEL[r['verdict']]}**" + (f": {r['why']}" if r["why"] else "")
-                lines.append("| " + " | ".join(_cell(c) for c in (r["claim"], r["measured"], _evidence_text(r), result)) + " |")
+                cells = (r["claim"], r["measured"], _evidence_text(r), result)
+                lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
         return "\n".join(lines) + "\n\n*" + _cell(self.caption()) + "*"
 
     _repr_markdown_ = markdown
@@ -535,7 +536,7 @@ def read_store(path=None) -> list:
 
 
 def _study_order(entry):
-    return _thesis_order(entry["figure"].split(", ")[0]) if entry["figure"][0].isdigit() else (99, entry["figure"])
+    return _thesis_order(entry["figure"].split(", ")[0])
 
 
 def store_text(found: list) -> str:
@@ -607,7 +608,11 @@ def judge_study(study: Study, overrides=None) -> tuple:
 
 
 def _thesis_order(number):
-    return tuple(int(part) for part in number.split("."))
+    """Thesis figures in their order ("2.3" < "2.10"), then the other keys ("S&B 8.2", "closing")."""
+    parts = str(number).split(".")
+    if all(p.isdigit() for p in parts):
+        return (0, *map(int, parts))
+    return (1, str(number))
 
 
 def expected_figures(experiments_md: Path) -> list:
@@ -664,6 +669,10 @@ def _report_study(study, numbers_here, overrides, out, dpi, bar, sections, summa
         data = study.run(**applicable)
     images = []
     for n in numbers_here:
+        if n not in FIGURES:  # findings without a picture of their own
+            if bar is not None:
+                bar.update(1)
+            continue
         fig = FIGURES[n](data) if data is not None else FIGURES[n]()
         name = f"fig-{n}.png"
         fig.savefig(out / name, dpi=dpi)
@@ -680,8 +689,8 @@ def _report_study(study, numbers_here, overrides, out, dpi, bar, sections, summa
     found.extend(rows)
     table = VerdictTable(rows, study.describe(data), thesis_scale_text(study), study.reading,
                          judged="preview" if overrides else "thesis")  # fmt: skip
-    title = ", ".join(n for n, _ in images)
-    body = [f"## Figure{'s' if len(images) > 1 else ''} {title}", ""]
+    title = ", ".join(numbers_here)
+    body = [f"## Figure{'s' if len(numbers_here) > 1 else ''} {title}", ""]
     body += [f"![figure {n}]({name})" for n, name in images]
     body += ["", table.markdown(), ""]
     sections.append("\n".join(body))
@@ -703,11 +712,12 @@ def _tally(rows) -> tuple:
 def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=100, note="", errors=None) -> Path:
     """Draw every figure (or ``numbers``) into ``out_dir`` and write ``out_dir/REPORT.md``: per
     figure its findings at the thesis's scale, and ``out_dir/verdicts.json``: every finding with
-    its kind, verdict, scale and evidence (the store's format, :func:`read_store`). ``overrides`` (a dict) replaces scale settings in
-    every study that takes them (tests use it for a quick report); the report's header then says
-    that it is not at the thesis's scale. ``note`` is a statement added to the header (``rlbook
-    figures --quick`` says there why). ``errors``: a list to collect ``(figures, reason)`` of the
-    studies that raised, each reported as failed while the rest go on; None (the default) raises.
+    its kind, verdict, scale and evidence (the store's format, :func:`read_store`). ``overrides``
+    (a dict) replaces scale settings in every study that takes them (tests use it for a quick
+    report); the report's header then says that it is not at the thesis's scale. ``note`` is a
+    statement added to the header (``rlbook figures --quick`` says there why). ``errors``: a list
+    to collect ``(figures, reason)`` of the studies that raised, each reported as failed while the
+    rest go on; None (the default) raises.
     Returns the report's path."""
     from . import FIGURES
 
@@ -715,10 +725,12 @@ def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=10
     out.mkdir(parents=True, exist_ok=True)
     if not out.is_dir():
         raise ValueError(f"{out} is not a folder")
-    wanted = sorted(FIGURES if numbers is None else [str(n) for n in numbers], key=_thesis_order)
+    # Every figure with a recipe, and the studies registered under keys without one ("closing").
+    every = set(FIGURES) | set(BY_FIGURE)
+    wanted = sorted(every if numbers is None else [str(n) for n in numbers], key=_thesis_order)
     for n in wanted:
-        if n not in FIGURES:
-            raise ValueError(f"no recipe for figure {n}")
+        if n not in every:
+            raise ValueError(f"no recipe or findings for figure {n}")
     studies, order = {}, []
     for n in wanted:
         study = BY_FIGURE.get(n)
