@@ -69,7 +69,7 @@ def test_figures_only_quick_writes_the_subset_and_a_report_that_says_its_scale(t
     captured = capsys.readouterr()
     assert captured.out.strip() == str(out / "REPORT.md")
     assert "2/2" in captured.err  # the progress bar ran to its end
-    assert sorted(p.name for p in out.iterdir()) == ["REPORT.md", "fig-2.3.png", "fig-2.8.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["REPORT.md", "fig-2.3.png", "fig-2.8.png", "verdicts.json"]
     assert (out / "fig-2.3.png").read_bytes()[:8] == PNG
     report = (out / "REPORT.md").read_text()
     assert "**Not at the thesis's scale.**" in report and "episodes = 20, runs = 2" in report
@@ -96,7 +96,7 @@ def test_figures_without_options_still_lists(capsys):
     "argv, words",
     [
         (["figures", "--all", "-o", "/proc/rlbook-x"], ["cannot write to /proc/rlbook-x"]),
-        (["figures", "--only", "2.3,9.9", "-o", "{tmp}/out"], ["no recipe for figure 9.9", "2.8"]),
+        (["figures", "--only", "2.3,9.9", "-o", "{tmp}/out"], ["no recipe or findings for figure 9.9", "2.8"]),
         (["figures", "--only", ",", "-o", "{tmp}/out"], ["--only needs figure numbers"]),
         (["figures", "--all", "--only", "2.3"], ["--all or --only, not both"]),
         (["figures", "-o", "{tmp}/out"], ["go with --all or --only"]),
@@ -173,7 +173,7 @@ def test_a_broken_recipe_is_reported_and_the_others_still_drawn(tmp_path, monkey
     assert main(["figures", "--only", "2.3,2.5,2.8", "--quick", "-o", str(tmp_path)]) == 1
     line = one_line_error(capsys)
     assert line.startswith("rlbook: figure 2.5") and "AttributeError" in line
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["REPORT.md", "fig-2.3.png", "fig-2.8.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["REPORT.md", "fig-2.3.png", "fig-2.8.png", "verdicts.json"]
     report = (tmp_path / "REPORT.md").read_text()
     assert "| 2.5 | - | failed |" in report and "**Failed**: AttributeError" in report
 

@@ -10,7 +10,7 @@ import pytest  # noqa: E402
 from matplotlib.collections import PolyCollection  # noqa: E402
 from matplotlib.quiver import Quiver  # noqa: E402
 
-from rlbook import plot  # noqa: E402
+from rlbook import plot, stats  # noqa: E402
 from rlbook.worlds import GridWorld, problems  # noqa: E402
 
 SMALL = "S.#\n.oG\n.AC"  # 8 states, 2 of them terminal (G = 4, A = 6)
@@ -125,6 +125,12 @@ def _curves():
     }
 
 
+def _five_runs():
+    rng = np.random.default_rng(5)
+    return {"Q-learning": dict(reward=rng.normal(size=(5, 30)), steps=rng.integers(10, 50, (5, 30)),
+                               cpu_time=rng.random((5, 30)))}  # fmt: skip
+
+
 def test_learning_curves_six_panels_means_and_bands():
     curves = _curves()
     fig = plot.learning_curves(curves)
@@ -143,7 +149,18 @@ def test_learning_curves_six_panels_means_and_bands():
     np.testing.assert_allclose(
         cum_reward_ax.lines[0].get_ydata(), np.cumsum(curves["Q-learning"]["reward"], axis=1).mean(axis=0)
     )
-    assert sum(isinstance(c, PolyCollection) for c in reward_ax.collections) == 2
+    # 4 runs: too few for an interval, so no band, and the title says why
+    assert sum(isinstance(c, PolyCollection) for c in reward_ax.collections) == 0
+    assert "no band: 4 runs are too few" in fig.get_suptitle()
+    five = _five_runs()
+    fig5 = plot.learning_curves(five)
+    (band,) = [c for c in fig5.axes[0].collections if isinstance(c, PolyCollection)]
+    _, low, high = stats.band(five["Q-learning"]["reward"])
+    vertices = band.get_paths()[0].vertices
+    np.testing.assert_allclose(vertices[1:31, 1], low)  # the lower edge, episode by episode
+    assert fig5.get_suptitle() == "Learning curves: mean of 5 runs (band: 95 % interval of the mean)"
+    titled = plot.learning_curves(_curves(), title="mine")
+    assert any("no band: 4 runs" in t.get_text() for t in titled.axes[0].texts)
     (legend,) = fig.legends
     assert [t.get_text() for t in legend.get_texts()] == ["Q-learning", "SARSA"]
 
@@ -207,7 +224,12 @@ def test_learning_curves_label_every_axis_and_say_what_the_line_is():
     axes = [ax for ax in fig.axes if ax.get_visible()]
     assert [ax.get_ylabel() for ax in axes] == [plot.PANEL_YLABELS[p] for p in plot.PANELS]
     assert all(ax.get_xlabel() == "episode" for ax in axes)
-    assert fig.get_suptitle() == "Learning curves: mean of 4 runs (band: \u00b1 1 standard deviation)"
+    assert (
+        fig.get_suptitle()
+        == "Learning curves: mean of 4 runs (no band: 4 runs are too few for an interval (at least 5))"
+    )
+    std = plot.learning_curves(_five_runs(), spread="std")
+    assert std.get_suptitle() == "Learning curves: mean of 5 runs (band: \u00b1 1 standard deviation)"
     assert plot.learning_curves(_curves(), spread="sem", title="mine").get_suptitle() == "mine"
 
 

@@ -222,10 +222,14 @@ def test_sweep_summary_has_interval_columns():
     from concurrent.futures import ThreadPoolExecutor
 
     with ThreadPoolExecutor(1) as pool:
-        res = rl.sweep(world, {"Q": agent}, grid={"alpha": [0.2, 0.5]}, episodes=20, runs=4, seed=0, executor=pool)
+        res = rl.sweep(world, {"Q": agent}, grid={"alpha": [0.2, 0.5]}, episodes=20, runs=5, seed=0, executor=pool)
     table = res.summary("steps", confidence=0.9)
     per_run = res.per_run("steps")
     for i, alpha in enumerate(table["alpha"]):
         iv = S.interval(per_run[("Q", (alpha,))], confidence=0.9)
         assert (table["low"][i], table["high"][i]) == (pytest.approx(iv.low), pytest.approx(iv.high))
         assert table["se"][i] == pytest.approx(sps.sem(per_run[("Q", (alpha,))]))
+    ax = res.plot("steps", against="alpha")
+    (band,) = ax.collections  # 5 runs: the 95 % interval is drawn
+    np.testing.assert_allclose(band.get_paths()[0].vertices[1:3, 1], res.summary("steps")["low"])
+    assert "95 % interval of the mean" in ax.get_title()

@@ -111,11 +111,13 @@ def test_epsilon_sweep_of_chapter_4_is_one_call():
     summary = ours.summary("steps")
     mean, se = theirs.total("steps")
     np.testing.assert_array_equal(summary["mean"], mean)
-    np.testing.assert_allclose(summary["se"], se, rtol=1e-12)
-    final_mean, final_se = theirs.final("steps", last=2)
+    totals = [ours.result("Q-learning", e).steps.sum(axis=1) for e in epsilons]
+    np.testing.assert_allclose(summary["se"], [t.std(ddof=1) / math.sqrt(3) for t in totals], rtol=1e-12)
+    final_mean, _ = theirs.final("steps", last=2)
     final = ours.summary("steps", reduce="final", last=2)
     np.testing.assert_allclose(final["mean"], final_mean, rtol=1e-12)
-    np.testing.assert_allclose(final["se"], final_se, rtol=1e-12)
+    finals = [ours.result("Q-learning", e).steps[:, -2:].sum(axis=1) / 2 for e in epsilons]
+    np.testing.assert_allclose(final["se"], [f.std(ddof=1) / math.sqrt(3) for f in finals], rtol=1e-12)
 
 
 def test_temperature_sweep_of_chapter_4_is_one_call():
@@ -191,12 +193,14 @@ def test_agents_without_a_record_get_nan_there():
 
 def test_summary_is_mean_and_standard_error_over_runs(serial):
     summary = serial.summary("reward")
-    assert list(summary) == ["explore.epsilon", "alpha", "agent", "mean", "se", "runs"]
+    assert list(summary) == ["explore.epsilon", "alpha", "agent", "mean", "se", "low", "high", "runs"]
     totals = serial.result("SARSA", 0.05, 0.5).reward.sum(axis=1).astype(float)
     i = 4 + 1  # SARSA's second point: epsilon 0.05, alpha 0.5
     assert (summary["agent"][i], summary["explore.epsilon"][i], summary["alpha"][i]) == ("SARSA", 0.05, 0.5)
     assert summary["mean"][i] == totals.mean()
-    assert math.isclose(summary["se"][i], totals.std() / math.sqrt(3))
+    assert math.isclose(summary["se"][i], totals.std(ddof=1) / math.sqrt(3))
+    low, high = rl.stats.interval(totals).low, rl.stats.interval(totals).high
+    assert (summary["low"][i], summary["high"][i]) == (low, high)
     final = serial.summary("steps", reduce="final")  # default: the last tenth (here 1 episode)
     assert final["mean"][i] == serial.result("SARSA", 0.05, 0.5).steps[:, -1].mean()
     with pytest.raises(ValueError, match="reduce must be one of 'total', 'final'"):
@@ -210,14 +214,15 @@ def test_plot_has_labelled_axes_and_a_line_per_agent_and_other_parameter(serial)
 
     ax = serial.plot("steps", against="explore.epsilon")
     assert ax.get_xlabel() == "explore.epsilon"
-    assert ax.get_ylabel() == "total steps per run (mean, +-1 SE)"
+    assert ax.get_ylabel() == "total steps per run (mean)"
+    assert "no band: 3 runs are too few" in ax.get_title()  # the fixture's 3 runs
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == ["Q, alpha = 0.1", "Q, alpha = 0.5", "SARSA, alpha = 0.1", "SARSA, alpha = 0.5"]
     x, y = ax.get_lines()[0].get_data()
     np.testing.assert_array_equal(x, [0.05, 0.2])
     means = serial.summary("steps")["mean"]
     np.testing.assert_array_equal(y, [means[0], means[2]])  # Q at alpha 0.1, epsilon 0.05 then 0.2
-    assert len(ax.collections) == 4  # a spread band per line
+    assert len(ax.collections) == 0  # 3 runs: too few for a band (the title says so)
     plt.close(ax.figure)
     with pytest.raises(ValueError, match="against must name the grid parameter"):
         serial.plot("steps")  # two numeric parameters: which one?
