@@ -285,6 +285,16 @@ __all__ = ["Report", "Criterion", "grading", "strip_source", "strip_notebook", "
 __all__ += ["export", "history", "clear_history"]
 __all__ += import_chapters(__name__, __path__, globals())
 
+# Appendix B's checks: its module name is a letter, which import_chapters (numbered chapters) skips.
+from . import chB  # noqa: E402
+
+for _n in chB.__all__:
+    if _n in __all__:
+        raise ImportError(f"rlbook.check.chB exports {_n!r}, which a chapter module exports too: rename one")
+    globals()[_n] = getattr(chB, _n)
+__all__ += chB.__all__
+del _n
+
 
 def _guarded(check):
     """A check that always gives a verdict. An argument that is not a function is replaced by one

@@ -22,3 +22,9 @@ from .panel import LivePanel, _figure_view, _slider
 from .simulator import Simulator
 
 __all__ = ["LivePanel", "Simulator", *import_chapters(__name__, __path__, globals())]
+
+# Appendix B's panel: its module name is a letter, which import_chapters (numbered chapters) skips.
+from . import chB  # noqa: E402
+
+__all__ += [_n for _n in chB.__all__ if _n != "SLIDER_BENCHMARKS"]
+globals().update({_n: getattr(chB, _n) for _n in chB.__all__ if _n != "SLIDER_BENCHMARKS"})
