@@ -418,7 +418,9 @@ class VerdictTable:
         return [r["verdict"] for r in self.rows if kind is None or r["kind"] == kind]
 
     def caption(self) -> str:
-        if self.judged == "thesis":
+        if self.judged == "thesis" and self.scale.startswith("exact"):
+            text = "Exact (no sampling): judged from the replication store (`rlbook figures --all`)"
+        elif self.judged == "thesis":
             text = f"Judged at the thesis's scale ({self.scale}), from the replication store (`rlbook figures --all`)"
         else:
             text = f"**Preview** at this chapter's scale ({self.scale}): not a verdict"
@@ -430,7 +432,7 @@ class VerdictTable:
             text += f". Reading: {self.reading}"
         if any(r["evidence"] and r["evidence"][0]["type"] == "difference" for r in self.rows):
             text += ". " + RULE
-        return text + "."
+        return text if text.endswith(".") else text + "."
 
     def _groups(self):
         thesis = [r for r in self.rows if r["kind"] != "course"]
