@@ -17,7 +17,7 @@ import pytest  # noqa: E402
 
 import rlbook as rl  # noqa: E402
 from rlbook import check, figures  # noqa: E402
-from rlbook.figures import ch3  # noqa: E402
+from rlbook.figures import ch3, replication  # noqa: E402
 from rlbook.widgets import ch3 as panels  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -362,8 +362,6 @@ def levels(rows):
 
 
 def test_every_chapter_3_figure_has_findings_whose_studies_the_recipes_draw():
-    from rlbook.figures import replication
-
     for number in ("3.1", "3.2", "3.3", "3.4", "3.5", "3.6", "3.7"):
         assert number in replication.BY_FIGURE, number
     assert replication.study_of("3.3") is replication.study_of("3.4")
@@ -384,75 +382,144 @@ def test_dp_policy_findings_follow_the_optimality_check():
 
 
 def test_topology_findings_need_every_run_to_solve_the_maze():
-    assert levels(ch3.topology_findings(ch3.topology_experiment())) == ["yes", "yes"]
+    rows = ch3.topology_findings(ch3.topology_experiment())
+    assert levels(rows) == ["yes", "yes"]
+    # The second row checks the course's own map (the thesis's is lost): a course check, not tallied.
+    assert [row.kind for row in rows] == ["thesis", "course"]
+    assert rows[1].evidence[0].values == {"DP-optimal path, landscape on": 13, "shortest path, landscape off": 11}
     early = ch3.topology_experiment(episodes=20, runs=2)  # 20 episodes: still searching
     assert early.runs == 2 and early.episodes == 20
     assert ch3.topology_findings(early)[0].verdict.level == "partly"
 
 
-def test_discount_findings_call_identical_agents_as_fast_not_faster(discount):
+def _with_steps(run, label, steps):
+    res = run.comparison[label]
+    cmp = type(run.comparison)({**run.comparison.results, label: dataclasses.replace(res, steps=steps)})
+    return dataclasses.replace(run, comparison=cmp)
+
+
+def test_discount_findings_judge_faster_by_the_interval(discount):
     rows = ch3.discount_findings(discount)
-    assert levels(rows) == ["yes", "yes", "partly"]
+    # Identical agents: the interval of the difference straddles 0, "not shown", and the why says why.
+    assert levels(rows) == ["yes", "yes", "not shown"]
     assert "the same steps in the first 300 episodes" in rows[2].measured
-    # A gamma = 1 agent that took 100 steps fewer per run early on would be "faster".
-    nine = discount.comparison["gamma=0.9"]
-    steps = nine.steps.copy()
-    steps[:, 0] += 100 + np.arange(nine.runs)  # gamma = 0.9 pays more, by a varying amount
-    faster = dataclasses.replace(
-        discount,
-        comparison=type(discount.comparison)(
-            {"gamma=1": discount.comparison["gamma=1"], "gamma=0.9": dataclasses.replace(nine, steps=steps)}
-        ),
+    assert "as fast, not faster" in rows[2].verdict.why
+    (e,) = rows[2].evidence
+    assert (
+        isinstance(e, replication.Compared)
+        and e.expect == "lower"
+        and e.difference.n_a == discount.comparison["gamma=1"].runs
     )
-    assert ch3.discount_findings(faster)[2].verdict.level == "yes"
+    assert e.difference.low < 0 < e.difference.high
+    nine = discount.comparison["gamma=0.9"].steps
+    # gamma = 0.9 paying 20,000 steps more per run early on: gamma = 1 is faster, the interval says so
+    # (the runs' totals spread by thousands, so a small offset would stay "not shown").
+    slower_nine = nine.copy()
+    slower_nine[:, 0] += 20_000 + 100 * np.arange(nine.shape[0])
+    assert ch3.discount_findings(_with_steps(discount, "gamma=0.9", slower_nine))[2].verdict.level == "yes"
+    # gamma = 1 paying as much more: the interval excludes 0 the other way, "no".
+    one = discount.comparison["gamma=1"].steps.copy()
+    one[:, 0] += 20_000 + 100 * np.arange(one.shape[0])
+    assert ch3.discount_findings(_with_steps(discount, "gamma=1", one))[2].verdict.level == "no"
     # No run preferring the short way at episode 30: "no problem at first" is not reproduced.
     unsure = dataclasses.replace(discount, short={k: np.zeros_like(v) for k, v in discount.short.items()})
     assert ch3.discount_findings(unsure)[1].verdict.level == "partly"
 
 
+def test_the_slippery_maze_is_a_course_check_with_its_interval(discount):
+    slippery = ch3.discount_experiment(episodes=200, runs=5, checkpoints=(), slip=ch3.SLIP_4)
+    rows = ch3.discount_findings(ch3.DiscountStudy(discount, slippery=slippery))
+    assert len(rows) == 4 and rows[3].kind == "course"
+    assert isinstance(rows[3].evidence[0], replication.Compared)
+    assert rows[3].verdict.level == rows[3].evidence[0].level
+
+
 def test_long_run_findings_follow_whether_the_preference_is_lost(discount):
     rows = ch3.long_run_findings(ch3.DiscountStudy(discount))
-    assert levels(rows) == ["yes", "yes", "partly"]
+    assert levels(rows) == ["yes", "yes"]
     assert "no run prefers it from episode" in rows[0].measured
+    assert all(isinstance(e, replication.Compared) for e in rows[0].evidence)
+    preference, steps = rows[0].evidence
+    assert (preference.difference.low, preference.difference.high) == (-1.0, -1.0)  # every run lost it, none kept
+    assert steps.difference.low > 0 and steps.expect == "higher"
     early = ch3.discount_experiment(episodes=300, runs=3)  # too early: every run still prefers it
     rows = ch3.long_run_findings(early)
-    assert levels(rows)[:2] == ["no", "no"]  # and the values are still ordered
+    assert levels(rows) == ["not shown", "no"]  # identical agents; and the values are still ordered
+
+
+def test_when_it_happens_is_a_course_check_by_learning_rate():
+    by_alpha = {a: ch3.discount_experiment(alpha=a, episodes=1200, runs=5, checkpoints=()) for a in (0.7, 0.9)}
+    rows = ch3.long_run_findings(ch3.DiscountStudy(by_alpha[0.9], by_alpha=by_alpha))
+    assert rows[-1].kind == "course" and rows[-1].finding.startswith("when it happens")
+    (e,) = rows[-1].evidence
+    assert (e.a, e.b, e.expect) == ("alpha 0.9", "alpha 0.7", "lower")
+    assert rows[-1].verdict.level == "yes" and e.difference.high < 0
 
 
 def test_chain_findings_are_exact():
     rows = ch3.chain_findings()
     assert levels(rows) == ["yes", "yes"]
     assert "as polynomials identical: True" in rows[0].measured
+    for row in rows:
+        assert row.kind == "thesis" and isinstance(row.evidence[0], replication.Exact)
+    assert rows[0].evidence[0].values["V_6(S_3), alpha 0.5"] == 0.65625
 
 
-def test_reward_findings_follow_the_totals(rewards):
+def _swap(cmp, pairs):
+    labels = list(cmp.names())
+    colour = {label.split(":")[0]: label for label in labels}
+    swap = {}
+    for a, b in pairs:
+        swap[colour[a]], swap[colour[b]] = cmp[colour[b]], cmp[colour[a]]
+    return type(cmp)({k: swap.get(k, cmp[k]) for k in labels})
+
+
+def test_reward_findings_follow_the_intervals(rewards):
     labels = list(rewards.names())
     green, blue = labels[1], labels[2]
     tied = type(rewards)({k: rewards[green] if k == blue else rewards[k] for k in labels})  # blue = green
     learned = ch3.greedy_policy_steps(rewards)  # the slow part: computed once, its holes reused below
     rows = ch3.reward_findings(ch3.RewardStudy(rewards, learned=learned, others={"alpha 0.5": tied}))
-    assert levels(rows) == ["yes", "yes", "yes", "partly"]
-    assert rows[1].verdict.why == "a tie at alpha 0.5"
-    assert ch3.reward_findings(ch3.RewardStudy(tied, learned=learned))[1].verdict == rl.figures.partly(
-        "a tie within 2 SE"
-    )
-    assert rows[3].verdict.why == "binary overtakes, not just ties"
-    # Swap cyan and green: punishing walls harder would then help, and the verdict must say so.
-    swapped = {
-        labels[1]: rewards[labels[3]],
-        labels[3]: rewards[labels[1]],
-        **{k: rewards[k] for k in labels if k not in (labels[1], labels[3])},
-    }
-    rows = ch3.reward_findings(ch3.RewardStudy(type(rewards)({k: swapped[k] for k in labels}), learned=learned))
-    assert rows[0].verdict.level == "no"
+    assert levels(rows) == ["yes"] * 5
+    for row in rows:
+        assert row.kind == "thesis" and row.evidence
+        assert all(isinstance(e, replication.Compared) for e in row.evidence)
+        assert row.verdict == replication.by_rule(*row.evidence, why=row.verdict.why)
+    assert rows[1].verdict.why == "the same rule on the sensitivity runs: alpha 0.5 not shown"
+    assert rows[4].verdict.why.startswith("more than level: the binary reward ends ahead")
+    # Blue the same as green: the interval of green - blue straddles 0, "not shown" (not a tie within 2 SE).
+    assert ch3.reward_findings(ch3.RewardStudy(tied, learned=learned))[1].verdict.level == "not shown"
+    # Swap cyan with green and magenta with blue: punishing walls harder would then help, the verdict says no.
+    swapped = _swap(rewards, [("cyan", "green"), ("magenta", "blue")])
+    assert ch3.reward_findings(ch3.RewardStudy(swapped, learned=learned))[0].verdict.level == "no"
+    # Swap only cyan with green: one comparison each way, "partly".
+    half = _swap(rewards, [("cyan", "green")])
+    assert ch3.reward_findings(ch3.RewardStudy(half, learned=learned))[0].verdict.level == "partly"
+    # Red as slow as cyan: the binary reward no longer catches up.
+    slow_red = type(rewards)({k: rewards[labels[3]] if k == labels[0] else rewards[k] for k in labels})
+    assert ch3.reward_findings(ch3.RewardStudy(slow_red, learned=learned))[4].verdict.level == "no"
 
 
 def test_the_studies_run_at_a_small_scale():
-    from rlbook.figures import replication
-
     for number in ("3.2", "3.4", "3.6", "3.7"):
         data = replication.study_of(number).run(runs=2, episodes=20)
         table = replication.verdicts(number, data)
-        assert table.scale == "2 runs x 20 episodes" and "(the replication report uses" in table.caption()
-        assert all(row.verdict.level in replication.LEVELS for row in table.rows)
-    assert replication.verdicts("3.1").scale == replication.verdicts("3.5").scale == "exact (no sampling)"
+        assert table.scale == "2 runs x 20 episodes" and table.caption().startswith("**Preview**")
+        assert "20 runs x" in table.caption()
+        assert all(row["verdict"] in replication.LEVELS and row["kind"] in replication.KINDS for row in table.rows)
+    assert replication.verdicts("3.1", None).scale == replication.verdicts("3.5", None).scale == "exact (no sampling)"
+
+
+def test_the_store_holds_chapter_3_judged_at_the_thesis_scale():
+    for number in ("3.1", "3.2", "3.4", "3.5", "3.6", "3.7"):
+        table = replication.verdicts(number)
+        assert table.judged == "thesis" and table.caption().startswith("Judged at the thesis's scale")
+        for row in table.rows:
+            assert row["kind"] in replication.KINDS and row["evidence"], row["claim"]
+            if row["evidence"][0]["type"] == "difference":
+                assert row["evidence"][0]["runs_a"] >= 10
+    topology = replication.verdicts("3.2")
+    assert [r["kind"] for r in topology.rows] == ["thesis", "course"]
+    course = topology.markdown().split("The course's own checks")[1]
+    assert "reproduced" not in course and "**holds**" in course
+    assert replication.verdicts("3.7").scale == "20 runs x 2,000 episodes"

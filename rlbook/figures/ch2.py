@@ -47,7 +47,7 @@ from ..worlds.examples import OPTIMALITY_BRANCHES, batch_example, optimality_exa
 from ..worlds.graph import goal_first_order, reorder_states
 from ..worlds.mdp import MDP, greedy_path, policy_path
 from . import colours, new_figure, recipe
-from .replication import Finding, findings, judge, no, partly, yes
+from .replication import Exact, Finding, findings, judge, no, partly, yes
 
 __all__ = [
     "BRANCH_LABELS",
@@ -1393,14 +1393,23 @@ def optimality_findings(data=None) -> list:
             thesis="h = 4: +2, gamma = 0.9: +10, average reward: +11 (p. 10)",
             measured=", ".join(f"{model}: {picked[model]}" for model in expected),
             verdict=judge(picked == expected, otherwise=no("another choice"), why="exactly"),
+            evidence=Exact(
+                values={f"{model}: picks": picked[model] for model in expected},
+                against="the thesis's +2, +10, +11 (backward induction, value iteration, relative value iteration)",
+            ),
         ),
         Finding(
-            "the discount factor must suit the task",
-            thesis="stated in words (p. 10)",
+            'where the discounted choice switches (the course\'s addition to "the discount factor must suit the task")',
+            thesis="stated in words (p. 10); the switch points are ours",
             measured="the discounted choice switches at gamma = "
             + ", ".join(f"{g:.3f}" for g in switches)
             + "; gamma = 0.9 sits just below the second",
-            verdict=judge(len(switches) >= 2, otherwise=partly("the choice hardly moves"), why="our addition"),
+            verdict=judge(len(switches) >= 2, otherwise=partly("the choice hardly moves"), why="two switches"),
+            kind="course",
+            evidence=Exact(
+                values={f"switch {i + 1}": round(g, 6) for i, g in enumerate(switches)},
+                against="the algebra: 0.2^(1/3) = 0.5848 and 10/11 = 0.9091",
+            ),
         ),
     ]
 
@@ -1415,12 +1424,15 @@ def optimality_findings(data=None) -> list:
     "policy, 100 episodes; the 12 other mazes are our robustness check",
 )
 def residual_findings(data) -> list:
-    """Figs 2.5-2.6: what the Bellman residual does to policy iteration, against the thesis's numbers."""
+    """Figs 2.5-2.6: what the Bellman residual does to policy iteration, against the thesis's numbers.
+    Dynamic programming is deterministic (one run per agent, no seeds), so every row is an exact
+    check with the numbers it compares (``Exact``)."""
     agents = _agents(data)
     t = THESIS_RESIDUAL
     one, small = agents.get("one sweep (res=inf)"), agents.get("res=0.1")
     big = agents.get("res=1")
     rows = []
+    every_optimal = all(run.optimal and run.converged for run in agents.values())
     rows.append(
         Finding(
             "even one sweep per evaluation converges to an optimal policy",
@@ -1428,8 +1440,15 @@ def residual_findings(data) -> list:
             measured=f"one sweep stops after {one.iterations} iterations; every residual ends optimal: "
             f"{all(run.optimal for run in agents.values())}",
             verdict=judge(
-                one.converged and all(run.optimal and run.converged for run in agents.values()),
+                one.converged and every_optimal,
                 otherwise=no("not every residual converged to an optimal policy within the episodes"),
+            ),
+            evidence=Exact(
+                values={
+                    **{f"{label}: iterations": run.iterations for label, run in agents.items()},
+                    "every final policy optimal": all(run.optimal for run in agents.values()),
+                },
+                against="V* by value iteration to 1e-12, every state",
             ),
         )
     )
@@ -1443,12 +1462,17 @@ def residual_findings(data) -> list:
                 otherwise=partly("more than 2 iterations off"),
                 why="within 2 iterations",
             ),
+            evidence=Exact(
+                values={"res 0.1: last iteration": small.iterations},
+                against=f"the thesis's {t['res 0.1: last iteration']}, within 2",
+            ),
         )
     )
     near_optimal = one.first_optimal is not None and abs(one.first_optimal - t["largest residual: optimal from"]) <= 5
     near_stop = one.converged and abs(one.iterations - t["largest residual: last iteration"]) <= 3
     others = ""
     robust = [row for row in (getattr(data, "robustness", None) or {}).values() if row is not None]
+    late = 0
     if robust:
         late = sum(row["one sweep (res=inf)"][1] >= t["largest residual: optimal from"] for row in robust)
         others = f"; on {late} of {len(robust)} other mazes one sweep first reaches the goal at episode 32 or later"
@@ -1460,9 +1484,19 @@ def residual_findings(data) -> list:
             f"stops at {one.iterations}{others}",
             verdict=judge(
                 near_optimal and near_stop,
-                otherwise=partly("within 5 of 32 and 3 of 42: " + ("one" if near_optimal or near_stop else "neither")),
+                otherwise=partly(
+                    "within 5 of 32 and 3 of 42: " + ("only one of the two" if near_optimal or near_stop else "neither")
+                ),
                 why="within 5 episodes of 32 and 3 of 42"
                 + ("; on this maze, not on most others" if robust and late > len(robust) // 2 else ""),
+            ),
+            evidence=Exact(
+                values={
+                    "one sweep: first success": one.first_success,
+                    "one sweep: optimal from": one.first_optimal,
+                    "one sweep: last iteration": one.iterations,
+                },
+                against="the thesis's 23 / 32 / 42, within 5 of 32 and 3 of 42",
             ),
         )
     )
@@ -1478,10 +1512,14 @@ def residual_findings(data) -> list:
             measured=", ".join(f"{label}: from {s}" for label, s in early.items()),
             verdict=judge(
                 all_early,
-                otherwise=partly("for the residuals of 0.1 and below")
+                otherwise=partly("for the residuals of 0.1 and below, not the larger ones")
                 if fine_early
                 else no("even the small residuals reach it later"),
                 why="every residual",
+            ),
+            evidence=Exact(
+                values={f"{label}: first success": s for label, s in early.items()},
+                against=f"episode {skip + 1}, the first after the {skip} skipped",
             ),
         )
     )
@@ -1493,7 +1531,11 @@ def residual_findings(data) -> list:
             thesis="yes (fig 2.6)",
             measured=f"{reward['res=0.1']:,.0f} (res 0.1) against {reward['res=1']:,.0f} (res 1) and "
             f"{reward[one.label]:,.0f} (one sweep)",
-            verdict=judge(ranked, otherwise=no("not in that order")),
+            verdict=judge(ranked, otherwise=no("not in that order"), why="res 0.1 > res 1 > one sweep"),
+            evidence=Exact(
+                values={f"{label}: total reward": reward[label] for label in ("res=0.1", "res=1", one.label)},
+                against="the order res 0.1 > res 1 > one sweep (deterministic: one run each)",
+            ),
         )
     )
     fewer_updates = int(small.updates.sum()) < int(one.updates.sum())
@@ -1511,6 +1553,15 @@ def residual_findings(data) -> list:
             )
             if fewer_updates or fewer_steps
             else no("in neither cost"),
+            evidence=Exact(
+                values={
+                    "res 0.1: value updates": int(small.updates.sum()),
+                    "one sweep: value updates": int(one.updates.sum()),
+                    "res 0.1: maze steps": int(small.steps.sum()),
+                    "one sweep: maze steps": int(one.steps.sum()),
+                },
+                against="the two deterministic costs (CPU time itself is timer noise here)",
+            ),
         )
     )
     stopped = [run for run in agents.values() if run.iterations < run.episodes]
@@ -1522,6 +1573,16 @@ def residual_findings(data) -> list:
             measured=f"{len(stopped)} of {len(agents)} agents stop within the episodes; after the last iteration "
             "they make no value updates (fig 2.6: dots)",
             verdict=judge(drops, otherwise=partly("not every agent stops within the episodes"), why="in updates"),
+            evidence=Exact(
+                values={
+                    "agents that stop": len(stopped),
+                    "agents": len(agents),
+                    "value updates after the last iteration": int(
+                        sum(run.updates_per_episode[run.iterations :].sum() for run in stopped)
+                    ),
+                },
+                against="no updates once an agent has stopped",
+            ),
         )
     )
     tiny = [run for run in agents.values() if run.residual < 0.1]
@@ -1538,7 +1599,19 @@ def residual_findings(data) -> list:
             f"and one earns more: {max(run.reward.sum() for run in tiny):,.0f} against {reward['res=0.1']:,.0f}"
             if tiny
             else "no residual below 0.1 was run",
-            verdict=judge(bool(tiny) and min(extra) > 1 and no_gain, otherwise=partly("not on every count")),
+            verdict=judge(
+                bool(tiny) and min(extra) > 1 and no_gain,
+                otherwise=partly("not on every count"),
+                why="more updates, no more reward",
+            ),
+            evidence=Exact(
+                values={
+                    **{f"{run.label}: updates / res 0.1's": round(float(e), 6) for run, e in zip(tiny, extra)},
+                    **{f"{run.label}: total reward": float(run.reward.sum()) for run in tiny},
+                    "res=0.1: total reward": reward["res=0.1"],
+                },
+                against="res 0.1's updates and reward",
+            ),
         )
     )
     readings = getattr(data, "readings", None)
@@ -1549,12 +1622,20 @@ def residual_findings(data) -> list:
             hits = sum(chosen["matches"].values())
             rows.append(
                 Finding(
-                    "the reading reproduces the thesis's four numbers",
+                    "the course's reading reproduces the thesis's four numbers",
                     thesis="res .1 stops at 7; one sweep optimal from 32, stops at 42; runs from episode 3",
                     measured=f"goal {GOAL_REWARD:g}, {START} start: {hits} of 4; goal 1 as printed: "
                     + ", ".join(f"{r['start']} start {sum(r['matches'].values())} of 4" for r in literal),
-                    verdict=judge(hits == 4, otherwise=partly(f"{hits} of 4")),
+                    verdict=judge(hits == 4, otherwise=partly(f"{hits} of 4"), why="all four"),
                     reading="goal 100, random start",
+                    kind="course",
+                    evidence=Exact(
+                        values={
+                            f"goal {r['goal']:g}, {r['start']} start: numbers matched": sum(r["matches"].values())
+                            for r in readings
+                        },
+                        against="the thesis's four numbers",
+                    ),
                 )
             )
     if robust:
@@ -1565,12 +1646,21 @@ def residual_findings(data) -> list:
         )
         rows.append(
             Finding(
-                "the residual ranking holds on other mazes (our addition)",
+                "the residual ranking holds on other mazes (the course's addition)",
                 thesis="one maze",
                 measured=f"res 0.1 reaches the goal by episode {skip + 1} on {ok} of {len(robust)} mazes, stopping "
                 f"after {_range([row['res=0.1'][0] for row in robust])} iterations; res 1 finds it later on "
                 f"{later} of {len(robust)}",
                 verdict=judge(ok == later == len(robust), otherwise=partly("not on every maze"), why="on every maze"),
+                kind="course",
+                evidence=Exact(
+                    values={
+                        "mazes": len(robust),
+                        f"res 0.1 reaches the goal by episode {skip + 1}": ok,
+                        "res 1 reaches it later than res 0.1": later,
+                    },
+                    against="every maze",
+                ),
             )
         )
     return rows
@@ -1610,6 +1700,14 @@ def dp_comparison_findings(data) -> list:
                 for name, vi, pi in pairs
             ),
             verdict=level(less_work, "is it cheaper"),
+            evidence=Exact(
+                values={
+                    f"{name}: {who} value updates": int(run.updates.sum())
+                    for name, vi, pi in pairs
+                    for who, run in (("value iteration", vi), ("policy iteration", pi))
+                },
+                against="policy iteration's updates, in each sweep order (deterministic: one run each)",
+            ),
         ),
         Finding(
             "value iteration also earns more reward",
@@ -1618,6 +1716,14 @@ def dp_comparison_findings(data) -> list:
                 f"{name}: {vi.reward.sum():,.0f} against {pi.reward.sum():,.0f}" for name, vi, pi in pairs
             ),
             verdict=level(more_reward, "does it earn more"),
+            evidence=Exact(
+                values={
+                    f"{name}: {who} total reward": float(run.reward.sum())
+                    for name, vi, pi in pairs
+                    for who, run in (("value iteration", vi), ("policy iteration", pi))
+                },
+                against="policy iteration's reward, in each sweep order (deterministic: one run each)",
+            ),
         ),
     ]
 
@@ -1642,17 +1748,27 @@ def batch_findings(data=None, *, gammas=(1.0, 0.9, 0.5)) -> list:
             thesis="yes (p. 19)",
             measured=", ".join(f"{mc[g]:.6f} (gamma {g:g})" for g in gammas),
             verdict=judge(max(abs(v) for v in mc.values()) < 1e-9, otherwise=no("not 0"), why="exactly"),
+            evidence=Exact(values={f"V(s1), gamma {g:g}": mc[g] for g in gammas}, against="0, to 1e-9"),
         ),
         Finding(
             "TD(0) gives V(s1) = 0.75 (gamma + gamma^2)",
             thesis="yes (p. 19)",
             measured=", ".join(f"{td[g]:.6f} (gamma {g:g})" for g in gammas) + f"; largest error {td_error:.1e}",
             verdict=judge(td_error < 1e-6, otherwise=no("another value"), why="to six decimals"),
+            evidence=Exact(
+                values={f"V(s1), gamma {g:g}": round(td[g], 9) for g in gammas},
+                against="0.75 (gamma + gamma^2): " + ", ".join(f"{want[g]:g}" for g in gammas) + ", to 1e-6",
+            ),
         ),
         Finding(
             "batch TD(0) finds the values of the data's maximum-likelihood Markov model",
             thesis="Sutton & Barto's explanation, quoted (p. 19)",
             measured=f"largest difference from the model's exact values {model_error:.1e}",
-            verdict=judge(model_error < 1e-6, otherwise=no("it does not")),
+            verdict=judge(model_error < 1e-6, otherwise=no("it does not"), why="to 1e-6"),
+            kind="book",
+            evidence=Exact(
+                values={"largest difference": float(f"{model_error:.3e}")},
+                against="the exact values of the maximum-likelihood model, to 1e-6",
+            ),
         ),
     ]

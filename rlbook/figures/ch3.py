@@ -43,7 +43,7 @@ from ..run import run
 from ..worlds import graph, problems
 from ..worlds.mdp import greedy_path, policy_path
 from . import colours, new_figure, recipe
-from .replication import Finding, findings, judge, no, partly, yes
+from .replication import Exact, Finding, Verdict, by_rule, compared, findings, judge, no, partly, yes
 
 __all__ = [
     "DP_AGENTS",
@@ -90,11 +90,16 @@ __all__ = [
 
 
 # =============================================================================================
-# Shared drawing helper: a mean curve with a +-1 standard-error band
+# Shared drawing helper: a mean curve with a 95 % interval band over the runs
 # =============================================================================================
 def _mean_band(ax, data, *, color, label, smooth=1, x0=1, linestyle="-", band=True):
     """Draw the mean over runs of ``data`` (runs, episodes), trailing-averaged over ``smooth``
-    episodes, with a band of +-1 standard error of the mean over runs. Returns the line."""
+    episodes, with the 95 % t interval of that mean over the runs (``rl.stats.band``). No band is
+    drawn from fewer than ``rl.stats.MIN_BAND_RUNS`` runs (:func:`_legend_title` says why); the band's
+    lower edge is clipped at the lowest run.
+    Returns the line."""
+    from .. import stats
+
     data = np.asarray(data, dtype=np.float64)
     if smooth > 1:
         c = np.cumsum(data, axis=1)
@@ -104,15 +109,27 @@ def _mean_band(ax, data, *, color, label, smooth=1, x0=1, linestyle="-", band=Tr
     x = np.arange(x0, x0 + data.shape[1])
     mean = data.mean(axis=0)
     (line,) = ax.plot(x, mean, color=color, linestyle=linestyle, linewidth=1.4, label=label)
-    if band and data.shape[0] > 1:
-        se = data.std(axis=0) / np.sqrt(data.shape[0])
-        ax.fill_between(x, mean - se, mean + se, color=color, alpha=0.2, linewidth=0)
+    if band and data.shape[0] >= stats.MIN_BAND_RUNS:
+        _, low, high = stats.band(data)
+        # A t interval of skewed counts can reach below every run (below 0 on a log axis): clip it there.
+        ax.fill_between(x, np.maximum(low, data.min(axis=0)), high, color=color, alpha=0.2, linewidth=0)
     return line
 
 
-def _legend_title(smooth):
-    """The legend title of a per-episode panel: the smoothing window and what the band is."""
-    return f"trailing mean over {smooth} episodes, band +-1 SE" if smooth > 1 else "band: +-1 SE over runs"
+def _band_words(runs):
+    """ "band: 95 % interval of the mean over 20 runs", or why there is no band, for a panel's title."""
+    from ..stats import band_label
+
+    return band_label(runs)
+
+
+def _legend_title(smooth, runs):
+    """The legend title of a per-episode panel: the smoothing window and what the band is (or why
+    there is none)."""
+    from ..stats import band_label
+
+    what = band_label(runs)
+    return f"trailing mean over {smooth} episodes\n{what}" if smooth > 1 else what
 
 
 # =============================================================================================
@@ -290,7 +307,7 @@ def fig_3_2(data=None, *, smooth=20, **kwargs):
     right.set_xlabel("episode")
     right.set_ylabel("steps per episode")
     right.set_title(f"steps per episode, mean of {runs} runs", fontsize="medium")
-    right.legend(fontsize="small", title=_legend_title(smooth), title_fontsize="small")
+    right.legend(fontsize="small", title=_legend_title(smooth, runs), title_fontsize="small")
     right.grid(True, alpha=0.3)
     fig.suptitle(
         "Fig 3.2: SARSA and Q-learning with the topology dimension on (8 actions; uphill punished, "
@@ -513,7 +530,7 @@ def fig_3_4(data=None, *, first=300, smooth=10, **kwargs):
     axes[0].set_ylabel("steps per episode")
     axes[0].set_title("steps per episode", fontsize="medium")
     axes[1].set_ylabel("total steps so far")
-    axes[1].set_title("accumulated steps (band: +-1 SE)", fontsize="medium")
+    axes[1].set_title(f"accumulated steps ({_band_words(runs)})", fontsize="medium")
     axes[2].set_ylabel("runs preferring the short way [%]")
     axes[2].set_ylim(-3, 103)
     axes[2].set_title("greedy policy strictly prefers the 13-step way", fontsize="medium")
@@ -521,7 +538,7 @@ def fig_3_4(data=None, *, first=300, smooth=10, **kwargs):
         ax.set_xlabel("episode")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-    axes[0].legend(fontsize="small", title=_legend_title(smooth), title_fontsize="small")
+    axes[0].legend(fontsize="small", title=_legend_title(smooth, runs), title_fontsize="small")
     fig.suptitle(
         f"Fig 3.4: Q-learning, alpha={data.alpha:g}, epsilon-greedy {data.epsilon:g}, mean of {runs} runs "
         "(the two agents' curves lie on top of each other)"
@@ -721,7 +738,7 @@ def fig_3_6(data=None, *, smooth=100, **kwargs):
         ax.set_xlabel("episode")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-    axes[0].legend(fontsize="small", title=_legend_title(smooth), title_fontsize="small")
+    axes[0].legend(fontsize="small", title=_legend_title(smooth, runs), title_fontsize="small")
     fig.suptitle(
         f"Fig 3.6: the long run, {data.checkpoints[-1]:,} episodes (alpha={data.alpha:g}, epsilon={data.epsilon:g}, "
         f"mean of {runs} runs; right panels at the checkpoint episodes)"
@@ -850,7 +867,7 @@ def fig_3_7(data=None, *, optima=None, smooth=20, **kwargs):
     axes[0].set_yscale("log")
     axes[0].set_ylabel("steps per episode")
     axes[0].set_title("steps per episode (with exploration)", fontsize="medium")
-    axes[0].legend(fontsize="x-small", title=_legend_title(smooth), title_fontsize="x-small")
+    axes[0].legend(fontsize="x-small", title=_legend_title(smooth, runs), title_fontsize="x-small")
     # Linear, clipped above the four close agents: a log axis would hide their differences.
     totals = {label: res.steps.sum(axis=1).mean() for label, res in data.items()}
     top = 1.3 * sorted(totals.values())[-2] if len(totals) > 1 else None
@@ -867,7 +884,7 @@ def fig_3_7(data=None, *, optima=None, smooth=20, **kwargs):
             color="#444444",
         )
     axes[1].set_ylabel("total steps so far")
-    axes[1].set_title("accumulated steps (band: +-1 SE)", fontsize="medium")
+    axes[1].set_title(f"accumulated steps ({_band_words(runs)})", fontsize="medium")
     for ax in axes[:2]:
         ax.set_xlabel("episode")
         ax.grid(True, alpha=0.3)
@@ -916,12 +933,6 @@ def fig_3_7(data=None, *, optima=None, smooth=20, **kwargs):
 # =============================================================================================
 # Findings and verdicts (replication.py): what the chapter's verdict tables and REPORT.md say
 # =============================================================================================
-def _mean_se(totals):
-    """Mean and standard error (over runs) of per-run totals."""
-    totals = np.asarray(totals, dtype=np.float64)
-    return float(totals.mean()), float(totals.std() / math.sqrt(max(totals.size, 1)))
-
-
 @findings(
     "3.1",
     experiment=None,
@@ -951,6 +962,15 @@ def dp_policy_findings(data=None, *, seeds=(1, 2, 3, 4, 5)) -> list:
                 otherwise=no("an agent is not optimal everywhere"),
                 why="also on every other maze" if others == len(robust) else "on this maze",
             ),
+            evidence=Exact(
+                values={
+                    **{f"{a.label}: optimal in every state": a.optimal for a in agents.values()},
+                    **{f"{a.label}: path steps": a.steps for a in agents.values()},
+                    "other mazes with all three optimal": others,
+                    "other mazes": len(robust),
+                },
+                against="V* by value iteration to 1e-12: each policy's exact value (a linear solve) within 1e-9",
+            ),
         )
     ]
 
@@ -963,7 +983,8 @@ def dp_policy_findings(data=None, *, seeds=(1, 2, 3, 4, 5)) -> list:
     "epsilon-greedy 0.1 (the thesis's later standard settings), 20 runs of 2,000 episodes",
 )
 def topology_findings(data) -> list:
-    """Fig 3.2: both learners solve the maze with the landscape on; the landscape moves the optimum."""
+    """Fig 3.2: both learners solve the maze with the landscape on (the thesis's claim); the
+    landscape moves the optimum of the course's map (a check of the course's set-up)."""
     optimum = len(data.dp_path) - 1
     tail = max(1, min(100, data.episodes // 5))
     end = {name: float(res.steps[:, -tail:].mean()) for name, res in data.comparison.items()}
@@ -980,17 +1001,36 @@ def topology_findings(data) -> list:
             )
             + f"; optimum {optimum} steps",
             verdict=judge(
-                solved, otherwise=partly("not every run ends near the optimum"), why="in every run, both learners"
+                solved,
+                otherwise=partly("not every run ends near the optimum"),
+                why="in every run, both learners",
+            ),
+            evidence=Exact(
+                values={
+                    **{f"{name}: runs whose greedy path reaches the goal": reach[name] for name in end},
+                    **{f"{name}: steps per episode, last {tail}": round(end[name], 6) for name in end},
+                    "runs": data.runs,
+                    "optimal path": optimum,
+                },
+                against=f"every run reaching the goal and under {2 * optimum} steps per episode (twice the optimum)",
             ),
         ),
         Finding(
-            "the landscape changes which path is best",
-            thesis="implied (p. 23)",
+            "the course's landscape changes which path is best",
+            thesis="implied (p. 23); the map is the course's (the thesis's is lost)",
             measured=f"{optimum} steps instead of {len(data.flat_path) - 1}: a steep step blocks the diagonal",
             verdict=judge(
                 optimum != len(data.flat_path) - 1,
                 otherwise=partly("the shortest path stays optimal here"),
-                why="our addition",
+                why="a property of the course's topology-12x12",
+            ),
+            kind="course",
+            evidence=Exact(
+                values={
+                    "DP-optimal path, landscape on": optimum,
+                    "shortest path, landscape off": len(data.flat_path) - 1,
+                },
+                against="the shortest path without the landscape",
             ),
         ),
     ]
@@ -1058,8 +1098,9 @@ def discount_findings(data) -> list:
     best = dp.value_iteration(world, gamma=1.0, residual=1e-12)
     live = ~np.asarray(world.terminal)
     tied = int(plot.greedy_arrows(world, best.Q)[0].size)
-    all_equal = bool(np.all(np.abs(best.V[live] - 1.0) < 1e-9)) and tied == world.n_actions * int(live.sum())
-    # "At first": the checkpoint nearest episode 30 for the preference, episodes 100-300 for the steps.
+    n_optimal = world.n_actions * int(live.sum())
+    all_equal = bool(np.all(np.abs(best.V[live] - 1.0) < 1e-9)) and tied == n_optimal
+    # "At first": the checkpoint nearest episode 30 for the preference, episodes 101-300 for the steps.
     marks = main.checkpoints
     at = int(np.flatnonzero(marks <= 30)[-1]) if np.any(marks <= 30) else 0
     share = {label: float(main.short[label][at]) for label in ("gamma=1", "gamma=0.9")}
@@ -1067,60 +1108,103 @@ def discount_findings(data) -> list:
     lo, hi = (100, 300) if E >= 300 else (E // 3, E)
     window = {label: float(res.steps[:, lo:hi].mean()) for label, res in main.comparison.items()}
     settled = share["gamma=1"] == 1.0 and abs(window["gamma=1"] - window["gamma=0.9"]) <= 0.1 * window["gamma=0.9"]
-    # "Even faster": the paired difference of the steps of the first (up to) 300 episodes.
+    # "Even faster": each run's total steps over the first (up to) 300 episodes.
     W = min(300, E)
-    gain = nine.steps[:, :W].sum(axis=1) - one.steps[:, :W].sum(axis=1)
-    g_mean, g_se = _mean_se(gain)
     first = first_difference(one.steps, nine.steps)
     never = int(np.sum(first == 0))
-    same = f"identical step records until episode {first[first > 0].min() if never < first.size else E} or later"
+    differs = int(first[first > 0].min()) if never < first.size else E
+    same = f"identical step records until episode {differs:,} or later"
     same += f" ({never} of {first.size} runs never differ)" if never else " in every run"
-    slip_note = ""
-    if study.slippery is not None:
-        s1, s9 = study.slippery.comparison["gamma=1"], study.slippery.comparison["gamma=0.9"]
-        n = min(200, s1.steps.shape[1])
-        t1, t9 = s1.steps[:, :n].sum(axis=1).mean(), s9.steps[:, :n].sum(axis=1).mean()
-        slip_note = (
-            f"; with slip gamma = 1 is {'slower' if t1 > t9 else 'faster'} ({t1:,.0f} against {t9:,.0f} steps in "
-            f"{n} episodes)"
-        )
-    if g_mean > 2 * g_se and g_mean > 0:
-        faster = yes(f"{g_mean:.0f} steps fewer in {W} episodes")
-    elif abs(g_mean) <= 2 * g_se:
-        faster = partly(
-            "as fast, not faster: in this deterministic maze the two do not differ until the values saturate"
-        )
-    else:
-        faster = no(f"slower, by {-g_mean:.0f} steps in {W} episodes")
-    return [
+    faster = compared(
+        "gamma=1",
+        one.steps[:, :W].sum(axis=1),
+        "gamma=0.9",
+        nine.steps[:, :W].sum(axis=1),
+        expect="lower",
+        metric="total steps",
+        episodes=f"episodes 1-{W:,}",
+    )
+    identical = bool(np.array_equal(one.steps[:, :W], nine.steps[:, :W]))
+    rows = [
         Finding(
             "with the binary reward and gamma = 1 every way is as good as the shortest",
             thesis="yes (p. 26)",
-            measured=f"V* = {best.V[live].min():.3f} to {best.V[live].max():.3f}; {tied} of "
-            f"{world.n_actions * int(live.sum())} actions optimal",
+            measured=f"V* = {best.V[live].min():.3f} to {best.V[live].max():.3f}; {tied} of {n_optimal} actions "
+            "optimal",
             verdict=judge(all_equal, otherwise=no("some ways are worth less"), why="fig 3.3"),
+            evidence=Exact(
+                values={
+                    "smallest V*": round(float(best.V[live].min()), 9),
+                    "largest V*": round(float(best.V[live].max()), 9),
+                    "optimal actions": tied,
+                    "actions": n_optimal,
+                },
+                against="V* = 1 in every state, every action optimal (value iteration to 1e-12)",
+            ),
         ),
         Finding(
             "gamma = 1 is no problem at first",
             thesis="converges (fig 3.4)",
             measured=f"{share['gamma=1']:.0%} of the runs prefer the 13-step way by episode {int(marks[at])}; "
-            f"{window['gamma=1']:.1f} steps per episode in episodes {lo}-{hi}, against {window['gamma=0.9']:.1f} "
+            f"{window['gamma=1']:.1f} steps per episode in episodes {lo + 1}-{hi}, against {window['gamma=0.9']:.1f} "
             "with gamma = 0.9",
-            verdict=judge(settled, otherwise=partly("not every run has settled on the short way yet")),
+            verdict=judge(
+                settled,
+                otherwise=partly("not every run has settled on the short way yet"),
+                why=f"every run prefers the short way by episode {int(marks[at])}",
+            ),
+            evidence=Exact(
+                values={
+                    f"gamma=1: share of runs preferring the short way at episode {int(marks[at])}": share["gamma=1"],
+                    f"gamma=1: steps per episode, episodes {lo + 1}-{hi}": round(window["gamma=1"], 6),
+                    f"gamma=0.9: steps per episode, episodes {lo + 1}-{hi}": round(window["gamma=0.9"], 6),
+                },
+                against="every run on the short way, steps within 10 % of gamma = 0.9's",
+            ),
         ),
         Finding(
             "... even faster than gamma = 0.9",
             thesis="faster (p. 26)",
             measured=f"{same}; "
             + (
-                f"the same steps in the first {W} episodes"
-                if g_mean == 0 and g_se == 0
-                else f"gamma = 1 takes {g_mean:.0f} (+- {g_se:.0f} SE) fewer steps in the first {W} episodes"
-            )
-            + slip_note,
-            verdict=faster,
+                f"the same steps in the first {W:,} episodes"
+                if identical
+                else f"gamma = 1 takes {-faster.difference.mean:,.0f} fewer steps per run in the first {W:,} episodes"
+            ),
+            verdict=by_rule(
+                faster,
+                why=f"as fast, not faster: the two agents take the same steps in every run until episode "
+                f"{differs:,}, so more runs would not separate them"
+                if identical
+                else "",
+            ),
+            evidence=faster,
         ),
     ]
+    if study.slippery is not None and study.slippery.comparison["gamma=1"].runs >= 2:  # an interval needs 2 runs
+        s1, s9 = study.slippery.comparison["gamma=1"], study.slippery.comparison["gamma=0.9"]
+        n = min(200, s1.steps.shape[1])
+        slip = compared(
+            "gamma=1",
+            s1.steps[:, :n].sum(axis=1),
+            "gamma=0.9",
+            s9.steps[:, :n].sum(axis=1),
+            expect="lower",
+            metric="total steps",
+            episodes=f"episodes 1-{n:,}, slippery maze",
+        )
+        rows.append(
+            Finding(
+                "on a slippery maze (the course's addition), gamma = 1 is faster at first",
+                thesis="the thesis's maze is deterministic",
+                measured=f"slip {list(SLIP_4)} %: gamma = 1 takes {s1.steps[:, :n].sum(axis=1).mean():,.0f} steps "
+                f"in the first {n:,} episodes, gamma = 0.9 {s9.steps[:, :n].sum(axis=1).mean():,.0f}",
+                verdict=by_rule(slip),
+                kind="course",
+                evidence=slip,
+            )
+        )
+    return rows
 
 
 @findings("3.6", experiment=discount_study, thesis_scale=dict(runs=20, episodes=10_000), reading=_DISCOUNT_READING)
@@ -1128,6 +1212,7 @@ def long_run_findings(data) -> list:
     """Fig 3.6: the gamma = 1 agent loses the short way once its values even out, and when."""
     study = data if isinstance(data, DiscountStudy) else DiscountStudy(data)
     main = study.main
+    world = problems.load("two-path-10x10")
     one, nine = main.comparison["gamma=1"], main.comparison["gamma=0.9"]
     marks = main.checkpoints
     short1, short9 = main.short["gamma=1"], main.short["gamma=0.9"]
@@ -1135,58 +1220,66 @@ def long_run_findings(data) -> list:
     gone_from = int(marks[still[-1] + 1]) if still.size and still[-1] + 1 < marks.size else int(marks[0])
     E = one.steps.shape[1]
     tail = max(1, E // 10)
-    seeds_lost = {s: float(d.short["gamma=1"][-1]) for s, d in (study.seeds or {}).items()}
-    lost_everywhere = short1[-1] == 0 and short9[-1] == 1 and all(v == 0 for v in seeds_lost.values())
+
+    def prefer(res):  # 1 for each run whose final greedy policy strictly prefers the short way, else 0
+        return np.array([float(prefers_short_way(world, q)) for q in res.Q])
+
+    def lost_evidence(run, where):
+        r1, r9 = run.comparison["gamma=1"], run.comparison["gamma=0.9"]
+        last = int(run.checkpoints[-1])
+        return compared(
+            f"gamma=1{where}",
+            prefer(r1),
+            f"gamma=0.9{where}",
+            prefer(r9),
+            expect="lower",
+            metric="prefers the short way (1 or 0 per run)",
+            episodes=f"after episode {last:,}",
+        )
+
+    steps = compared(
+        "gamma=1",
+        one.steps[:, -tail:].mean(axis=1),
+        "gamma=0.9",
+        nine.steps[:, -tail:].mean(axis=1),
+        expect="higher",
+        metric="steps per episode",
+        episodes=f"episodes {E - tail + 1:,}-{E:,}",
+    )
+    evidence = [lost_evidence(main, ""), steps]
+    evidence += [
+        lost_evidence(d, f" (seed {s})") for s, d in (study.seeds or {}).items() if d.comparison["gamma=1"].runs >= 2
+    ]
     seed_text = (
         "; at episode "
         + ", ".join(
-            f"{int(study.seeds[s].checkpoints[-1]):,} of seed {s}: {v:.0%} prefer it" for s, v in seeds_lost.items()
+            f"{int(d.checkpoints[-1]):,} of seed {s}: {d.short['gamma=1'][-1]:.0%} prefer it"
+            for s, d in study.seeds.items()
         )
-        if seeds_lost
+        if study.seeds
         else ""
     )
-    if lost_everywhere:
-        lost = yes("in every run" + (" and seed" if seeds_lost else ""))
-    elif short1[-1] < 1:
-        lost = partly(f"{1 - short1[-1]:.0%} of the runs lost it by episode {int(marks[-1]):,}")
-    else:
-        lost = no(f"every run still prefers it at episode {int(marks[-1]):,}")
     gap_end = float(np.median(main.gap["gamma=1"][-1]))
     flat_end = float(main.flat["gamma=1"][-1])
     if gap_end == 0 and flat_end > 0:
-        even = yes("with a correction: the limit is reached by rounding")
+        even = yes("with a correction: the values meet by rounding, which exact arithmetic would never do")
     elif flat_end > 0 or gap_end < float(np.median(main.gap["gamma=1"][0])):
         even = partly("the values approach each other but are not yet tied")
     else:
         even = no("the values stay ordered")
-    first = first_difference(one.steps, nine.steps)
-    when = f"first differences at episodes {_span(first[first > 0])}" if first.any() else "no difference yet"
-    never = [a for a, d in (study.by_alpha or {}).items() if not first_difference(*_gamma_steps(d)).any()]
-    earlier = [
-        (a, int(first_difference(*_gamma_steps(d))[first_difference(*_gamma_steps(d)) > 0].min()))
-        for a, d in (study.by_alpha or {}).items()
-        if a not in never
-    ]
-    alpha_text = ""
-    if earlier:
-        alpha_text += "; earliest by alpha: " + ", ".join(f"{a:g}: {e:,}" for a, e in earlier)
-    if never:
-        alpha_text += (
-            f"; none within {int(next(iter(study.by_alpha.values())).checkpoints[-1]):,} episodes for alpha "
-            + (", ".join(f"{a:g}" for a in never))
-        )
-    return [
+    rows = [
         Finding(
             "run long enough, the gamma = 1 agent loses the short way",
             thesis="yes, in 10,000 episodes (fig 3.6)",
             measured=(
                 f"no run prefers it from episode {gone_from:,} on"
                 if short1[-1] == 0
-                else f"{short1[-1]:.0%} still prefer it"
+                else f"{short1[-1]:.0%} still prefer it at episode {int(marks[-1]):,}"
             )
-            + f"; {one.steps[:, -tail:].mean():.0f} steps per episode in the last {tail:,}, against "
-            f"{nine.steps[:, -tail:].mean():.1f} for gamma = 0.9{seed_text}",
-            verdict=lost,
+            + f" (gamma = 0.9: {short9[-1]:.0%}); {one.steps[:, -tail:].mean():.0f} steps per episode in the last "
+            f"{tail:,}, against {nine.steps[:, -tail:].mean():.1f} for gamma = 0.9{seed_text}",
+            verdict=by_rule(*evidence),
+            evidence=tuple(evidence),
         ),
         Finding(
             "because the values even out (the alpha-discount converges away)",
@@ -1194,14 +1287,50 @@ def long_run_findings(data) -> list:
             measured=f"at episode {int(marks[-1]):,}: median gap Q(S,N) - Q(S,S) = {gap_end:.1e}, "
             f"{flat_end:.0%} of the states without any preference; in exact arithmetic they would stay ordered",
             verdict=even,
-        ),
-        Finding(
-            "when it happens",
-            thesis='lost ("around episode x 10^4")',
-            measured=when + alpha_text,
-            verdict=partly("not comparable: the thesis's episode number is lost"),
+            evidence=Exact(
+                values={
+                    f"median gap Q(S,N) - Q(S,S), episode {int(marks[-1]):,}": gap_end,
+                    "share of states without any preference": round(flat_end, 9),
+                },
+                against="a gap of exactly 0 (the values tied)",
+            ),
         ),
     ]
+    # When: the thesis's episode number is lost; the course measures how it moves with alpha.
+    by_alpha = {a: d for a, d in (study.by_alpha or {}).items() if d.comparison["gamma=1"].runs >= 2}
+    firsts = {a: first_difference(*_gamma_steps(d)) for a, d in sorted(by_alpha.items())}
+    horizon = int(next(iter(by_alpha.values())).checkpoints[-1]) if by_alpha else E
+    never = [a for a, f in firsts.items() if not f.any()]
+    every = [a for a, f in firsts.items() if f.all()]
+    sooner = [
+        compared(
+            f"alpha {hi:g}",
+            firsts[hi],
+            f"alpha {lo:g}",
+            firsts[lo],
+            expect="lower",
+            metric="first episode where gamma = 1 and 0.9 differ",
+            episodes=f"episodes 1-{horizon:,}",
+        )
+        for lo, hi in zip(every[:-1], every[1:])
+    ]
+    first = first_difference(one.steps, nine.steps)
+    when = f"first differences at episodes {_span(first[first > 0])} (alpha {main.alpha:g})" if first.any() else ""
+    alpha_text = ", ".join(f"alpha {a:g}: {_span(firsts[a])}" for a in every)
+    if never:
+        alpha_text += f"; none within {horizon:,} episodes for alpha " + ", ".join(f"{a:g}" for a in never)
+    if sooner:
+        rows.append(
+            Finding(
+                "when it happens: sooner for a larger learning rate (the course's measurement)",
+                thesis='lost ("around episode x 10^4")',
+                measured="; ".join(t for t in (when, alpha_text) if t),
+                verdict=by_rule(*sooner),
+                kind="course",
+                evidence=tuple(sooner),
+            )
+        )
+    return rows
 
 
 def _gamma_steps(d):
@@ -1239,12 +1368,27 @@ def chain_findings(data=None) -> list:
                 otherwise=no("the computations disagree"),
                 why="and the closed form (3.3) is new",
             ),
+            evidence=Exact(
+                values={
+                    "alpha 0.5, 6 episodes: updates = thesis rows = closed form": equal,
+                    "largest difference, alpha 0.1, 0.37, 0.9, 40 episodes": float(f"{error:.3e}"),
+                    "polynomials in alpha identical (n <= 4)": polys_ok,
+                    **{f"V_6(S_{k + 1}), alpha 0.5": float(v) for k, v in enumerate(exact[-1])},
+                },
+                against="the thesis's general rows and r P[Binomial(n, alpha) >= k], to 1e-12",
+            ),
         ),
         Finding(
             "the discount fades: all values reach r",
             thesis="limits alpha^k r / alpha^k = r",
             measured=f"after 30 episodes with alpha = 0.5: {', '.join(f'{v:.4f}' for v in limit)}",
-            verdict=judge(bool(np.all(np.abs(limit - 1.0) < 1e-3)), otherwise=partly("not yet within 0.001 of r")),
+            verdict=judge(
+                bool(np.all(np.abs(limit - 1.0) < 1e-3)), otherwise=partly("not yet within 0.001 of r"), why="to 0.001"
+            ),
+            evidence=Exact(
+                values={f"V_30(S_{k + 1}), alpha 0.5": float(v) for k, v in enumerate(limit)},
+                against="r = 1, to 0.001",
+            ),
         ),
     ]
 
@@ -1300,87 +1444,108 @@ def _by_colour(cmp, what):
     '"punished harder" at -10; alpha = 0.2 (not stated; the standard settings that follow)',
 )
 def reward_findings(data) -> list:
-    """Fig 3.7: what the five reward/discount configurations do to Q-learning on the stochastic maze."""
+    """Fig 3.7: what the five reward/discount configurations do to Q-learning on the stochastic maze.
+    Every row compares configurations by one value per run (``compared``) and is judged by the rule at
+    the thesis's scale (the main runs); the sensitivity runs (other seeds, alpha = 0.5, a tenth of the
+    episodes) are named in the why."""
     study = data if isinstance(data, RewardStudy) else RewardStudy(data)
     main = study.main
     learned = greedy_policy_steps(main) if study.learned is None else study.learned
-    tot = _by_colour(main, lambda r: _mean_se(r.steps.sum(axis=1)))
     n10 = min(10, study.episodes)
-    ten = _by_colour(main, lambda r: float(r.steps[:, :n10].sum(axis=1).mean()))
-    holes = {label.split(":")[0]: int(np.sum(~np.isfinite(s))) for label, s in learned.items()}
-    seeds = [cmp for name, cmp in study.others.items() if name.startswith("seed")]
-    alpha5 = study.others.get("alpha 0.5")
 
-    def harder_hurts(cmp):
-        t = _by_colour(cmp, lambda r: r.steps.sum(axis=1).mean())
-        return t["cyan"] > t["green"] and t["magenta"] > t["blue"]
+    def totals(cmp):
+        return _by_colour(cmp, lambda r: r.steps.sum(axis=1))
 
-    def compare(t, a, b):
-        """-1, 0 or 1: a takes fewer, as many (within 2 SE) or more steps in total than b."""
-        (ma, sa), (mb, sb) = t[a], t[b]
-        if abs(ma - mb) <= 2 * math.hypot(sa, sb):
-            return 0
-        return 1 if ma > mb else -1
+    def early(cmp):
+        return _by_colour(cmp, lambda r: r.steps[:, :n10].sum(axis=1))
 
-    everywhere = [harder_hurts(main)] + [harder_hurts(c) for c in seeds]
-    if all(everywhere):
-        harder = yes("on every seed" if seeds else "")
-    elif everywhere[0]:
-        harder = partly("not on every seed")
-    else:
-        harder = no("punishing harder does not cost here")
-    slow = compare(tot, "green", "blue")
-    seeds_slow = [compare(_by_colour(c, lambda r: _mean_se(r.steps.sum(axis=1))), "green", "blue") for c in seeds]
-    note = ""
-    if alpha5 is not None:
-        a5 = compare(_by_colour(alpha5, lambda r: _mean_se(r.steps.sum(axis=1))), "green", "blue")
-        note = {1: "; slower at alpha 0.5 too", 0: "; a tie at alpha 0.5", -1: "; faster at alpha 0.5"}[a5]
-    if slow == 1:
-        on_seeds = ("on every seed" if all(s == 1 for s in seeds_slow) else "not on every seed") if seeds else ""
-        slows = yes((on_seeds + note).lstrip("; "))
-    elif slow == 0:
-        slows = partly("a tie within 2 SE" + note)
-    else:
-        slows = no("green is the faster" + note)
-    (mg, sg), (mb, sb), (mr, sr) = tot["green"], tot["blue"], tot["red"]
-    early = ten["green"] < ten["red"] and ten["blue"] < ten["red"]
-    more_holes = holes["green"] + holes["blue"] > 2 * holes["red"]
-    red_vs_green = compare(tot, "red", "green")
-    if not more_holes:
-        catches = no("step punishment leaves no more holes than the binary reward")
-    elif red_vs_green == 0:
-        catches = yes("binary ends level")
-    elif red_vs_green == -1:
-        catches = partly("binary overtakes, not just ties")
-    else:
-        catches = partly("binary stays behind")
+    def episodes(cmp):
+        return f"episodes 1-{int(next(iter(cmp.results.values())).steps.shape[1]):,}"
+
+    def harder(cmp):
+        t = totals(cmp)
+        return [
+            compared("cyan", t["cyan"], "green", t["green"], expect="higher", metric="total steps",
+                     episodes=episodes(cmp)),
+            compared("magenta", t["magenta"], "blue", t["blue"], expect="higher", metric="total steps",
+                     episodes=episodes(cmp)),
+        ]  # fmt: skip
+
+    def slower(cmp):
+        t = totals(cmp)
+        return [compared("green", t["green"], "blue", t["blue"], expect="higher", metric="total steps",
+                         episodes=episodes(cmp))]  # fmt: skip
+
+    def sooner(cmp):
+        t = early(cmp)
+        return [
+            compared(c, t[c], "red", t["red"], expect="lower", metric="total steps", episodes=f"episodes 1-{n10}")
+            for c in ("green", "blue")
+        ]
+
+    def catches(cmp):
+        t = totals(cmp)
+        return [compared("red", t["red"], "green", t["green"], expect="lower", metric="total steps",
+                         episodes=episodes(cmp))]  # fmt: skip
+
+    def elsewhere(test):
+        """The rule on each sensitivity run, e.g. "seed 1 reproduced, alpha 0.5 not shown"."""
+        words = {"yes": "reproduced", "partly": "partly", "no": "the other way", "not shown": "not shown"}
+        return ", ".join(f"{name} {words[by_rule(*test(cmp)).level]}" for name, cmp in study.others.items())
+
+    def row(claim, thesis, test, measured, *, why_yes=""):
+        evidence = tuple(test(main))
+        judged = by_rule(*evidence)
+        others = elsewhere(test)
+        why = [why_yes if judged.level == "yes" else judged.why]
+        if others:
+            why.append("the same rule on the sensitivity runs: " + others)
+        verdict = Verdict(judged.level, "; ".join(w for w in why if w))
+        return Finding(claim, thesis=thesis, measured=measured, verdict=verdict, evidence=evidence)
+
+    tot = {c: float(v.mean()) for c, v in totals(main).items()}
+    ten = {c: float(v.mean()) for c, v in early(main).items()}
+    holes = {label.split(":")[0]: (~np.isfinite(s)).astype(np.float64) for label, s in learned.items()}
+    hole_evidence = tuple(
+        compared(c, holes[c], "red", holes["red"], expect="higher", metric="greedy policy with a hole (1 or 0 per run)",
+                 episodes=f"after episode {study.episodes:,}")
+        for c in ("green", "blue")
+    )  # fmt: skip
+    n = study.runs
     return [
-        Finding(
+        row(
             "punishing walls and obstacles harder than steps does not help",
-            thesis="it misleads more than it helps (p. 29)",
-            measured=f"cyan {tot['cyan'][0] / mg:.1f} x green's total steps; magenta {tot['magenta'][0] / mb:.2f} x "
-            "blue's",
-            verdict=harder,
+            "it misleads more than it helps (p. 29)",
+            harder,
+            f"cyan {tot['cyan'] / tot['green']:.1f} x green's total steps; "
+            f"magenta {tot['magenta'] / tot['blue']:.2f} x blue's",
         ),
-        Finding(
+        row(
             "discounting slows convergence a bit",
-            thesis="green slower than blue",
-            measured=f"green {mg:,.0f} (+- {sg:,.0f}) against blue {mb:,.0f} (+- {sb:,.0f}) total steps "
-            f"({100 * (mg / mb - 1):+.1f} %)",
-            verdict=slows,
+            "green slower than blue",
+            slower,
+            f"green {tot['green']:,.0f} against blue {tot['blue']:,.0f} total steps "
+            f"({100 * (tot['green'] / tot['blue'] - 1):+.1f} %)",
         ),
-        Finding(
+        row(
             "step punishment speeds up the first episodes",
-            thesis="green and blue ahead of red early",
-            measured=f"first {n10} episodes: red {ten['red']:,.0f}, green {ten['green']:,.0f}, blue "
-            f"{ten['blue']:,.0f} steps",
-            verdict=judge(early, otherwise=no("the binary reward is as fast early on")),
+            "green and blue ahead of red early",
+            sooner,
+            f"first {n10} episodes: red {ten['red']:,.0f}, green {ten['green']:,.0f}, blue {ten['blue']:,.0f} steps",
         ),
         Finding(
-            "... but leaves suboptimal holes; binary catches up",
-            thesis="binary ends level in CPU time",
-            measured=f"holes in {holes['green']}/{study.runs} green and {holes['blue']}/{study.runs} blue runs, "
-            f"{holes['red']}/{study.runs} red; red {mr:,.0f} (+- {sr:,.0f}) total steps against green's {mg:,.0f}",
-            verdict=catches,
+            "... but leaves suboptimal holes in the greedy policy",
+            thesis="green and blue end with holes, red does not (p. 29)",
+            measured=f"holes in {int(holes['green'].sum())}/{n} green and {int(holes['blue'].sum())}/{n} blue runs, "
+            f"{int(holes['red'].sum())}/{n} red",
+            verdict=by_rule(*hole_evidence),
+            evidence=hole_evidence,
+        ),
+        row(
+            "... and the binary reward catches up",
+            "binary ends level in CPU time (p. 29)",
+            catches,
+            f"red {tot['red']:,.0f} total steps against green's {tot['green']:,.0f}",
+            why_yes="more than level: the binary reward ends ahead in total steps",
         ),
     ]
