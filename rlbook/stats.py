@@ -205,8 +205,11 @@ def difference(a, b, *, confidence=0.95, method="welch", seed=0, better="higher"
     if np.all(x == x[0]) and np.all(y == y[0]):
         return Difference(mean, mean, mean, float(mean == 0.0 and 1.0), p_a, x.size, y.size, method, c, better)
     if method == "welch":
-        test = stats.ttest_ind(x, y, equal_var=False)
-        low, high = test.confidence_interval(c)
+        with warnings.catch_warnings():
+            # one constant sample: scipy warns of precision loss in its moments; the test is exact there
+            warnings.filterwarnings("ignore", "Precision loss", RuntimeWarning)
+            test = stats.ttest_ind(x, y, equal_var=False)
+            low, high = test.confidence_interval(c)
         p = float(test.pvalue)
     else:
         res = stats.bootstrap(

@@ -431,26 +431,82 @@ def test_cliff_studies_are_registered_at_the_thesis_scale():
 
 
 def test_epsilon_greedy_verdicts_at_the_thesis_scale_and_with_the_learners_swapped():
+    from rlbook.figures.replication import KINDS, Compared, Exact
+
     exp = figures.replication.study_of("5.2").run()  # 50 runs x 2,000 episodes: well under a second
     paths, reward = figures.evaluate("5.1", exp), figures.evaluate("5.2", exp)
     assert _levels(paths) == ["yes", "yes", "yes"]
     assert _levels(reward) == ["yes", "yes", "yes", "yes"]
+    assert [r.kind for r in paths] == ["thesis", "thesis", "course"]  # the fixed point is the course's addition
+    assert all(r.kind == "thesis" for r in reward) and all(r.kind in KINDS for r in paths + reward)
+    # the comparisons carry their Welch interval over the 50 runs; the rest their numbers
+    for row in (paths[0], paths[1], reward[0], reward[3]):
+        (e,) = row.evidence
+        assert isinstance(e, Compared) and e.difference.n_a == e.difference.n_b == 50 and e.level == "yes"
+    assert isinstance(paths[2].evidence[0], Exact) and isinstance(reward[1].evidence[0], Exact)
+    assert reward[0].evidence[0].difference.low > 0  # SARSA's total reward is higher, the interval says so
     assert "50 of 50 runs" in paths[0].measured and "-85,944" in reward[0].measured
     bad_paths, bad_reward = figures.evaluate("5.1", _swapped(exp)), figures.evaluate("5.2", _swapped(exp))
     assert _levels(bad_paths)[:2] == ["no", "no"]
     assert bad_reward[0].verdict.level == "no" and bad_reward[3].verdict.level == "no"
-    table = figures.verdicts("5.2", exp)
-    assert "Scale here: 50 runs x 2,000 episodes." in table.caption() and "**reproduced**" in table.markdown()
+    table = figures.verdicts("5.2", exp)  # a chapter's own data: a preview, never a verdict
+    assert "**Preview**" in table.caption() and "50 runs x 2,000 episodes" in table.caption()
+
+
+def _with_sarsa_reward(exp, change):
+    """``exp`` with hand-made rewards: Q-learning's runs total 0, 1, ..., runs - 1 and SARSA's
+    the same plus ``change`` (one number per run)."""
+    import dataclasses
+
+    from rlbook.results import Comparison
+
+    q, sarsa = exp.comparison["Q-learning"], exp.comparison["SARSA"]
+    base = np.zeros(q.reward.shape)
+    base[:, 0] = np.arange(q.runs)
+    made = base.copy()
+    made[:, 0] += change
+    cmp = Comparison(
+        {"SARSA": dataclasses.replace(sarsa, reward=made), "Q-learning": dataclasses.replace(q, reward=base)}
+    )
+    return figures.CliffExperiment(exp.world, exp.explore, exp.alpha, exp.gamma, cmp, exp.falls)
+
+
+def test_the_online_reward_verdict_follows_the_rule(greedy_thesis):
+    runs = greedy_thesis.runs
+    spread = np.linspace(-1.0, 1.0, runs)
+    # totals 0..9 give a standard error near 1: a gap of 10 excludes 0, one of 0.5 does not
+    ahead = figures.evaluate("5.2", _with_sarsa_reward(greedy_thesis, 10.0 + spread))[0]
+    behind = figures.evaluate("5.2", _with_sarsa_reward(greedy_thesis, -10.0 + spread))[0]
+    level = figures.evaluate("5.2", _with_sarsa_reward(greedy_thesis, 0.5 + spread))[0]
+    assert ahead.verdict.level == "yes" and ahead.evidence[0].difference.low > 0
+    assert behind.verdict.level == "no" and behind.evidence[0].difference.high < 0
+    assert level.verdict.level == "not shown"
+    assert level.evidence[0].difference.low < 0 < level.evidence[0].difference.high
+    assert "not shown at this scale" in str(level.verdict)
 
 
 def test_max_boltzmann_verdicts_follow_the_numbers():
+    from rlbook.figures.replication import Compared
+
     exp = figures.max_boltzmann_cliff(runs=20, episodes=400, every=50)
     rows = figures.evaluate("5.3", exp)
     assert _levels(rows)[:2] == ["yes", "yes"]  # Q-learning's policy converges first and it earns more
     assert rows[3].verdict.level == "no"  # it keeps falling on the thesis's cliff
+    assert len(rows[2].evidence) == 2 and all(isinstance(e, Compared) for e in rows[2].evidence)  # first, last 100
     swapped = figures.evaluate("5.3", _swapped(exp))
     assert swapped[0].verdict.level == "no" and swapped[1].verdict.level == "no"
     # at a tiny scale nothing converges: the verdicts say so rather than crash
     tiny = figures.replication.study_of("5.3").run(runs=2, episodes=20)
-    assert tiny.checkpoints[-1] == 20 and figures.evaluate("5.3", tiny)[0].verdict.level == "no"
+    assert tiny.checkpoints[-1] == 20 and figures.evaluate("5.3", tiny)[0].verdict.level != "yes"
     assert "2 runs x 20 episodes" in figures.verdicts("5.3", tiny).caption()
+
+
+def test_the_chapter_shows_the_stored_verdicts():
+    for number in ("5.1", "5.2", "5.3"):
+        table = figures.verdicts(number)
+        assert "Judged at the thesis's scale (50 runs x" in table.caption()
+        assert all(isinstance(r, dict) and r["kind"] in ("thesis", "course") for r in table.rows)
+    rows = figures.verdicts("5.1").rows
+    course = [line for line in figures.verdicts("5.1").markdown().splitlines() if line.startswith("| SARSA's path")]
+    assert rows[2]["kind"] == "course" and course and "**holds**" in course[0] and "reproduced" not in course[0]
+    assert figures.verdicts("5.2").rows[0]["evidence"][0]["type"] == "difference"

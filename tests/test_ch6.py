@@ -370,27 +370,69 @@ def test_every_chapter_6_figure_of_the_thesis_has_findings():
 
 
 def test_analytic_verdicts():
+    from rlbook.figures.replication import Exact
+
     assert _levels(figures.evaluate("6.1")) == ["yes", "yes"]
     cad = figures.evaluate("6.4")
     assert _levels(cad) == ["yes", "no", "yes"]  # "TD(-.6, 3) ~ TD(.95)" fails as printed, holds with a lost zero
+    assert [r.kind for r in cad] == ["thesis", "thesis", "course"]  # the lost zero is the course's reading
     assert "TD(0.71)" in cad[1].measured
-    assert _levels(figures.evaluate("6.7")) == ["yes", "yes"]
+    assert cad[1].evidence[0].values["closest lambda"] == pytest.approx(0.715, abs=5e-4)
+    hill_map = figures.evaluate("6.7")
+    assert _levels(hill_map) == ["yes", "yes"] and {r.kind for r in hill_map} == {"course"}  # the map is ours
+    for row in figures.evaluate("6.1") + cad + hill_map:
+        assert row.evidence and all(isinstance(e, Exact) for e in row.evidence)
     assert figures.verdicts("6.1").scale == "exact (no sampling)"
 
 
 def test_lambda_sweep_verdicts_follow_the_numbers():
+    from rlbook.figures.replication import Compared
+
     cmp = figures.lambda_sweep(lams=(0.8, 0.9, 0.95), episodes=400, runs=4, seed=0, n_jobs=1)
     rows = figures.evaluate("6.6", cmp)
     assert rows[0].verdict.level == "yes"  # 0.95 is ahead early even at this scale
+    assert all(isinstance(e, Compared) and e.difference.n_a == 4 for r in rows for e in r.evidence)
+    assert [len(r.evidence) for r in rows] == [2, 1, 2]  # 0.95 against 0.8 and 0.9; 0.8 against 0.95; two steps up
     swapped = figures.evaluate("6.6", _renamed(cmp, {"lambda = 0.8": "lambda = 0.95", "lambda = 0.95": "lambda = 0.8"}))
     assert swapped[0].verdict.level != "yes" and swapped[2].verdict.level != "yes"
     assert "4 runs x 400 episodes" in figures.verdicts("6.6", cmp).caption()
 
 
+def _made_sweep(late_gap, spread, runs=10, episodes=100):
+    """A hand-made lambda sweep: every lambda takes 50 steps an episode plus a per-run spread,
+    except in the last 30 episodes, where lambda = 0.8 takes ``late_gap`` fewer than 0.95."""
+    from rlbook.results import Comparison, RunResult
+
+    def result(steps):
+        zeros = np.zeros(steps.shape)
+        return RunResult(
+            steps.astype(np.int64), zeros, zeros, zeros, np.zeros(steps.shape, bool), np.zeros((runs, 1, 1))
+        )
+
+    base = 50 + np.outer(np.round(spread * np.linspace(-1, 1, runs)), np.ones(episodes))
+    low = base.copy()
+    low[:, 70:] -= late_gap
+    return Comparison({"lambda = 0.8": result(low), "lambda = 0.95": result(base)})
+
+
+def test_the_lead_of_lambda_08_is_judged_by_the_rule():
+    # runs spread by +-3 steps: a 10-step lead excludes 0, no lead leaves it inside, a deficit the other way
+    assert figures.evaluate("6.6", _made_sweep(10, 3))[1].verdict.level == "yes"
+    assert figures.evaluate("6.6", _made_sweep(-10, 3))[1].verdict.level == "no"
+    level = figures.evaluate("6.6", _made_sweep(0, 3))[1]
+    assert (
+        level.verdict.level == "not shown" and level.evidence[0].difference.low < 0 < level.evidence[0].difference.high
+    )
+
+
 def test_hill_verdicts_follow_the_numbers(hill):
+    from rlbook.figures.replication import Compared
+
     exp = figures.hill_experiment(episodes=40, runs=20, seed=0)
     rows = figures.evaluate("6.8", exp)
     assert rows[1].verdict.level == "yes" and rows[3].verdict.level != "no"
+    assert len(rows[1].evidence) == 8 and all(isinstance(e, Compared) for e in rows[1].evidence)
+    assert {e.b for e in rows[2].evidence} <= {n for n in exp.names if ", " not in n}  # against lambda learners
     # give Q-learning's records to the fastest sigmoidal learner and the other way round
     mapping = {"Q-learning": "Q(-50, 4)", "Q(-50, 4)": "Q-learning"}
     worse = figures.HillExperiment(
@@ -398,11 +440,14 @@ def test_hill_verdicts_follow_the_numbers(hill):
         {n: exp.prefers[mapping.get(n, n)] for n in exp.names},
     )  # fmt: skip
     bad = figures.evaluate("6.8", worse)
-    assert bad[1].verdict.level == "no" and bad[3].verdict.level == "no"
+    assert bad[1].verdict.level == "no"  # Q(-50, 4) now slower, the others no longer decided ahead
+    assert bad[2].verdict.level == "no" and bad[3].verdict.level == "no"
 
 
 def test_trace_rule_verdicts_follow_the_numbers():
     import dataclasses
+
+    from rlbook.figures.replication import Compared, Exact
 
     study = figures.trace_rule_study(runs=3, episodes=30, alpha_runs=2, alpha_episodes=20, seed=0, n_jobs=1)
     rows = figures.evaluate("6.9", study)
@@ -410,6 +455,9 @@ def test_trace_rule_verdicts_follow_the_numbers():
         len(rows) == 3
         and "3 runs x 30 episodes; the alpha sensitivity 2 runs x 20" in figures.verdicts("6.9", study).caption()
     )
+    assert isinstance(rows[0].evidence[0], Exact)
+    assert len(rows[1].evidence) == 8 and len(rows[2].evidence) == 4  # main + 3 alphas, each rule
+    assert all(isinstance(e, Compared) for e in rows[1].evidence + rows[2].evidence)
     assert figures.fig_6_9(study) is not None
     # a replacing rule whose values blow up is not stable
     blown = {}
@@ -418,12 +466,16 @@ def test_trace_rule_verdicts_follow_the_numbers():
         blown[alpha] = _renamed(cmp, {})
         blown[alpha].results["replacing"] = dataclasses.replace(res, Q=res.Q * 1e6 + 1e6)
     bad = figures.evaluate("6.9", figures.TraceRuleStudy(study.main, blown, study.max_steps))
-    assert bad[0].verdict.level == "no"
+    assert bad[0].verdict.level == "no" and "diverged" in str(bad[0].evidence[0].values)
 
 
 def test_delta_check_verdicts_follow_the_numbers():
+    from rlbook.figures.replication import Exact
+
     cmp = figures.delta_check(runs=5, episodes=30, seed=0)
-    assert _levels(figures.evaluate("6.10", cmp)) == ["yes", "yes", "yes"]
+    rows = figures.evaluate("6.10", cmp)
+    assert _levels(rows) == ["yes", "yes", "yes"] and [r.kind for r in rows] == ["thesis", "thesis", "course"]
+    assert all(isinstance(r.evidence[0], Exact) for r in rows)
     other = figures.delta_check(runs=5, episodes=30, seed=1)
     from rlbook.results import Comparison
 
@@ -435,9 +487,20 @@ def test_fig_6_5_findings_follow_the_measured_differences():
     from rlbook.figures import ch6
 
     check = ch6.equivalence_check(episodes=30)
-    levels = [f.verdict.level for f in ch6.equivalence_findings(check)]
-    assert levels == ["yes", "yes", "partly"]
+    rows = ch6.equivalence_findings(check)
+    assert [f.verdict.level for f in rows] == ["yes", "yes", "partly"]
+    assert [f.kind for f in rows] == ["thesis", "course", "thesis"]  # replacing traces: the course's addition
     # A backward view that drifted from the lambda-return must not pass as equal.
     check.max_abs["TD(lambda) vs lambda-return"] = check.max_abs["TD(lambda) vs lambda-return"] + 1e-3
     assert ch6.equivalence_findings(check)[0].verdict.level == "no"
     assert "30 random episodes" in str(rl.figures.verdicts("6.5", check))
+
+
+def test_the_chapter_shows_the_stored_verdicts():
+    for number in ("6.1", "6.4", "6.5", "6.6", "6.7", "6.8", "6.9", "6.10"):
+        table = figures.verdicts(number)
+        assert table.judged == "thesis" and all(isinstance(r, dict) for r in table.rows)
+    assert "Judged at the thesis's scale (100 runs x 1,000 episodes)" in figures.verdicts("6.6").caption()
+    assert [r["kind"] for r in figures.verdicts("6.7").rows] == ["course", "course"]
+    rows = [line for line in figures.verdicts("6.7").markdown().splitlines() if line.startswith("| ")][1:]
+    assert len(rows) == 2 and all("**holds**" in line and "reproduced" not in line for line in rows)

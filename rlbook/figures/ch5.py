@@ -16,8 +16,12 @@ falls read off the episode records (``falls``) and the robustness runs (``seed_b
 ``sensitivity``).
 
 Each figure's findings and verdicts (``cliff_path_findings``, ``cliff_reward_findings``,
-``max_boltzmann_findings``) are registered with ``replication.findings``: the chapter shows them
-with ``rl.figures.verdicts("5.2", exp)`` at its scale, the replication report at the thesis's.
+``max_boltzmann_findings``) are registered with ``replication.findings``. Comparisons of the two
+learners carry their evidence (``compared``: the 95 % Welch interval of a difference of per-run
+values) and take their verdict from the rule (``by_rule``); the check of the course's own
+addition (SARSA's dynamic-programming fixed point) is a finding of kind "course". The verdicts
+are judged at the thesis's scale into the store (``rlbook figures --store``), which the chapter
+shows with ``rl.figures.verdicts("5.2")``.
 
 What the readings are and why (the extracted text lost digits; the notebook says the same):
 
@@ -48,7 +52,7 @@ from ..worlds import problems
 from ..worlds.mdp import greedy_path
 from . import new_figure, recipe
 from .ch2 import cliff_comparison
-from .replication import Finding, findings, judge, no, partly, yes
+from .replication import Exact, Finding, by_rule, compared, findings, no, partly, yes
 
 __all__ = [
     "CLIFF_SETTINGS",
@@ -382,15 +386,24 @@ def _trailing_mean(data, window):
     return out / np.minimum(np.arange(1, data.shape[1] + 1), window)
 
 
-def _smoothed_share(f, window):
-    """Falls per episode, smoothed per run with a trailing window: mean and standard error."""
-    data = _trailing_mean(f, window)
-    return data.mean(axis=0), data.std(axis=0) / np.sqrt(f.shape[0])
+def _band(ax, x, data, colour, *, step=None, alpha=0.2):
+    """The mean of ``data`` (runs, points) over the runs as a line's band: its 95 % interval
+    (``rl.stats.band``), drawn only from at least ``rl.stats.MIN_BAND_RUNS`` runs. Returns the mean."""
+    from ..stats import MIN_BAND_RUNS, band
+
+    data = np.asarray(data, dtype=np.float64)
+    mean = data.mean(axis=0)
+    if data.shape[0] >= MIN_BAND_RUNS:
+        _, low, high = band(data)
+        ax.fill_between(x, low, high, color=colour, alpha=alpha, lw=0, **({"step": step} if step else {}))
+    return mean
 
 
 def _curves_figure(exp, title, last, smooth):
     """Reward, accumulated reward, falls; steps, accumulated updates, and ``last`` ("run": one
     run's reward over the last 100 episodes; "policy": the share of runs on a shortest path)."""
+    from ..stats import band_label
+
     fig, grid = new_figure(2, 3, figsize=(14, 7.2))
     axes = list(grid.ravel())
     names = ("Q-learning", "SARSA")
@@ -410,7 +423,6 @@ def _curves_figure(exp, title, last, smooth):
         curves,
         axes=[axes[0], axes[1], axes[3], axes[4]],
         panels=("reward", "cum_reward", "steps", "cum_updates"),
-        spread="sem",
         smooth=smooth,
         colors=colours,
         log=("steps",),
@@ -437,10 +449,9 @@ def _curves_figure(exp, title, last, smooth):
     ax = axes[2]
     drawn = []
     for name in names:
-        mean, se = _smoothed_share(exp.falls[name], smooth)
         x = np.arange(1, episodes + 1)
+        mean = _band(ax, x, _trailing_mean(exp.falls[name], smooth), AGENT_COLOURS[name])
         ax.plot(x, mean, color=AGENT_COLOURS[name], lw=1.4)
-        ax.fill_between(x, mean - se, mean + se, color=AGENT_COLOURS[name], alpha=0.2, lw=0)
         drawn.append((x, mean, AGENT_COLOURS[name]))
     ax.set_title("Falls off the cliff per episode", fontsize="medium")
     ax.set_xlabel("episode")
@@ -468,11 +479,9 @@ def _curves_figure(exp, title, last, smooth):
     ax = axes[5]
     if last == "policy" and exp.optimal:
         for name in names:
-            share = exp.optimal[name].mean(axis=0)
-            se = np.sqrt(share * (1 - share) / runs)
             colour = AGENT_COLOURS[name]
+            share = _band(ax, exp.checkpoints, exp.optimal[name], colour, step="post")  # 1 or 0 per run
             ax.step(exp.checkpoints, share, where="post", color=colour, lw=1.6)
-            ax.fill_between(exp.checkpoints, share - se, share + se, step="post", color=colour, alpha=0.2, lw=0)
         ax.set_title(f"Greedy path is a shortest path ({shortest} steps)", fontsize="medium")
         ax.set_xlabel(f"episode (checked every {exp.checkpoints[0]} episodes)")
         ax.set_ylabel(f"share of the {runs} runs")
@@ -493,7 +502,7 @@ def _curves_figure(exp, title, last, smooth):
         loc="outside lower center",
         ncol=2,
         frameon=False,
-        title=f"per-episode panels: trailing mean over {smooth} episodes; bands: ±1 standard error of the {runs} runs",
+        title=f"per-episode panels: trailing mean over {smooth} episodes; {band_label(runs)}",
     )
     fig.suptitle(title, fontsize="medium")
     return fig
@@ -773,40 +782,89 @@ def _share(count, total) -> str:
     return f"{count} of {total} runs"
 
 
+def _runs_text(exp) -> str:
+    return f"after episode {exp.episodes:,}"
+
+
+def _falls_why(first, later, head, tail) -> str:
+    """What the two comparisons of the falls say, in words."""
+    words = {"yes": "less often", "no": "more often", "not shown": "level within the interval"}
+    return (f"Q-learning falls {words[first.level]} over the first {head} episodes and "
+            f"{words[later.level]} over the last {tail}")  # fmt: skip
+
+
+def _interval_verdict(iv, low, high, *, inside, below, above) -> object:
+    """The rule for a claimed range of one learner's value: yes when the 95 % interval ``iv`` lies
+    inside [low, high], no when it lies wholly outside, otherwise not shown at this scale."""
+    from .replication import not_shown
+
+    if low <= iv.low and iv.high <= high:
+        return yes(inside)
+    if iv.high < low:
+        return no(below)
+    if iv.low > high:
+        return no(above)
+    return not_shown(f"the interval [{iv.low:.3g}, {iv.high:.3g}] reaches past {low:g}-{high:g}")
+
+
 @findings(
     "5.1", experiment=cliff_experiment, thesis_scale=dict(runs=RUNS_5, episodes=EPISODES_5_2), reading=_READING_5_2
 )
 def cliff_path_findings(exp) -> list:
-    """Fig 5.1: the greedy paths both learners converge to under epsilon-greedy, and (our addition)
-    whether SARSA's is the path of its fixed point by dynamic programming."""
-    s, q = exp.summary()["SARSA"], exp.summary()["Q-learning"]
+    """Fig 5.1: the greedy paths both learners converge to under epsilon-greedy (each run's path
+    after the last episode, 1 or 0 per run), and (the course's check) whether SARSA's is the path
+    of its fixed point by dynamic programming."""
     runs, shortest = exp.runs, exp.shortest
-    q_edge = q["paths"].get(shortest, 0)
-    s_away = sum(n for k, n in s["paths"].items() if k > shortest)
-    loops = s["paths"].get(-1, 0)
+    steps = {name: np.array([path_steps(exp.world, q) for q in exp.comparison[name].Q]) for name in exp.names}
+    s_paths, q_paths = (
+        path_counts(exp.world, exp.comparison["SARSA"].Q),
+        path_counts(exp.world, exp.comparison["Q-learning"].Q),
+    )
+    on_edge = {name: (v == shortest).astype(float) for name, v in steps.items()}
+    away = {name: (v > shortest).astype(float) for name, v in steps.items()}
+    q_edge, s_away = int(on_edge["Q-learning"].sum()), int(away["SARSA"].sum())
+    loops = int((steps["SARSA"] < 0).sum())
     fixed = path_steps(exp.world, behaviour_values(exp.world, exp.explore, gamma=exp.gamma))
-    s_fixed = s["paths"].get(fixed, 0)
+    s_fixed = int((steps["SARSA"] == fixed).sum())
+    when = _runs_text(exp)
+    edge = compared("Q-learning", on_edge["Q-learning"], "SARSA", on_edge["SARSA"], expect="higher",
+                    metric="share of runs whose greedy path is the edge", episodes=when)  # fmt: skip
+    off = compared("SARSA", away["SARSA"], "Q-learning", away["Q-learning"], expect="higher",
+                   metric="share of runs whose greedy path is longer than the edge", episodes=when)  # fmt: skip
+    if s_fixed >= 0.9 * runs:
+        dp = yes(f"in {s_fixed} of {runs} runs")
+    elif s_fixed:
+        dp = partly(f"in {s_fixed} of {runs} runs only")
+    else:
+        dp = no("SARSA ends on its fixed point's path in no run")
     return [
         Finding(
             "Q-learning converges to the path along the edge",
             "red path on the edge (fig 5.1)",
-            f"the {shortest}-step edge path in {_share(q_edge, runs)}",
-            judge(q_edge == runs, otherwise=partly("in most runs") if q_edge >= 0.9 * runs else no("in too few runs")),
+            f"the {shortest}-step edge path in {_share(q_edge, runs)} (SARSA: "
+            f"{_share(int(on_edge['SARSA'].sum()), runs)})",
+            by_rule(edge),
+            evidence=edge,
         ),
         Finding(
             "SARSA converges to a path away from the edge",
             "green path further from the edge",
-            f"a longer path in {_share(s_away, runs)}: {s['paths']} (steps: runs; -1: no path to the goal)",
-            yes(f"{loops} run(s) still loop" if loops else "")
-            if s_away >= 0.9 * runs
-            else (partly("in most runs") if s_away > runs / 2 else no("in too few runs")),
+            f"a longer path in {_share(s_away, runs)}: {s_paths} (steps: runs; -1: no path to the goal); "
+            f"Q-learning {q_paths}",
+            by_rule(off, why=f"{loops} SARSA run(s) still loop" if loops else ""),
+            evidence=off,
         ),
         Finding(
-            "(not in the thesis) SARSA's path is its dynamic-programming fixed point",
+            "SARSA's path is its dynamic-programming fixed point",
             "-",
             f"eq. 5.1 at {_strategy_text(exp.explore)} gives {path_label(exp.world, fixed)}; "
             f"SARSA ends there in {_share(s_fixed, runs)}",
-            judge(s_fixed >= 0.9 * runs, otherwise=partly("in some runs") if s_fixed > 0 else no("in no run")),
+            dp,
+            kind="course",
+            evidence=Exact(
+                {"fixed point's path (steps)": fixed, "SARSA runs ending on it": s_fixed, "runs": runs},
+                against="eq. 5.1 solved by dynamic programming",
+            ),  # fmt: skip
         ),
     ]
 
@@ -817,52 +875,82 @@ def cliff_path_findings(exp) -> list:
 def cliff_reward_findings(exp) -> list:
     """Fig 5.2: what learning costs under epsilon-greedy: SARSA earns more online, Q-learning
     falls about every other episode, its reward swings, and it walks (and updates) less."""
-    s, q = exp.summary()["SARSA"], exp.summary()["Q-learning"]
-    gap = s["total_reward"] - q["total_reward"]
-    se_gap = float(np.hypot(q["total_reward_se"], s["total_reward_se"]))
+    from ..stats import interval
+
+    s_res, q_res = exp.comparison["SARSA"], exp.comparison["Q-learning"]
+    episodes = exp.episodes
+    every = f"episodes 1-{episodes:,}, total"
+    tail = min(100, episodes)
+    last = f"episodes {episodes - tail + 1:,}-{episodes:,}"
     epsilon = float(getattr(exp.explore, "epsilon", THESIS_EPSILON))
     edge = exp.shortest - 3  # abyss cells along the edge: the shortest path goes up, along and down
     edge_fall = 1 - (1 - epsilon / exp.world.n_actions) ** edge
-    r0 = np.asarray(exp.comparison["Q-learning"].reward[0, -min(100, exp.episodes) :])
+    reward = compared("SARSA", s_res.reward.sum(axis=1), "Q-learning", q_res.reward.sum(axis=1), expect="higher",
+                      metric="total reward", episodes=every)  # fmt: skip
+    q_falls = exp.falls["Q-learning"][:, -tail:].mean(axis=1)  # one share per run
+    s_falls = exp.falls["SARSA"][:, -tail:].mean(axis=1)
+    iv = interval(q_falls)
+    falls_verdict = _interval_verdict(iv, 0.3, 0.6, inside="about one episode in two or three",
+                                      below="it falls less often", above="it falls more often")  # fmt: skip
+    # a swing: within one run, some of the last episodes end in a fall and most of the others do not
+    mixed = (q_falls > 0.2) & (q_falls < 0.8)
+    n_mixed = int(mixed.sum())
+    if n_mixed == exp.runs:
+        swings = yes(f"in every one of the {exp.runs} runs")
+    elif n_mixed >= 0.9 * exp.runs:
+        swings = partly(f"in {n_mixed} of {exp.runs} runs")
+    else:
+        swings = no(f"in only {n_mixed} of {exp.runs} runs")
+    r0 = np.asarray(q_res.reward[0, -tail:])
     fell = r0 <= exp.world.rewards.abyss / 2.5  # a fall costs the abyss's -100; a walk a few dozen steps
 
     def near(x):
-        return f"{int(x.size)} near {np.median(x):.0f}" if x.size else "0"
+        return f"{int(x.size)} near {np.median(x):.0f}" if x.size else "none"
 
-    q_updates = float(exp.comparison["Q-learning"].updates.sum(axis=1).mean())
-    s_updates = float(exp.comparison["SARSA"].updates.sum(axis=1).mean())
+    updates = compared("Q-learning", q_res.updates.sum(axis=1), "SARSA", s_res.updates.sum(axis=1), expect="lower",
+                       metric="value updates (the stand-in for CPU time)", episodes=every)  # fmt: skip
+    s_total, q_total = float(s_res.reward.sum(axis=1).mean()), float(q_res.reward.sum(axis=1).mean())
     return [
         Finding(
             "SARSA earns more reward online",
             "staying off the edge pays (caption of fig 5.2)",
-            f"total reward per run {s['total_reward']:,.0f} ± {s['total_reward_se']:.0f} against "
-            f"{q['total_reward']:,.0f} ± {q['total_reward_se']:.0f}",
-            yes(f"by {gap / se_gap:.0f} standard errors")
-            if gap > 3 * se_gap
-            else (partly("ahead, within 3 standard errors") if gap > 0 else no("Q-learning earns more")),
+            f"total reward per run {s_total:,.0f} against Q-learning's {q_total:,.0f}",
+            by_rule(reward),
+            evidence=reward,
         ),
         Finding(
             "Q-learning falls about every other episode",
             "p. 45",
-            f"{q['falls_last_100']:.2f} falls per episode over the last 100 (an edge walker: {edge_fall:.2f}); "
-            f"SARSA {s['falls_last_100']:.3f}",
-            judge(0.3 < q["falls_last_100"] < 0.6, otherwise=no("not about one in two")),
+            f"{iv.mean:.2f} falls per episode over the last {tail} [{iv.low:.2f}, {iv.high:.2f}] (an edge walker: "
+            f"{edge_fall:.2f}); SARSA {s_falls.mean():.3f}",
+            falls_verdict,
+            reading="'about every other episode' read as 0.3 to 0.6 falls per episode",
+            evidence=Exact(
+                {
+                    "falls per episode (mean of runs)": iv.mean,
+                    "95 % interval, low": iv.low,
+                    "95 % interval, high": iv.high,
+                    "runs": iv.n,
+                },
+                against=f"0.3-0.6; an edge walker at epsilon {epsilon:g} falls {edge_fall:.2f}",
+            ),  # fmt: skip
         ),
         Finding(
             "Q-learning's reward swings between the best path and a fall",
             "reward per episode, fig 5.2",
-            f"run 0, last {r0.size} episodes: {near(r0[~fell])}, {near(r0[fell])}",
-            judge(
-                0.2 * r0.size < fell.sum() < 0.8 * r0.size,
-                otherwise=no("it rarely falls") if fell.sum() <= 0.2 * r0.size else no("it mostly falls"),
-            ),
+            f"runs whose last {tail} episodes mix walks and falls (20-80 % falls): {n_mixed} of {exp.runs}; "
+            f"run 0: {near(r0[~fell])}, {near(r0[fell])}",
+            swings,
+            evidence=Exact({"runs that swing": n_mixed, "runs": exp.runs}, against=f"20-80 % falls in {last}"),
         ),
         Finding(
             "Q-learning always walks a shorter path",
             "total CPU time, fig 5.2",
-            f"value updates per run {q_updates:,.0f} against {s_updates:,.0f}; steps per episode, last 100: "
-            f"{q['steps_last_100']:.1f} against {s['steps_last_100']:.1f}",
-            judge(q_updates < s_updates, otherwise=no("it makes more updates"), why="as updates, not CPU time"),
+            f"value updates per run {float(q_res.updates.sum(axis=1).mean()):,.0f} against "
+            f"{float(s_res.updates.sum(axis=1).mean()):,.0f}; steps per episode, last {tail}: "
+            f"{float(q_res.steps[:, -tail:].mean()):.1f} against {float(s_res.steps[:, -tail:].mean()):.1f}",
+            by_rule(updates, why="as value updates, not CPU time"),
+            evidence=updates,
         ),
     ]
 
@@ -876,13 +964,16 @@ def cliff_reward_findings(exp) -> list:
 def max_boltzmann_findings(exp) -> list:
     """Fig 5.3: with Max-Boltzmann exploration Q-learning's policy converges first, it earns at
     least as much, and it falls no more often."""
-    summary = exp.summary()
-    s, q = summary["SARSA"], summary["Q-learning"]
-    runs, shortest = exp.runs, exp.shortest
-    se = float(np.hypot(q["total_reward_se"], s["total_reward_se"]))
-    gap = q["total_reward"] - s["total_reward"]
+    from ..stats import interval
+
+    s_res, q_res = exp.comparison["SARSA"], exp.comparison["Q-learning"]
+    runs, shortest, episodes = exp.runs, exp.shortest, exp.episodes
+    never = int(exp.checkpoints[-1]) + int(exp.checkpoints[0])  # "never": one checkpoint past the last
     q_first, s_first = exp.first_optimal("Q-learning"), exp.first_optimal("SARSA")
-    q_done, s_done = int(np.isfinite(q_first).sum()), int(np.isfinite(s_first).sum())
+    q_at = np.where(np.isfinite(q_first), q_first, never)
+    s_at = np.where(np.isfinite(s_first), s_first, never)
+    metric = f"episode from which the greedy path stays the edge path (never: {never})"
+    checked = f"checkpoints every {int(exp.checkpoints[0])} episodes to {int(exp.checkpoints[-1]):,}"
 
     def reach(first):
         done = int(np.isfinite(first).sum())
@@ -890,67 +981,82 @@ def max_boltzmann_findings(exp) -> list:
             return f"in none of the {runs} runs"
         return f"from episode {np.nanmedian(first):.0f} (median) in {_share(done, runs)}"
 
-    faster = q_done > s_done or (q_done == s_done > 0 and np.nanmedian(q_first) < np.nanmedian(s_first))
-    head_ok = q["falls_first_100"] <= 1.05 * s["falls_first_100"]
-    tail_ok = q["falls_last_100"] <= 1.05 * s["falls_last_100"]
-
-    def rel(a, b):
-        return f"{100 * (a / b - 1):+.0f} %" if b > 0 else "n/a"
-
-    head = rel(q["falls_first_100"], s["falls_first_100"])
-    tail = rel(q["falls_last_100"], s["falls_last_100"])
-    if head_ok and tail_ok:
-        falls_verdict = yes(f"{head} at first, {tail} later")
-    elif head_ok or tail_ok:
-        falls_verdict = partly(f"{head} at first, {tail} later")
+    faster = compared("Q-learning", q_at, "SARSA", s_at, expect="lower", metric=metric, episodes=checked)
+    every = f"episodes 1-{episodes:,}, total"
+    reward = compared("Q-learning", q_res.reward.sum(axis=1), "SARSA", s_res.reward.sum(axis=1), expect="higher",
+                      metric="total reward", episodes=every)  # fmt: skip
+    head, tail = min(100, episodes), min(100, episodes)
+    f_head = compared("Q-learning", exp.falls["Q-learning"][:, :head].mean(axis=1), "SARSA",
+                      exp.falls["SARSA"][:, :head].mean(axis=1), expect="lower", metric="falls per episode",
+                      episodes=f"episodes 1-{head}")  # fmt: skip
+    f_tail = compared("Q-learning", exp.falls["Q-learning"][:, -tail:].mean(axis=1), "SARSA",
+                      exp.falls["SARSA"][:, -tail:].mean(axis=1), expect="lower", metric="falls per episode",
+                      episodes=f"episodes {episodes - tail + 1}-{episodes}")  # fmt: skip
+    q_tail = interval(exp.falls["Q-learning"][:, -tail:].mean(axis=1))
+    stop = 0.05
+    if q_tail.high <= stop:
+        stops = yes(f"at most {q_tail.high:.3f} falls per episode (95 % interval)")
+    elif q_tail.low > stop:
+        stops = no(f"it keeps falling: at least {q_tail.low:.3f} per episode (95 % interval)")
     else:
-        falls_verdict = no(f"more often: {head} at first, {tail} later")
+        from .replication import not_shown
+
+        stops = not_shown(f"the interval [{q_tail.low:.3f}, {q_tail.high:.3f}] reaches past {stop:g}")
+    slower = compared("SARSA", s_at, "Q-learning", q_at, expect="higher", metric=metric, episodes=checked)
     fixed = path_steps(exp.world, behaviour_values(exp.world, exp.explore, gamma=exp.gamma))
-    if s_done == 0:
-        slow = (
-            partly(f"longer: for ever on this cliff (SARSA's fixed point is {fixed} steps)")
-            if q_done
-            else no("neither reaches the edge path")
-        )
-    else:
-        slow = judge(
-            q_done > 0 and np.nanmedian(s_first) > np.nanmedian(q_first),
-            otherwise=no("SARSA's policy gets there first"),
-        )
+    s_total, q_total = float(s_res.reward.sum(axis=1).mean()), float(q_res.reward.sum(axis=1).mean())
+    falls_q, falls_s = exp.falls["Q-learning"], exp.falls["SARSA"]
     return [
         Finding(
             "Q-learning converges faster to the optimal policy",
             "p. 45; fig 5.3",
             f"{shortest}-step edge path for good {reach(q_first)}; SARSA {reach(s_first)}",
-            judge(faster, otherwise=no("SARSA's policy converges as fast or faster")),
+            by_rule(faster),
+            evidence=faster,
         ),
         Finding(
             "Q-learning earns at least as much: the picture turns",
             "fig 5.3, total reward",
-            f"{q['total_reward']:,.0f} ± {q['total_reward_se']:.0f} against SARSA's {s['total_reward']:,.0f} ± "
-            f"{s['total_reward_se']:.0f}",
-            yes(f"the sign of the gap flips ({gap / se:.0f} SE for Q-learning)")
-            if gap > 3 * se
-            else (partly("level within 3 standard errors") if gap > -3 * se else no("SARSA still earns more")),
+            f"total reward per run {q_total:,.0f} against SARSA's {s_total:,.0f}",
+            by_rule(reward, why="the sign of the gap of fig 5.2 flips" if reward.level == "yes" else ""),
+            evidence=reward,
         ),
         Finding(
             "Q-learning falls no more often, not even at first",
             "p. 45",
-            f"falls per episode, first 100: {q['falls_first_100']:.3f} against {s['falls_first_100']:.3f}; "
-            f"last 100: {q['falls_last_100']:.3f} against {s['falls_last_100']:.3f}",
-            falls_verdict,
+            f"falls per episode, first {head}: {falls_q[:, :head].mean():.3f} against {falls_s[:, :head].mean():.3f}; "
+            f"last {tail}: {falls_q[:, -tail:].mean():.3f} against {falls_s[:, -tail:].mean():.3f}",
+            by_rule(f_head, f_tail, why=_falls_why(f_head, f_tail, head, tail)),
+            reading="'no more often' judged as 'less often': an interval cannot show that two rates are equal",
+            evidence=(f_head, f_tail),
         ),
         Finding(
             "After a while Q-learning stops falling",
             "caption of fig 5.3",
-            f"{q['falls_last_100']:.2f} falls per episode over the last 100",
-            judge(q["falls_last_100"] <= 0.05, otherwise=no("it keeps falling (the chapter says why)")),
+            f"{q_tail.mean:.3f} falls per episode over the last {tail} [{q_tail.low:.3f}, {q_tail.high:.3f}]",
+            stops,
+            reading=f"'stops falling' read as at most {stop:g} falls per episode over the last {tail}",
+            evidence=Exact(
+                {
+                    "falls per episode (mean of runs)": q_tail.mean,
+                    "95 % interval, low": q_tail.low,
+                    "95 % interval, high": q_tail.high,
+                    "runs": q_tail.n,
+                },
+                against=f"at most {stop:g}",
+            ),  # fmt: skip
         ),
         Finding(
             "SARSA's values stay suboptimal longer (35 episodes)",
             "p. 46",
             f"SARSA reaches the edge path for good {reach(s_first)}; "
             f"its fixed point (eq. 5.1) under this strategy is {fixed} steps",
-            slow,
+            by_rule(
+                slower,
+                why=f"on this cliff for ever: SARSA's fixed point is {fixed} steps"
+                if fixed != shortest and slower.level == "yes"
+                else "",
+            ),  # fmt: skip
+            evidence=slower,
         ),
     ]

@@ -37,8 +37,13 @@ the same next to each figure):
 
 Every thesis figure above has its findings registered with ``replication.findings`` (the
 ``*_findings`` functions at the end; fig 6.9's combine the main run and an alpha sensitivity run,
-``trace_rule_study``): the chapter shows them with ``rl.figures.verdicts("6.6", sweep)``, the
-replication report at the thesis's scale.
+``trace_rule_study``). Comparisons of settings (lambdas, learners, trace rules) carry their
+evidence (``compared``, one value per run) and take their verdict from the rule (``by_rule``);
+analytic and exact claims (figs 6.1, 6.4, 6.5, 6.10) carry ``Exact`` numbers; checks of the
+course's own readings and drawings (the hill's map of fig 6.7, a lost zero in fig 6.4, replacing
+traces in fig 6.5, the delta check's identical learning) are findings of kind "course". The
+chapter shows the verdicts judged at the thesis's scale, ``rl.figures.verdicts("6.6")``, from
+the store.
 
 Everything these functions return is deterministic (seeded); CPU time is never used.
 """
@@ -54,7 +59,7 @@ from ..agents import credit
 from ..agents.traces import normalised_sigmoid_cad, sigmoid_cad
 from ..worlds import problems
 from . import colours, new_figure, recipe
-from .replication import Finding, findings, judge, no, partly, yes
+from .replication import Exact, Finding, by_rule, compared, findings, no, partly, yes
 
 __all__ = [
     "CAD_LAMBDAS",
@@ -435,6 +440,19 @@ def window_means(cmp, edges, record="steps") -> dict:
     return out
 
 
+def _band(ax, x, data, colour, *, alpha=0.2):
+    """The mean of ``data`` (runs, points) over the runs, with its 95 % interval (``rl.stats.band``)
+    as a band, drawn only from at least ``rl.stats.MIN_BAND_RUNS`` runs. Returns the mean."""
+    from ..stats import MIN_BAND_RUNS, band
+
+    data = np.asarray(data, dtype=np.float64)
+    mean = data.mean(axis=0)
+    if data.shape[0] >= MIN_BAND_RUNS:
+        _, low, high = band(data)
+        ax.fill_between(x, low, high, color=colour, alpha=alpha, lw=0)
+    return mean
+
+
 def smoothed(data, window) -> np.ndarray:
     """Trailing mean over ``window`` episodes (fewer at the start), per run: (runs, episodes)."""
     data = np.asarray(data, dtype=np.float64)
@@ -461,6 +479,8 @@ def takes_lead(cmp, name, over, *, window=50) -> int | None:
 def fig_6_6(comparison=None, *, smooth=20, reference="lambda = 0.8", **kwargs):
     """Fig 6.6: SARSA(lambda), replacing traces, Max-Boltzmann (0.5, 15) on the random 15x15 maze:
     steps per episode (log), their ratio to lambda = 0.8, accumulated steps and value updates."""
+    from ..stats import band_label
+
     cmp = lambda_sweep(**kwargs) if comparison is None else comparison
     fig, grid = new_figure(2, 2, figsize=(12, 7.4))
     axes = list(grid.ravel())
@@ -471,7 +491,6 @@ def fig_6_6(comparison=None, *, smooth=20, reference="lambda = 0.8", **kwargs):
         curves,
         axes=[axes[0], axes[2], axes[3]],
         panels=("steps", "cum_steps", "cum_updates"),
-        spread="sem",
         smooth=smooth,
         colors=cols,
         log=("steps", "cum_updates"),
@@ -482,10 +501,8 @@ def fig_6_6(comparison=None, *, smooth=20, reference="lambda = 0.8", **kwargs):
     base = smoothed(cmp[reference].steps, smooth).mean(axis=0)
     x = np.arange(1, base.size + 1)
     for name, colour in zip(names, cols):
-        data = smoothed(cmp[name].steps, smooth) / base
-        mean, se = data.mean(axis=0), data.std(axis=0) / np.sqrt(data.shape[0])
+        mean = _band(ax, x, smoothed(cmp[name].steps, smooth) / base, colour)
         ax.plot(x, mean, color=colour, lw=1.4)
-        ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.2, lw=0)
     ax.axhline(1.0, color="black", lw=0.8)
     ax.set_yscale("log")
     ax.set_ylim(0.25, 2.5)
@@ -505,7 +522,7 @@ def fig_6_6(comparison=None, *, smooth=20, reference="lambda = 0.8", **kwargs):
         loc="outside lower center",
         ncol=len(names),
         frameon=False,
-        title=f"SARSA(lambda); per-episode panels: trailing mean over {smooth} episodes; bands: ±1 SE of {runs} runs",
+        title=f"SARSA(lambda); per-episode panels: trailing mean over {smooth} episodes; {band_label(runs)}",
     )
     fig.suptitle(
         f"Fig 6.6: the lambda sweep on {world}: SARSA(lambda), replacing traces, Max-Boltzmann "
@@ -750,6 +767,8 @@ def fig_6_8(experiment=None, *, smooth=20, **kwargs):
     """Fig 6.8: the sigmoidal learners against SARSA(lambda), Q(lambda) and Q-learning on the hill:
     the share of runs whose greedy choices lead to the fuel, the share of episodes ending there,
     the accumulated reward, and per agent the episode from which it chooses the fuel for good."""
+    from ..stats import MIN_BAND_RUNS, band_label, interval
+
     exp = hill_experiment(**kwargs) if experiment is None else experiment
     names = exp.names
     cols = _hill_colours(names)
@@ -770,10 +789,8 @@ def fig_6_8(experiment=None, *, smooth=20, **kwargs):
     shown = min(episodes, 200)
     x = np.arange(1, shown + 1)
     for name, colour in zip(names, cols):
-        data = smoothed((exp.comparison[name].reward == goal)[:, :shown], smooth)
-        mean, se = data.mean(axis=0), data.std(axis=0) / np.sqrt(data.shape[0])
+        mean = _band(ax, x, smoothed((exp.comparison[name].reward == goal)[:, :shown], smooth), colour, alpha=0.15)
         ax.plot(x, mean, color=colour, lw=1.2)
-        ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.15, lw=0)
     ax.set_xlabel("episode")
     ax.set_ylabel(f"share of episodes ending in the fuel\n(trailing mean over {smooth} episodes)")
     ax.set_title(f"Behaviour (Max-Boltzmann keeps exploring); first {shown} episodes", fontsize="medium")
@@ -781,31 +798,36 @@ def fig_6_8(experiment=None, *, smooth=20, **kwargs):
     ax = grid[1, 0]
     for name, colour in zip(names, cols):
         data = np.cumsum(exp.comparison[name].reward, axis=1)
-        mean, se = data.mean(axis=0), data.std(axis=0) / np.sqrt(data.shape[0])
         xs = np.arange(1, data.shape[1] + 1)
+        mean = _band(ax, xs, data, colour, alpha=0.15)
         ax.plot(xs, mean, color=colour, lw=1.2)
-        ax.fill_between(xs, mean - se, mean + se, color=colour, alpha=0.15, lw=0)
     ax.set_xlabel("episode")
     ax.set_ylabel("accumulated reward (fuel +10, drain 0, crash -10)")
     ax.set_title("Accumulated reward", fontsize="medium")
     ax.grid(True, alpha=0.3)
     ax = grid[1, 1]
     summary = exp.summary()
+    last = int(exp.checkpoints[-1])
     means = [summary[n]["mean"] for n in names]
-    ses = [summary[n]["se"] for n in names]
-    ax.barh(range(len(names)), means, xerr=ses, color=cols, alpha=0.85)
+    runs = exp.comparison[names[0]].runs
+    if runs >= MIN_BAND_RUNS:  # the 95 % interval of each mean, from its runs (never counted as last + 1)
+        halves = [interval(np.minimum(exp.first_fuel(n), last + 1)) for n in names]
+        halves = [(m - iv.low, iv.high - m) for m, iv in zip(means, halves)]
+        xerr = np.array(halves).T
+    else:
+        halves, xerr = [(0.0, 0.0)] * len(names), None
+    ax.barh(range(len(names)), means, xerr=xerr, color=cols, alpha=0.85)
     for i, n in enumerate(names):
-        ax.text(means[i] + ses[i] + 0.5, i, f"median {summary[n]['median']:g}", va="center", fontsize="x-small")
+        ax.text(means[i] + halves[i][1] + 0.5, i, f"median {summary[n]['median']:g}", va="center", fontsize="x-small")
     ax.set_yticks(range(len(names)), names, fontsize="x-small")
     ax.invert_yaxis()
-    last = int(exp.checkpoints[-1])
-    ax.set_xlabel(f"episode from which the greedy choices stay on the fuel (mean ±1 SE; never = {last + 1})")
+    shown_as = "mean, 95 % interval" if xerr is not None else f"mean; no interval from {runs} runs"
+    ax.set_xlabel(f"first episode on the fuel for good ({shown_as}; never = {last + 1})")
     ax.set_title("Episodes to choose the fuel for good", fontsize="medium")
     ax.grid(True, axis="x", alpha=0.3)
     handles = [grid[1, 0].lines[i] for i in range(len(names))]
-    runs = exp.comparison[names[0]].runs
     fig.legend(handles, names, loc="outside lower center", ncol=8, frameon=False, fontsize="small",
-               title=f"bands: ±1 standard error of {runs} runs")  # fmt: skip
+               title=band_label(runs))  # fmt: skip
     fig.suptitle(
         f"Fig 6.8: the delayed-reward hill, theta = {HILL_THETA:g}; {_strategy_text(exp.explore)}, alpha = 0.2, "
         "gamma = 1",
@@ -874,6 +896,8 @@ def fig_6_9(comparison=None, *, smooth=10, **kwargs):
     """Fig 6.9: accumulating, replacing and aggressive replacing traces, SARSA(0.9) on the random
     15x15 maze: steps per episode (log), accumulated steps, active traces per step and
     accumulated value updates."""
+    from ..stats import band_label
+
     cmp = trace_rules(**kwargs) if comparison is None else comparison
     cmp = cmp.main if isinstance(cmp, TraceRuleStudy) else cmp
     names = list(cmp.names())
@@ -882,7 +906,6 @@ def fig_6_9(comparison=None, *, smooth=10, **kwargs):
     fig = plot.learning_curves(
         curves,
         panels=("steps", "cum_steps", "updates", "cum_updates"),
-        spread="sem",
         smooth=smooth,
         colors=cols,
         log=("steps", "updates", "cum_updates"),
@@ -893,17 +916,16 @@ def fig_6_9(comparison=None, *, smooth=10, **kwargs):
     ax.clear()
     for name, colour in zip(names, cols):
         data = smoothed(cmp[name].episode_records["active_traces"], smooth)
-        mean, se = data.mean(axis=0), data.std(axis=0) / np.sqrt(data.shape[0])
         x = np.arange(1, data.shape[1] + 1)
+        mean = _band(ax, x, data, colour)
         ax.plot(x, mean, color=colour, lw=1.4)
-        ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.2, lw=0)
     ax.set_title("Active traces (pairs updated per step)", fontsize="medium")
     ax.set_xlabel("episode")
     ax.set_ylabel("mean active traces per step")
     ax.grid(True, alpha=0.3)
     runs = cmp[names[0]].runs
     fig.suptitle(
-        f"Fig 6.9: three trace rules, SARSA(0.9) on {cmp[names[0]].world}, {runs} runs (bands ±1 SE)",
+        f"Fig 6.9: three trace rules, SARSA(0.9) on {cmp[names[0]].world} ({band_label(runs)})",
         fontsize="medium",
     )
     return fig
@@ -930,12 +952,13 @@ def fig_6_10(comparison=None, **kwargs):
     """Fig 6.10: Watkins Q(lambda) with and without the delta == 0 check on the random 10x10 maze
     with the binary reward: steps per episode (the same), value updates per episode and
     accumulated (the cost: CPU time in the thesis, the deterministic update count here)."""
+    from ..stats import band_label
+
     cmp = delta_check(**kwargs) if comparison is None else comparison
     names = list(cmp.names())
     fig = plot.learning_curves(
         {n: cmp[n].curves() for n in names},
         panels=("steps", "updates", "cum_updates"),
-        spread="sem",
         colors=["tab:red", "tab:blue"],
         log=("steps", "updates", "cum_updates"),
         ncols=3,
@@ -945,7 +968,7 @@ def fig_6_10(comparison=None, **kwargs):
     runs = cmp[names[0]].runs
     fig.suptitle(
         f"Fig 6.10: Watkins Q(lambda) with and without the delta == 0 check on {cmp[names[0]].world}, "
-        f"{runs} runs (bands ±1 SE); the steps are identical",
+        f"{band_label(runs)}; the steps are identical",
         fontsize="medium",
     )
     return fig
@@ -968,6 +991,10 @@ def _rule_scale(study) -> str:
     return f"{describe_scale(study)}; the alpha sensitivity {sens}, episodes cut at {study.max_steps:,} steps"
 
 
+def _exact_verdict(condition, why, otherwise):
+    return yes(why) if condition else otherwise
+
+
 @findings("6.1", reading="the six lambdas 0.7, 0.75, ..., 0.95, as printed")
 def lambda_cad_findings(_=None) -> list:
     """Fig 6.1, analytic: a larger lambda spreads the credit further back, and the last action
@@ -978,7 +1005,7 @@ def lambda_cad_findings(_=None) -> list:
     delay = [float((np.arange(1, n + 1) * f).sum()) for f in cads.values()]
     flatter = bool(np.all(np.diff(first) < 0) and np.all(np.diff(delay) > 0))
     grid = np.linspace(0.0, 0.99, 100)
-    decreasing = all(bool(np.all(np.diff(credit.lambda_cad(lam, 60)) <= 0)) for lam in grid)
+    rises = sum(not bool(np.all(np.diff(credit.lambda_cad(lam, 60)) <= 0)) for lam in grid)
     lo, hi = CAD_LAMBDAS[0], CAD_LAMBDAS[-1]
     return [
         Finding(
@@ -986,13 +1013,22 @@ def lambda_cad_findings(_=None) -> list:
             "fig. 6.1, p. 48",
             f"f(1) falls from {first[0]:.2f} (lambda = {lo:g}) to {first[-1]:.2f} (lambda = {hi:g}); "
             f"the mean delay grows from {delay[0]:.1f} to {delay[-1]:.0f} steps",
-            judge(flatter, otherwise=no("not monotone in lambda"), why="analytic"),
+            _exact_verdict(flatter, "analytic", no("not monotone in lambda")),
+            evidence=Exact(
+                {f"f(1), lambda = {lam:g}": v for lam, v in zip(CAD_LAMBDAS, first)}
+                | {f"mean delay, lambda = {lo:g}": delay[0], f"mean delay, lambda = {hi:g}": delay[-1]},
+                against="f(n) = (1 - lambda) lambda^(n-1), n up to 400",
+            ),  # fmt: skip
         ),
         Finding(
             "whatever lambda, the last action gets the most credit",
             "§6.1, p. 49",
             "f(n) never increases with n, for 100 lambdas from 0 to 0.99: f(1) is always the largest weight",
-            judge(decreasing, otherwise=no("some CAD rises"), why="analytic"),
+            _exact_verdict(rises == 0, "analytic", no(f"the CAD rises somewhere for {rises} lambdas")),
+            evidence=Exact(
+                {"lambdas checked": int(grid.size), "CADs that rise somewhere": int(rises)},
+                against="f(n + 1) <= f(n) for n up to 60",
+            ),  # fmt: skip
         ),
     ]
 
@@ -1000,7 +1036,8 @@ def lambda_cad_findings(_=None) -> list:
 @findings("6.4", reading="theta in {0, 3, 6}, each with lambda in {-0.3, -1, -5}; 'TD(.6, 3)' read with its minus sign")
 def sigmoid_cad_findings(_=None) -> list:
     """Fig 6.4, analytic: theta moves the drop of the sigmoidal credit, lambda its steepness; and
-    whether TD(-0.6, 3)'s trace is TD(0.95)'s (as printed, and with a lost zero)."""
+    whether TD(-0.6, 3)'s trace is TD(0.95)'s (as printed, and, the course's reading, with a lost
+    zero)."""
     n = 60
     half, steep = {}, {}
     for theta, lams in SIGMOID_SETTINGS.items():
@@ -1019,33 +1056,91 @@ def sigmoid_cad_findings(_=None) -> list:
         zeros[key] = geometric_fit(sigmoid_credit(*key, 8))
     close = [abs(v - 0.95) <= 0.02 for v in zeros.values()]
     half_text = ", ".join(f"theta {t:g}: {half[lams[0], t]:.1f}" for t in thetas)
+    if theta_moves and lam_steepens:
+        shape = yes("analytic")
+    elif theta_moves or lam_steepens:
+        shape = partly("theta moves the drop, but |lambda| does not always steepen it" if theta_moves
+                       else "|lambda| steepens the drop, but theta does not always move it")  # fmt: skip
+    else:
+        shape = no("neither holds")
+    if all(close):
+        lost = yes("under either reading")
+    elif any(close):
+        lost = partly("under one of the two readings")
+    else:
+        lost = no("under neither reading")
     return [
         Finding(
             "theta moves where the credit drops, lambda sets how steeply",
             "§6.2, fig. 6.4",
             f"the credit reaches back ({half_text}) steps in all for lambda = {lams[0]:g}, and grows with theta "
-            f"for every lambda; "
-            f"the steepest drop grows with |lambda| for every theta",
-            judge(
-                theta_moves and lam_steepens,
-                otherwise=partly("only one of the two holds") if theta_moves or lam_steepens else no("neither holds"),
+            f"for every lambda; the steepest drop grows with |lambda| for every theta",
+            shape,
+            evidence=Exact(
+                {f"credit summed, lambda {lams[0]:g}, theta {t:g}": half[lams[0], t] for t in thetas}
+                | {f"steepest drop, theta {thetas[1]:g}, lambda {lam:g}": steep[lam, thetas[1]] for lam in lams},
+                against="the trace 1 - sum G_hat over 60 steps; every other lambda and theta of fig 6.4 the same way",
             ),  # fmt: skip
         ),
         Finding(
             '"TD(-.6, 3) is approximately TD(.95)"',
             "§6.2, p. 52",
             f"the trace of TD(-0.6, 3) is {trace}; the closest lambda trace (8 steps) is TD({fit:.2f})",
-            judge(abs(fit - 0.95) <= 0.02, otherwise=no("as printed")),
+            _exact_verdict(abs(fit - 0.95) <= 0.02, "analytic", no(f"as printed it is closest to TD({fit:.2f})")),
+            evidence=Exact({"closest lambda": fit}, against="0.95 within 0.02, least squares over 8 steps"),
         ),
         Finding(
             "the same with a zero lost from a parameter",
             "-",
             "; ".join(f"TD({lam:g}, {theta:g}) is closest to TD({v:.2f})" for (lam, theta), v in zeros.items()),
-            yes("under either reading")
-            if all(close)
-            else (partly("under one reading") if any(close) else no("under neither reading")),
+            lost,
+            kind="course",
+            reading="the course's readings of the printed 'TD(.6, 3)': -0.06 or theta 30",
+            evidence=Exact(
+                {f"closest lambda to TD({lam:g}, {theta:g})": v for (lam, theta), v in zeros.items()},
+                against="0.95 within 0.02",
+            ),  # fmt: skip
         ),
     ]
+
+
+def _where(items, label=None) -> str:
+    """Which comparisons ``items`` decided which way, in words: "ahead: ...; behind: ...; not
+    decided: ..." (``label(e)`` names one comparison; default: its two sides)."""
+    label = label or (lambda e: f"{e.a} against {e.b}")
+    words = {"yes": "as the thesis says", "no": "the other way", "not shown": "not decided"}
+    levels = {e.level for e in items}
+    if len(levels) == 1:
+        return {"yes": "", "no": "every comparison goes the other way",
+                "not shown": "no comparison is decided at this scale"}[levels.pop()]  # fmt: skip
+    parts = []
+    for level in ("yes", "no", "not shown"):
+        these = list(dict.fromkeys(label(e) for e in items if e.level == level))
+        if these:
+            parts.append(f"{words[level]}: {', '.join(these)}")
+    return "; ".join(parts)
+
+
+def _rules_why(items, behind) -> str:
+    """Fig 6.9's verdicts in words: where the thesis's rule was ahead, ``behind`` (where the other
+    rule was), and where the runs do not decide."""
+    where = {}
+    for e in items:
+        where.setdefault(e.level, []).append(e.metric[13:-1])  # "total steps (alpha 0.2, 100 runs)"
+    parts = []
+    if "yes" in where:
+        parts.append("ahead at " + "; ".join(dict.fromkeys(where["yes"])))
+    if "no" in where:
+        parts.append(f"{behind} at " + "; ".join(dict.fromkeys(where["no"])))
+    if "not shown" in where:
+        parts.append("not decided at " + "; ".join(dict.fromkeys(where["not shown"])))
+    return ", ".join(parts)
+
+
+def _per_run_mean(res, a, b, record="steps") -> np.ndarray:
+    """Each run's mean of ``record`` over episodes a+1 ... b: one number per run."""
+    data = res.steps if record == "steps" else np.asarray(getattr(res, record))
+    return np.asarray(data[:, a:b], dtype=np.float64).mean(axis=1)
 
 
 @findings(
@@ -1058,56 +1153,69 @@ def sigmoid_cad_findings(_=None) -> list:
 )
 def lambda_sweep_findings(cmp) -> list:
     """Fig 6.6: lambda = 0.95 learns fastest at first, lambda = 0.8 leads later, and late in
-    learning the error grows with lambda."""
+    learning the error grows with lambda. Each run's mean steps per episode over a block of
+    episodes, compared between lambdas."""
     names = list(cmp.names())
     episodes = cmp[names[0]].episodes
     early, late = (episodes // 20, episodes // 10), (7 * episodes // 10, episodes)
-    w = window_means(cmp, [*early, late[0], late[1]])
-    first = {n: w[n][0][0] for n in names}
-    last = {n: w[n][2][0] for n in names}
+    first = {n: _per_run_mean(cmp[n], *early) for n in names}
+    last = {n: _per_run_mean(cmp[n], *late) for n in names}
     lam = {n: float(n.split("=")[1]) for n in names}
     upto = [n for n in names if lam[n] <= 0.95]  # the thesis's lambdas (0.99 is our addition)
     a, b = "lambda = 0.8", "lambda = 0.95"
-    best_early = min(upto, key=first.get)
-    lead = takes_lead(cmp, a, b)
-    late_rising = [n for n in names if lam[n] >= 0.8]
-    rising = all(last[x] < last[y] for x, y in zip(late_rising, late_rising[1:]))
     win = f"episodes {early[0] + 1}-{early[1]}"
-    fastest = min(names, key=first.get)
+    late_win = f"episodes {late[0] + 1:,}-{late[1]:,}"
+    metric = "steps per episode (each run's mean)"
+    fastest = min(names, key=lambda n: first[n].mean())
+    early_cmp = [compared(b, first[b], n, first[n], expect="lower", metric=metric, episodes=win)
+                 for n in upto if n != b]  # fmt: skip
+    lead = takes_lead(cmp, a, b)
+    late_cmp = compared(a, last[a], b, last[b], expect="lower", metric=metric, episodes=late_win)
+    rising = sorted((n for n in names if lam[n] >= 0.8), key=lam.get)
+    rise_cmp = [compared(y, last[y], x, last[x], expect="higher", metric=metric, episodes=late_win)
+                for x, y in zip(rising, rising[1:])]  # fmt: skip
+    ahead = [e.b for e in early_cmp if e.level == "yes"]
+    early_why = ""
+    if 0 < len(ahead) < len(early_cmp):
+        early_why = "ahead of " + ", ".join(x.replace("lambda = ", "") for x in ahead) + " only"
+    rise_why = ""
+    if 0 < sum(e.level == "yes" for e in rise_cmp) < len(rise_cmp):
+        rise_why = "rises at " + ", ".join(f"{e.b.replace('lambda = ', '')} -> {e.a.replace('lambda = ', '')}"
+                                           for e in rise_cmp if e.level == "yes") + " only"  # fmt: skip
     return [
         Finding(
             "lambda = 0.95 converges fastest at first",
             "fig. 6.6, p. 61",
-            f"{win}: {first[b]:.1f} steps (0.95) against {first[a]:.1f} (0.8); the fastest is {fastest}",
-            yes("of the thesis's lambdas" if fastest != b else "")
-            if best_early == b
-            else (partly(f"{best_early} is faster still") if first[b] < first[a] else no("0.8 is ahead")),
+            f"{win}: {first[b].mean():.1f} steps (0.95) against "
+            + ", ".join(f"{first[n].mean():.1f} ({lam[n]:g})" for n in upto if n != b)
+            + f"; the fastest of all is {fastest}",
+            by_rule(*early_cmp, why=early_why),
+            evidence=tuple(early_cmp),
         ),
         Finding(
             "lambda = 0.8 takes the lead later",
             "fig. 6.6",
             (f"0.8 leads 0.95 (50-episode means) from episode {lead} on" if lead else "0.8 never leads 0.95 for good")
-            + f"; episodes {late[0] + 1}-{late[1]}: {last[a]:.1f} steps against {last[b]:.1f} (0.95)",
-            judge(
-                lead is not None and last[a] < last[b],
-                otherwise=no("0.95 stays ahead"),
-                why=f"the crossover near episode {lead}" if lead else "",
-            ),  # fmt: skip
+            + f"; {late_win}: {last[a].mean():.1f} steps against {last[b].mean():.1f} (0.95)",
+            by_rule(late_cmp, why=f"the crossover near episode {lead}" if lead and late_cmp.level == "yes" else ""),
+            evidence=late_cmp,
         ),
         Finding(
             "the larger lambda, the larger the credit error late in learning",
             "fig. 6.6's caption",
-            f"steps per episode in episodes {late[0] + 1}-{late[1]}: "
-            + ", ".join(f"{last[n]:.1f} ({lam[n]:g})" for n in late_rising),
-            judge(rising, otherwise=partly("not monotone from 0.8 on"), why="from lambda = 0.8 on"),
+            f"steps per episode in {late_win}: " + ", ".join(f"{last[n].mean():.1f} ({lam[n]:g})" for n in rising),
+            by_rule(*rise_cmp, why=rise_why),
+            reading="from lambda = 0.8 on, each lambda against the next smaller one (0.99 is the course's addition)",
+            evidence=tuple(rise_cmp),
         ),
     ]
 
 
 @findings("6.7", reading="the hill's map, rewards (+10, 0, -10) and slides are ours, drawn from the text")
 def hill_map_findings(_=None) -> list:
-    """Fig 6.7: the hill as the thesis describes it: forward twice is best, left an empty drain,
-    forward and down a crash; past the crucial step every action slides on."""
+    """Fig 6.7: the course's drawing of the hill does what the thesis describes: forward twice is
+    best, left an empty drain, forward and down a crash; past the crucial step every action slides
+    on. Both are checks of the course's own map (kind "course")."""
     from .ch5 import behaviour_values
 
     world = hill_world()
@@ -1121,20 +1229,35 @@ def hill_map_findings(_=None) -> list:
     while not mdp.terminal[x]:
         slides.append(x)
         x = int(mdp.next_state[x, 0, 0])
-    slide_on = all(len(set(mdp.next_state[x, :, 0].tolist())) == 1 for x in slides)
+    leaving = sum(len(set(mdp.next_state[x, :, 0].tolist())) != 1 for x in slides)
     return [
         Finding(
             "forward twice reaches the fuel (best), left an empty drain, forward then down a crash",
             "§6.6, fig. 6.7",
             f"optimal values (gamma = 1): from the start forward {fwd:g}, left {left:g}; "
             f"from the junction forward {Q[j, p['forward']]:g}, down {down:g}",
-            judge(order, otherwise=no("the values are ordered otherwise")),
+            _exact_verdict(order, "", no("the values are ordered otherwise")),
+            kind="course",
+            evidence=Exact(
+                {
+                    "start, forward": float(fwd),
+                    "start, left": float(left),
+                    "junction, forward": float(Q[j, p["forward"]]),
+                    "junction, down": float(down),
+                },
+                against="Q* of the course's map by dynamic programming",
+            ),  # fmt: skip
         ),
         Finding(
             "once over an edge the agent slides down whatever it does",
             "§6.6",
             f"on each of the fuel route's {len(slides)} slides all {mdp.n_actions} actions lead to the same cell",
-            judge(slide_on, otherwise=no("some action leaves a slide")),
+            _exact_verdict(leaving == 0, "", no(f"on {leaving} slide(s) some action leads elsewhere")),
+            kind="course",
+            evidence=Exact(
+                {"slides": len(slides), "slides some action leaves": int(leaving)},
+                against="the course's map's transitions",
+            ),  # fmt: skip
         ),
     ]
 
@@ -1149,64 +1272,80 @@ def hill_map_findings(_=None) -> list:
 )
 def hill_findings(exp) -> list:
     """Fig 6.8: the sigmoidal learners work on the hill, faster than Q-learning, and (the caption)
-    fastest of all when their lambda is steep enough."""
+    fastest of all when their lambda is steep enough. Per run: the episode from which its greedy
+    choices stay on the fuel (never: one past the last checkpoint)."""
     summary = exp.summary()
     last = int(exp.checkpoints[-1])
+    never = last + 1
     sig = [n for n in exp.names if ", " in n]
     lam_learners = [n for n in exp.names if ", " not in n and n != "Q-learning"]
+    first = {n: np.minimum(exp.first_fuel(n), never) for n in exp.names}
     q = summary["Q-learning"]
-    settled = {n: float(np.isfinite(exp.first_fuel(n)).mean()) for n in sig}
+    settled = {n: int(np.isfinite(exp.first_fuel(n)).sum()) for n in sig}
+    runs = int(exp.comparison[exp.names[0]].runs)
     worst = min(settled.values())
-    sig_means = [summary[n]["mean"] for n in sig]
-    margin = all(summary[n]["mean"] + 3 * np.hypot(summary[n]["se"], q["se"]) < q["mean"] for n in sig)
-    best = min(exp.names, key=lambda n: summary[n]["mean"])
-    best_sig = min(sig, key=lambda n: summary[n]["mean"])
-    best_lam = min(lam_learners, key=lambda n: summary[n]["mean"])
-    bs, bl = summary[best_sig], summary[best_lam]
+    metric = f"episode from which the greedy choices stay on the fuel (never: {never})"
+    checked = f"checkpoints to episode {last}"
+    vs_q = [compared(n, first[n], "Q-learning", first["Q-learning"], expect="lower", metric=metric, episodes=checked)
+            for n in sig]  # fmt: skip
+    steepest = max(abs(float(n.split("(")[1].split(",")[0])) for n in sig)
+    steep = [n for n in sig if abs(float(n.split("(")[1].split(",")[0])) == steepest]
+    # each steep sigmoidal learner against the fastest lambda learner of its own algorithm
+    rival = {n: min((m for m in lam_learners if _family(m).split("(")[0] == _family(n).split("(")[0]),
+                    key=lambda m: first[m].mean()) for n in steep}  # fmt: skip
+    vs_lam = [compared(n, first[n], rival[n], first[rival[n]], expect="lower", metric=metric, episodes=checked)
+              for n in steep]  # fmt: skip
+    slowest = max((n for n in exp.names if n != "Q-learning"), key=lambda n: first[n].mean())
+    slow = compared("Q-learning", first["Q-learning"], slowest, first[slowest], expect="higher", metric=metric,
+                    episodes=checked)  # fmt: skip
+    sig_means = [first[n].mean() for n in sig]
     sig_meds = [summary[n]["median"] for n in sig]
-    if bs["mean"] + 2 * np.hypot(bs["se"], bl["se"]) < bl["mean"]:
-        steep = yes(f"{best_sig} is the fastest learner")
-    elif best in sig:
-        steep = partly(f"a small edge for {best_sig}, within the noise")
-    else:
-        steep = no(f"{best} is faster")
     trace_medians = [summary[n]["median"] for n in exp.names if n != "Q-learning"]
+    if worst == runs:
+        works = yes(f"all {runs} runs of every sigmoidal learner")
+    elif worst >= 0.9 * runs:
+        works = partly(f"at least {worst} of {runs} runs of each")
+    else:
+        works = no(f"only {worst} of {runs} runs of one of them")
     return [
         Finding(
             "SARSA(lambda, theta) and Q(lambda, theta) work on the hill",
             "§6.6, p. 62",
             f"every sigmoidal learner chooses the fuel for good by episode {last} in "
-            + ("all runs" if worst == 1.0 else f"at least {worst:.0%} of the runs"),
-            judge(worst == 1.0, otherwise=partly("in most runs") if worst >= 0.9 else no("in too few runs")),
+            + ("all runs" if worst == runs else f"at least {worst} of its {runs} runs"),
+            works,
+            evidence=Exact(
+                settled | {"runs": runs},
+                against=f"runs whose greedy choices stay on the fuel at every checkpoint from some episode to {last}",
+            ),  # fmt: skip
         ),
         Finding(
             "they converge faster than one-step Q-learning",
             "fig. 6.8",
             f"median {min(sig_meds):g}-{max(sig_meds):g} episodes (mean {min(sig_means):.1f}-{max(sig_means):.1f}) "
-            f"against {q['median']:g} (mean {q['mean']:.1f} ± {q['se']:.1f})",
-            judge(
-                margin,
-                otherwise=partly("ahead, not by 3 standard errors each")
-                if max(sig_means) < q["mean"]
-                else no("not all of them"),
-            ),  # fmt: skip
+            f"against Q-learning's {q['median']:g} (mean {first['Q-learning'].mean():.1f})",
+            by_rule(*vs_q),
+            evidence=tuple(vs_q),
         ),
         Finding(
             "convergence is always fastest for the sigmoidal CAD if its lambda is steep enough",
             "fig. 6.8's caption",
-            f"fastest sigmoidal learner {best_sig}: mean {bs['mean']:.1f} ± {bs['se']:.1f} episodes; fastest lambda "
-            f"learner {best_lam}: {bl['mean']:.1f} ± {bl['se']:.1f}",
-            steep,
+            "; ".join(
+                f"{n}: mean {first[n].mean():.1f} episodes against {rival[n]}'s {first[rival[n]].mean():.1f}"
+                for n in steep
+            ),  # fmt: skip
+            by_rule(*vs_lam, why=_where(vs_lam)),
+            reading="'steep enough' read as the steepest lambda run (-50); each against the fastest lambda learner "
+            "of its own algorithm (SARSA or Q) on the same runs",
+            evidence=tuple(vs_lam),
         ),
         Finding(
             'Q-learning converges "just very slowly"',
             "fig. 6.8's caption",
-            f"median {q['median']:g} episodes against at most {max(trace_medians):g} for every trace learner; "
-            f"{q['never']} run(s) never settle",
-            judge(
-                q["median"] >= 2 * max(trace_medians) and q["never"] == 0,
-                otherwise=partly("slower, not by much") if q["median"] > max(trace_medians) else no("not slower"),
-            ),  # fmt: skip
+            f"median {q['median']:g} episodes against at most {max(trace_medians):g} for every trace learner "
+            f"(the slowest by mean: {slowest}); {q['never']} run(s) never settle",
+            by_rule(slow, why=f"{q['never']} of its runs never settle by episode {last}" if q["never"] else ""),
+            evidence=slow,
         ),
     ]
 
@@ -1220,58 +1359,69 @@ def hill_findings(exp) -> list:
     "the alpha sensitivity (10 runs of 100 episodes) is ours",
 )
 def trace_rule_findings(study) -> list:
-    """Fig 6.9: whether both replacing rules are stable and better than accumulating traces, and
-    the aggressive one better still."""
-    total = {n: float(study.main[n].steps.sum(axis=1).mean()) for n in TRACE_RULES}
-    se = {n: float(study.main[n].steps.sum(axis=1).std() / np.sqrt(study.runs)) for n in TRACE_RULES}
+    """Fig 6.9: whether both replacing rules are stable and better than accumulating traces (each
+    run's total steps), and the aggressive one better still; at the standard alpha and at each
+    alpha of the sensitivity run."""
     gamma = STANDARD["gamma"]
     bound = 2.0 / (1.0 - gamma)  # |Q| of the standard reward stays below 1 / (1 - gamma)
 
-    def stable(res):
-        return bool(np.isfinite(res.Q).all() and np.abs(res.Q).max() <= bound)
+    def biggest(res):
+        Q = np.asarray(res.Q)
+        return float(np.abs(Q).max()) if np.isfinite(Q).all() else float("inf")
 
-    unstable = {a: [n for n in TRACE_RULES if not stable(c[n])] for a, c in study.by_alpha.items()}
+    sizes = {(a, n): biggest(c[n]) for a, c in study.by_alpha.items() for n in TRACE_RULES}
+    shown = {k: (round(v, 3) if v <= 1e6 else f"diverged ({v:.1e})") for k, v in sizes.items()}
+    unstable = {a: [n for n in TRACE_RULES if sizes[a, n] > bound] for a in study.by_alpha}
     replacing_stable = all("replacing" not in u and "aggressive" not in u for u in unstable.values())
     diverged = [a for a, u in unstable.items() if "accumulating" in u]
-    sens_total = {a: {n: float(c[n].steps.sum(axis=1).mean()) for n in TRACE_RULES} for a, c in study.by_alpha.items()}
-    better_main = total["replacing"] < total["accumulating"] and total["aggressive"] < total["accumulating"]
-    better_at = [a for a, t in sens_total.items() if t["replacing"] < t["accumulating"] > t["aggressive"]]
-    aggressive_at = [a for a, t in sens_total.items() if t["aggressive"] < t["replacing"]]
     alphas = ", ".join(f"{a:g}" for a in study.by_alpha)
+    settings = [(f"alpha {STANDARD['alpha']:g}, {study.runs} runs", study.main, f"episodes 1-{study.episodes}")]
+    for a, c in study.by_alpha.items():
+        settings.append((f"alpha {a:g}, {c[TRACE_RULES[0]].runs} runs", c, f"episodes 1-{c[TRACE_RULES[0]].episodes}"))
+    total = lambda res: res.steps.sum(axis=1)  # noqa: E731
+    better, still = [], []
+    for label, c, eps in settings:
+        for rule in ("replacing", "aggressive"):
+            better.append(compared(rule, total(c[rule]), "accumulating", total(c["accumulating"]), expect="lower",
+                                   metric=f"total steps ({label})", episodes=eps))  # fmt: skip
+        still.append(compared("aggressive", total(c["aggressive"]), "replacing", total(c["replacing"]),
+                              expect="lower", metric=f"total steps ({label})", episodes=eps))  # fmt: skip
 
     def at(values):
         return ("at alpha " + ", ".join(f"{a:g}" for a in values)) if values else "at no alpha"
 
-    if better_main:
-        superior = judge(len(better_at) == len(study.by_alpha), otherwise=partly(f"only {at(better_at)}"))
-    else:
-        superior = no("at the standard alpha" + (f"; ahead only {at(better_at)}" if better_at else ""))
-    if total["aggressive"] < total["replacing"]:
-        aggressive = judge(len(aggressive_at) == len(study.by_alpha), otherwise=partly("at the standard alpha only"))
-    else:
-        aggressive = partly(f"only {at(aggressive_at)}") if aggressive_at else no("the slowest or level")
-    totals = ", ".join(f"{n} {total[n]:,.0f} ± {se[n]:.0f}" for n in TRACE_RULES)
+    def decided(items):
+        ok = [e.metric.split("(")[1].rstrip(")") for e in items if e.level == "yes"]
+        return "; ".join(ok) if ok else "none"
+
+    main_total = {n: float(total(study.main[n]).mean()) for n in TRACE_RULES}
+    totals = ", ".join(f"{n} {main_total[n]:,.0f}" for n in TRACE_RULES)
     return [
         Finding(
             "both replacing rules are stable",
             "fig. 6.9, p. 64",
             f"alpha {alphas}: accumulating traces diverge (|Q| beyond {bound:g}) {at(diverged)}; "
             "replacing and aggressive stay bounded at " + ("every alpha" if replacing_stable else "some alphas only"),
-            judge(replacing_stable, otherwise=no("a replacing rule diverges")),
+            _exact_verdict(replacing_stable, "", no("a replacing rule diverges")),
+            evidence=Exact(
+                {f"max |Q|, {n}, alpha {a:g}": v for (a, n), v in shown.items()},
+                against=f"the bound {bound:g} (the standard reward at gamma {gamma:g})",
+            ),  # fmt: skip
         ),
         Finding(
             "... and superior every time",
             "fig. 6.9",
-            f"total steps per run at alpha {STANDARD['alpha']:g}: {totals}; replacing and aggressive both ahead "
-            f"{at(better_at)}",
-            superior,
+            f"total steps per run at alpha {STANDARD['alpha']:g}: {totals}; both replacing rules decided ahead of "
+            f"accumulating in: {decided(better)}",
+            by_rule(*better, why=_rules_why(better, "accumulating traces take fewer steps")),
+            evidence=tuple(better),
         ),
         Finding(
             "the aggressive rule is better still",
             "§6.6, p. 64",
-            f"aggressive ahead of replacing {at(aggressive_at)} (and at the standard alpha: "
-            f"{'yes' if total['aggressive'] < total['replacing'] else 'no'})",
-            aggressive,
+            f"aggressive decided ahead of replacing in: {decided(still)}",
+            by_rule(*still, why=_rules_why(still, "the replacing rule takes fewer steps")),
+            evidence=tuple(still),
         ),
     ]
 
@@ -1286,31 +1436,42 @@ def trace_rule_findings(study) -> list:
 )
 def delta_check_findings(cmp) -> list:
     """Fig 6.10: the delta = 0 check saves most updates early and next to none later, without
-    changing what is learnt."""
+    changing what is learnt. The runs with and without the check take the same episodes, so the
+    savings are exact counts on the same runs, not a comparison of samples."""
     plain, skip = cmp["every step"], cmp["skip delta = 0"]
     later = max(1, plain.episodes // 10)
 
     def saved(cols):
         total = plain.updates[:, cols].sum()
-        return 1.0 - skip.updates[:, cols].sum() / total if total else 0.0
+        return float(1.0 - skip.updates[:, cols].sum() / total) if total else 0.0
 
     first, rest = saved(slice(0, 1)), saved(slice(later, None))
     same = bool(np.array_equal(plain.steps, skip.steps) and np.array_equal(plain.Q, skip.Q))
+    if rest < 0.1:
+        late = yes()
+    elif rest < 0.25:
+        late = partly("it still saves a noticeable share")
+    else:
+        late = no("it still saves much")
+    counts = lambda cols: {"updates without the check": float(plain.updates[:, cols].sum()),  # noqa: E731
+                           "updates with it": float(skip.updates[:, cols].sum())}  # fmt: skip
     return [
         Finding(
             "the delta = 0 check saves a lot early",
             "fig. 6.10, p. 65",
             f"episode 1: {first:.1%} of the updates saved ({plain.updates[:, 0].mean():,.0f} -> "
             f"{skip.updates[:, 0].mean():,.0f} per run)",
-            judge(first > 0.5, otherwise=no("it saves little")),
+            _exact_verdict(first > 0.5, "", no("it saves little")),
+            reading="'a lot' read as more than half of the first episode's updates",
+            evidence=Exact(counts(slice(0, 1)) | {"share saved": first}, against="more than 0.5, the same runs"),
         ),
         Finding(
             "after the first phase it saves next to nothing",
             "fig. 6.10",
             f"episodes {later + 1}-{plain.episodes}: {rest:.1%} saved",
-            judge(
-                rest < 0.1, otherwise=partly("still a noticeable share") if rest < 0.25 else no("it still saves much")
-            ),
+            late,
+            reading=f"'next to nothing' read as under 10 % of the updates from episode {later + 1} on",
+            evidence=Exact(counts(slice(later, None)) | {"share saved": rest}, against="less than 0.1, the same runs"),
         ),
         Finding(
             "the same learning",
@@ -1318,7 +1479,9 @@ def delta_check_findings(cmp) -> list:
             "identical steps and Q tables with and without the check"
             if same
             else "the steps or Q tables differ with the check",
-            judge(same, otherwise=no("the check changes what is learnt")),
+            _exact_verdict(same, "", no("the check changes what is learnt")),
+            kind="course",
+            evidence=Exact({"identical steps and Q tables": same}, against="the runs without the check"),
         ),
     ]
 
@@ -1344,19 +1507,28 @@ def equivalence_findings(check) -> list:
     n = {name: len(v) for name, v in check.max_abs.items()}
     acc, rep = "TD(lambda) vs lambda-return", "replacing TD(lambda) vs lambda-return"
     mc, literal = "TD(lambda,theta) vs tail-to-MC return", "TD(lambda,theta) vs eq. 6.8 as printed"
+    if worst[mc] < exact and check.tail_residual < exact:
+        sigmoidal = partly("exact for the tail-to-MC reading, not for eq. 6.8 as printed")
+    else:
+        sigmoidal = no("the derivation does not match either return")
     return [
         Finding(
             "offline TD(lambda) with accumulating traces makes the lambda-return's updates",
             "proved (sec. 6.3, the weight matrix of fig 6.5)",
             f"largest difference {worst[acc]:.1e} over {n[acc]} episodes (lambda in {{0, 1, random}}, "
             "gamma 1 or random, revisits allowed)",
-            judge(worst[acc] < exact, otherwise=no("the views differ"), why="to rounding"),
+            _exact_verdict(worst[acc] < exact, "to rounding", no("the views differ")),
+            evidence=Exact(
+                {"largest |backward - forward|": worst[acc], "episodes": n[acc]}, against=f"rounding, {exact:g}"
+            ),  # fmt: skip
         ),
         Finding(
             "with replacing traces the equality needs episodes without revisits",
             "not stated (our addition)",
             f"on {n[rep]} episodes with a revisit the updates differ by {100 * median[rep]:.1f} % (median)",
-            judge(median[rep] > 1e-6, otherwise=no("no difference found"), why="as expected"),
+            _exact_verdict(median[rep] > 1e-6, "as expected", no("no difference found")),
+            kind="course",
+            evidence=Exact({"median relative gap": median[rep], "episodes": n[rep]}, against="more than 1e-6"),
         ),
         Finding(
             "TD(lambda, theta)'s traces (eqs. 6.20-6.25) implement the sigmoidal return",
@@ -1364,8 +1536,14 @@ def equivalence_findings(check) -> list:
             f"exact against the return that hands the rest of the credit to the Monte Carlo tail "
             f"(largest difference {worst[mc]:.1e}); {100 * median[literal]:.0f} % (median) from eq. 6.8 as printed, "
             f"a gap that is exactly alpha (1 - W) R^MC per visit (left over: {check.tail_residual:.1e})",
-            partly("exact for the tail-to-MC reading, not for eq. 6.8 as printed")
-            if worst[mc] < exact and check.tail_residual < exact
-            else no("the derivation does not match either return"),
+            sigmoidal,
+            evidence=Exact(
+                {
+                    "largest |backward - tail-to-MC|": worst[mc],
+                    "median gap to eq. 6.8": median[literal],
+                    "left over of alpha (1 - W) R^MC": check.tail_residual,
+                },
+                against=f"rounding, {exact:g}",
+            ),  # fmt: skip
         ),
     ]
