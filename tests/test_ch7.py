@@ -113,8 +113,8 @@ def test_the_closing_comparison_picks_on_other_seeds_and_planning_wins_the_maze(
 
 # -- findings and verdicts (the chapter's tables and the replication report) -----------------------
 class Summarised:
-    """An experiment whose summary says what a test wants (the findings read only the summary and
-    the records)."""
+    """An experiment whose summary says what a test wants (the findings that read only the summary
+    and the records)."""
 
     def __init__(self, exp, change):
         self.exp, self.change = exp, change
@@ -128,8 +128,52 @@ class Summarised:
         return s
 
 
-def by_finding(rows):
+class Fake:
+    """A run result made by hand: ``steps`` (runs, episodes), value updates (default: one per
+    step), and with ``queue`` an always-empty PS queue record."""
+
+    def __init__(self, steps, updates=None, queue=False):
+        self.steps = np.asarray(steps, dtype=np.int64)
+        self.runs, self.episodes = self.steps.shape
+        self.updates = self.steps.copy() if updates is None else np.asarray(updates)
+        self.reward = -self.steps.astype(float)
+        self.step_records = {"queue_length": None} if queue else {}
+
+    def mean(self, name="steps"):
+        return getattr(self, name).mean(axis=0)
+
+    def step_series(self, name, run=0):
+        return np.zeros(int(self.steps[run].sum()))
+
+
+class FakeComparison(dict):
+    def names(self):
+        return list(self)
+
+
+def per_run(total, spread=(-2, -1, 0, 1, 2), episodes=4, scale=1):
+    """Runs whose total steps are ``total`` + each of ``spread`` (times ``scale``), over ``episodes``
+    episodes (the first episode takes what the others leave)."""
+    rows = []
+    for d in spread:
+        t = int(total + scale * d)
+        rows.append([t - 10 * (episodes - 1)] + [10] * (episodes - 1))
+    return rows
+
+
+def levels_of(rows):
     return {r.finding: r.verdict.level for r in rows}
+
+
+def judged_by_the_rule(rows):
+    """Every comparison finding: Compared evidence, and the verdict's level is the rule's."""
+    R = figures.replication
+    for r in rows:
+        assert r.kind in R.KINDS, r.finding
+        compared = [e for e in r.evidence if isinstance(e, R.Compared)]
+        if compared:
+            assert r.verdict.level == R.by_rule(*compared).level, r.finding
+    return rows
 
 
 def test_the_chapter_7_studies_are_registered_with_their_scales():
@@ -140,88 +184,139 @@ def test_the_chapter_7_studies_are_registered_with_their_scales():
     tiny = R.study_of("7.2").run(runs=2, episodes=6)
     assert (tiny.runs, tiny.episodes, tiny.main.runs, tiny.high_alpha.settings["alpha"]) == (2, 6, 2, 0.5)
     table = figures.verdicts("7.2", tiny)
-    assert "Scale here: 2 runs x 6 episodes (the replication report uses the thesis's: 30 runs x 30 episodes)" in (
-        table.markdown()
-    )
-    assert all(isinstance(r, figures.Finding) for r in table.rows) and len(table.rows) == 7
+    text = table.markdown()
+    assert "**Preview** at this chapter's scale (2 runs x 6 episodes): not a verdict" in text
+    assert "the thesis's scale, 30 runs x 30 episodes" in text
+    assert all(isinstance(r, figures.Finding) for r in R.evaluate("7.2", tiny)) and len(table.rows) == 7
     figures.fig_7_2(tiny), figures.fig_7_3(tiny)  # the recipes draw the bundle's main runs
     import matplotlib.pyplot as plt
 
     plt.close("all")
 
 
-def test_the_eta_verdicts_follow_the_numbers(eta_exp):
-    rows = by_finding(figures.eta_findings(eta_exp))
-    assert rows["eta must be below alpha (binary reward) before anything enters the queue"] == "yes"
-    assert rows["eta should be close to zero"] == "yes"
-    assert rows["differences in the first episode are random"] == "no"  # same seeds: identical first episodes
-    assert rows["the extra computation of a small eta still matters"] == "partly"  # CPU time is never judged
+def test_the_stored_chapter_7_and_8_verdicts_have_kinds_and_evidence():
+    R = figures.replication
+    for key in ("7.1", "7.2", "7.4", "S&B 8.2", "closing"):
+        rows = figures.verdicts(key).rows
+        assert rows and all(r["kind"] in R.KINDS and r["evidence"] for r in rows), key
+        assert figures.verdicts(key).judged == "thesis"
+    kinds = {r["claim"]: r["kind"] for key in ("7.1", "7.2", "7.4") for r in figures.verdicts(key).rows}
+    assert kinds["(the readings) the order does not hang on the lost digits"] == "course"  # never "reproduced"
+    assert kinds["planning on the model spreads a reward back without new real steps"] == "course"
+    assert {r["kind"] for r in figures.verdicts("S&B 8.2").rows} == {"book"}
+    assert {r["kind"] for r in figures.verdicts("closing").rows} == {"course"}
+    for r in figures.verdicts("7.4").rows:
+        if r["claim"] == "Dyna-Q seemingly faster than PS":
+            assert {e["type"] for e in r["evidence"]} == {"difference"} and r["runs"] == 50
 
-    def reversed_totals(s):  # a larger eta faster: the claim fails
-        for eta, d in s.items():
-            d["total_steps"] = 1000 + 10_000 * (0.4 - eta)
-        s[0.3]["empty"] = 0.5  # pairs enter the queue above gamma alpha
 
-    rows = by_finding(figures.eta_findings(Summarised(eta_exp, reversed_totals)))
-    assert rows["eta should be close to zero"] == "no"
-    assert rows["eta must be below alpha (binary reward) before anything enters the queue"] == "no"
+def test_the_eta_verdicts_follow_the_rule(eta_exp):
+    rows = judged_by_the_rule(figures.eta_findings(eta_exp))
+    found = levels_of(rows)
+    assert found["eta must be below alpha (binary reward) before anything enters the queue"] == "yes"
+    assert found["differences in the first episode are random"] == "yes"  # identical first episodes, same seeds
+    closest = next(r for r in rows if r.finding == "eta should be close to zero")
+    assert [e.a for e in closest.evidence] == ["eta = 0"] * 3 and all(
+        e.metric == "total real steps" for e in closest.evidence
+    )
 
     def never_full(s):
         for d in s.values():
             d["filled_runs"] = 0
 
-    assert (
-        by_finding(figures.eta_findings(Summarised(eta_exp, never_full)))[
-            "with a small eta the queue fills up after one goal visit"
-        ]
-        == "no"
+    rows = levels_of(figures.eta_findings(Summarised(eta_exp, never_full)))
+    assert rows["with a small eta the queue fills up after one goal visit"] == "no"
+
+
+def eta_bundle(totals, episodes=4):
+    """An eta experiment made by hand: {eta: total real steps per run}."""
+    cmp = FakeComparison(
+        {f"eta = {eta:g}": Fake(per_run(t, episodes=episodes, scale=s)) for eta, (t, s) in totals.items()}
     )
+    return figures.EtaExperiment(None, tuple(totals), dict(capacity=50), cmp)
 
 
-def test_the_model_verdicts_follow_the_numbers(model_exp):
-    rows = by_finding(figures.model_findings(model_exp))
+def test_the_smallest_eta_is_judged_by_its_intervals():
+    ch7 = figures.ch7
+    # eta = 0 clearly fewer steps than 0.3, overlapping 0.1: partly; the other way: no; all clear: yes
+    etas = (0.3, 0.1, 0.0)
+    levels = lambda totals: [e.level for e in ch7._smallest_first(eta_bundle(totals), etas)]  # noqa: E731
+    assert levels({0.3: (1000, 1), 0.1: (500, 100), 0.0: (480, 100)}) == ["yes", "not shown"]
+    assert (
+        figures.replication.by_rule(
+            *ch7._smallest_first(eta_bundle({0.3: (1000, 1), 0.1: (500, 100), 0.0: (480, 100)}), etas)
+        ).level
+        == "partly"
+    )
+    assert levels({0.3: (300, 1), 0.1: (400, 1), 0.0: (500, 1)}) == ["no", "no"]
+    assert levels({0.3: (900, 1), 0.1: (700, 1), 0.0: (500, 1)}) == ["yes", "yes"]
+
+
+def model_bundle(totals, *, scale=1):
+    """A fig 7.4 experiment made by hand: {agent: total real steps per run}; PS records an empty queue."""
+    cmp = FakeComparison(
+        {name: Fake(per_run(t, scale=scale), queue=name.startswith("PS")) for name, t in totals.items()}
+    )
+    return figures.ModelExperiment(None, {}, cmp)
+
+
+def test_the_model_verdicts_follow_the_rule():
+    base = {"Watkins Q(0.8)": 600, "SARSA(0.8)": 620, "Q-learning": 2000}
+    rows = levels_of(
+        judged_by_the_rule(figures.model_findings(model_bundle({"PS(10)": 900, "Dyna-Q(10)": 400, **base})))
+    )
     assert rows["Dyna-Q seemingly faster than PS"] == "yes"
-    assert rows["model-based methods are more data-efficient than direct RL"] == "partly"  # PS is not
-    assert rows["without reflections PS works like Q-learning"] == "yes"
-    key = "PS's queue is mostly empty after its reflections, so it reflects fewer than N times"
-    assert rows[key] == "partly"  # empty after about 40 % of the steps, not most
-
-    def ps_wins(s):
-        s["PS(5)"]["total_steps"] = s["PS(10)"]["total_steps"] = 0.5 * s["Dyna-Q(10)"]["total_steps"]
-        s["PS(5)"]["empty"] = s["PS(10)"]["empty"] = 0.7
-
-    rows = by_finding(figures.model_findings(Summarised(model_exp, ps_wins)))
+    assert rows["model-based methods are more data-efficient than direct RL"] == "partly"  # Dyna-Q yes, PS no
+    assert rows["without reflections PS works like Q-learning"] == "no"  # its first episode is not Q-learning's here
+    rows = levels_of(figures.model_findings(model_bundle({"PS(10)": 300, "Dyna-Q(10)": 400, **base})))
     assert rows["Dyna-Q seemingly faster than PS"] == "no"
     assert rows["model-based methods are more data-efficient than direct RL"] == "yes"
-    assert rows[key] == "yes"
+    assert rows["PS's queue is mostly empty after its reflections, so it reflects fewer than N times"] == "yes"
+    # overlapping runs: the interval includes 0, not shown at this scale
+    rows = levels_of(figures.model_findings(model_bundle({"PS(10)": 401, "Dyna-Q(10)": 400, **base}, scale=50)))
+    assert rows["Dyna-Q seemingly faster than PS"] == "not shown"
 
 
-def test_the_model_sensitivity_verdict_reads_the_sweeps():
+def test_the_model_sensitivity_verdicts_read_the_sweeps():
     study = figures.replication.study_of("7.4").run(runs=3, episodes=8)
     assert set(study.sweeps) == {(w, eta) for w in ("slip", "deterministic") for eta in figures.SWEEP_ETAS}
-    rows = figures.model_findings(study)
-    last = rows[-1]
-    assert last.finding.startswith("(sensitivity)") and "without slip" in last.measured
+    rows = judged_by_the_rule(figures.model_findings(study))
+    thesis, course = rows[-2], rows[-1]
+    assert thesis.finding.startswith("(sensitivity)") and thesis.kind == "thesis" and len(thesis.evidence) == 2
+    assert course.kind == "course" and "without slip" in course.measured
     slow = study.sweeps["slip", 0.1].summary()["PS(10)"]["total_steps"]
-    assert f"{slow:,.0f} real steps" in last.measured
-    busy = Summarised(
-        study.sweeps["slip", 0.0], lambda s: s["PS(10)"].update(total_steps=s["Dyna-Q(10)"]["total_steps"])
-    )
-    caught = figures.ModelStudy(study.main, {**study.sweeps, ("slip", 0.0): busy})
-    assert figures.model_findings(caught)[-1].verdict.level == "yes"
+    assert f"{slow:,.0f} real steps" in thesis.measured
+    made = {
+        ("slip", 0.1): model_bundle({"PS(10)": 900, "Dyna-Q(10)": 400}),
+        ("slip", 0.01): model_bundle({"PS(10)": 800, "Dyna-Q(10)": 400}),
+        ("slip", 0.0): model_bundle({"PS(10)": 300, "Dyna-Q(10)": 400}),  # a busy queue: PS catches Dyna-Q
+        ("deterministic", 0.0): model_bundle({"PS(10)": 300, "Dyna-Q(10)": 400}),
+    }
+    rows = figures.model_findings(figures.ModelStudy(study.main, made))
+    assert (
+        rows[-2].verdict.level == "yes" and rows[-1].verdict.level == "not shown"
+    )  # the same gap with and without slip
+    made["slip", 0.0] = model_bundle({"PS(10)": 700, "Dyna-Q(10)": 400})  # helps, but stays behind: partly
+    rows = figures.model_findings(figures.ModelStudy(study.main, made))
+    assert rows[-2].verdict.level == "partly" and rows[-1].verdict.level == "yes"
 
 
 def test_the_dyna_maze_and_chain_verdicts(dyna_exp):
-    rows = figures.verdicts("S&B 8.2", dyna_exp).rows
-    assert [r.verdict.level for r in rows] == ["yes"] * 4
+    rows = judged_by_the_rule(figures.dyna_maze_findings(dyna_exp))
+    assert {r.kind for r in rows} == {"book"}
+    found = levels_of(rows)
+    assert found["more planning steps, shorter episodes once the goal is known"] == "yes"
+    assert found["the more planning, the more states know a value early"] == "yes"
 
     def slow_planning(s):
         s[5]["settled"], s[50]["settled"] = 15, 12
 
-    rows = by_finding(figures.dyna_maze_findings(Summarised(dyna_exp, slow_planning)))
+    rows = levels_of(figures.dyna_maze_findings(Summarised(dyna_exp, slow_planning)))
     assert rows["n = 5 needs about 5 episodes and n = 50 needs about 3 episodes"] == "partly"
-    (chain_row,) = figures.verdicts("7.1").rows
-    assert chain_row.verdict.level == "yes" and "(0.50)" in chain_row.measured and "0.81, 0.9, 1" in chain_row.measured
+    (chain_row,) = figures.replication.evaluate("7.1")
+    assert chain_row.kind == "course" and chain_row.verdict.level == "yes"
+    assert "(0.50)" in chain_row.measured and "0.81, 0.9, 1" in chain_row.measured
+    assert isinstance(chain_row.evidence[0], figures.replication.Exact)
 
 
 # -- the recipes -------------------------------------------------------------------------------------

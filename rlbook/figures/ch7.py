@@ -15,13 +15,16 @@ and Sutton & Barto's Dyna maze (their fig 8.2: Dyna-Q with n = 0, 5 and 50 plann
 ``dyna_maze_experiment``, ``fig_dyna_maze``; their fig 8.3, the values after two episodes,
 ``fig_dyna_values``).
 
-The findings and verdicts (``replication.py``; the chapter's tables and the replication report):
-``planning_findings`` (fig 7.1, exact, on the chain), ``eta_findings`` (figs 7.2-7.3, from
+The findings and verdicts (``replication.py``; the chapter's tables, the replication report and
+the verdict store). A comparison is judged by the rule (``by_rule``) on one value per run (total
+real steps, the share of real steps ending with an empty queue, value updates per real step;
+``run_totals``, ``run_empty_share``, ``run_updates_per_step``); an exact claim carries its numbers
+(``Exact``). ``planning_findings`` (fig 7.1, exact, on the chain: a course check), ``eta_findings`` (figs 7.2-7.3, from
 ``eta_study``: the main runs plus the sensitivity runs N = 50, capacity 500 and alpha = 0.5),
 ``model_findings`` (figs 7.4-7.5, from ``model_study``: the main runs plus PS(10) against
 Dyna-Q(10) for each eta of ``SWEEP_ETAS``, with and without slip) and ``dyna_maze_findings``
-(Sutton & Barto's figs 8.2-8.3, registered as "S&B 8.2" and "S&B 8.3": not thesis figures, so the
-report leaves them out). The recipes of figs 7.2-7.5 draw a study's main runs.
+(Sutton & Barto's figs 8.2-8.3, kind "book", registered as "S&B 8.2" and "S&B 8.3": not thesis
+figures). The recipes of figs 7.2-7.5 draw a study's main runs.
 
 What the readings are and why (the extracted text lost digits; the notebook says the same):
 
@@ -49,7 +52,7 @@ import numpy as np
 from .. import plot
 from ..worlds import problems
 from . import colours, new_figure, recipe
-from .replication import Finding, findings, judge, no, partly, yes
+from .replication import Exact, Finding, Verdict, _num, by_rule, compared, findings, no, not_shown, partly, yes
 
 __all__ = [
     "ETA_VALUES",
@@ -69,6 +72,9 @@ __all__ = [
     "EtaStudy",
     "eta_study",
     "eta_findings",
+    "run_totals",
+    "run_empty_share",
+    "run_updates_per_step",
     "fig_7_2",
     "fig_7_3",
     "ModelExperiment",
@@ -173,7 +179,8 @@ def _chain():
 
 @findings("7.1", reading="a chain of three states and a goal (the chapter's section 3), one episode; exact")
 def planning_findings(_=None) -> list:
-    """Fig 7.1 (course-only): indirect learning, on a chain small enough to check by hand."""
+    """Fig 7.1 (a diagram, no experiment of the thesis's): the course's check of indirect
+    learning, on a chain small enough to check by hand. Exact."""
     from ..agents.planning import DynaQ
     from ..explore import Greedy
     from ..run import run
@@ -186,6 +193,14 @@ def planning_findings(_=None) -> list:
     true = np.array([gamma**2, gamma, 1.0])
     error = float(np.max(np.abs(values[50] - true)))
     direct_only = values[0][2] > 0 and not np.any(values[0][:2])
+    evidence = Exact(
+        values={
+            "N = 0: Q(s1)": float(values[0][2]),
+            "N = 0: states valued": int(np.count_nonzero(values[0])),
+            "N = 50: largest error": error,
+        },
+        against=f"the true values {', '.join(f'{v:g}' for v in true)}, to within 0.01",
+    )
     return [
         Finding(
             "planning on the model spreads a reward back without new real steps",
@@ -193,9 +208,11 @@ def planning_findings(_=None) -> list:
             f"after one episode (3 real steps, alpha = {alpha:g}, gamma = {gamma:g}): without planning only the state "
             f"next to the goal has a value ({values[0][2]:.2f}); Dyna-Q(50) is within {error:.4f} of the true values "
             f"{', '.join(f'{v:g}' for v in true)}",
-            judge(
-                direct_only and error < 0.01, otherwise=no(), why="the model's replays did the work of many episodes"
-            ),
+            yes("the model's replays did the work of many episodes")
+            if direct_only and error < 0.01
+            else no("the replays did not reach the true values in one episode"),
+            kind="course",
+            evidence=evidence,
         )
     ]
 
@@ -245,18 +262,26 @@ def _episode_axis(ax):
     ax.set_xlabel("episode")
 
 
-def _mean_se(data):
-    data = np.asarray(data, dtype=float)
-    return data.mean(axis=0), data.std(axis=0) / np.sqrt(data.shape[0])
-
-
 def _band(ax, x, data, colour, label, smooth=1, **kw):
+    """The mean over the runs and, from ``MIN_BAND_RUNS`` runs on, its 95 % interval as a band
+    (``rl.stats.band``); fewer runs draw the mean alone (the titles say why, :func:`_band_text`)."""
+    from ..stats import MIN_BAND_RUNS, band
+
     data = plot._moving_average(np.asarray(data, dtype=float), smooth)
-    mean, se = _mean_se(data)
+    if data.shape[0] >= MIN_BAND_RUNS:
+        mean, low, high = band(data)
+        ax.fill_between(x, low, high, color=colour, alpha=0.2, lw=0)
+    else:
+        mean = data.mean(axis=0)
     (line,) = ax.plot(x, mean, color=colour, lw=1.5, label=label, **kw)
-    if data.shape[0] > 1:
-        ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.2, lw=0)
     return line
+
+
+def _band_text(runs) -> str:
+    """ "mean of 30 runs, band: 95 % interval of the mean over 30 runs", or why there is no band."""
+    from ..stats import band_label
+
+    return f"mean of {runs} run{'s' if runs != 1 else ''}; {band_label(runs)}"
 
 
 # =============================================================================================
@@ -420,6 +445,58 @@ def _q_total(exp) -> float:
     return float(exp.comparison["Q-learning"].steps.sum(axis=1).mean())
 
 
+# -- per-run values: the evidence of the verdicts (one number per run, never pooled episodes) ---------
+def run_totals(res) -> np.ndarray:
+    """Per run: the total real steps over all its episodes."""
+    return res.steps.sum(axis=1)
+
+
+def run_empty_share(res) -> np.ndarray:
+    """Per run: the share of its real steps (all episodes) after which the queue was empty."""
+    return np.sum(empty_share(res) * res.steps, axis=1) / res.steps.sum(axis=1)
+
+
+def run_updates_per_step(res) -> np.ndarray:
+    """Per run: its value updates per real step, over all its episodes."""
+    return res.updates.sum(axis=1) / res.steps.sum(axis=1)
+
+
+def _span(exp) -> str:
+    return f"episodes 1-{exp.episodes:,}"
+
+
+def _ruled(evidence, **whys):
+    """``by_rule(*evidence)`` with a written why for the level it gives (``yes=``, ``partly=``,
+    ``no=``, ``not_shown=``); a level without one keeps the rule's own why."""
+    verdict = by_rule(*evidence)
+    why = whys.get(verdict.level.replace(" ", "_"))
+    return verdict if why is None else Verdict(verdict.level, why)
+
+
+def _undecided(evidence) -> list:
+    """The names of the ``b`` sides whose comparison the interval does not decide."""
+    return [e.b for e in evidence if e.level == "not shown"]
+
+
+def _smallest_first(exp, etas, *, label=""):
+    """The smallest threshold against each larger one, total real steps (the thesis: the smaller
+    eta, the fewer real steps; best close to zero)."""
+    low = etas[-1]
+    a = f"eta = {low:g}" + (f" ({label})" if label else "")
+    return [
+        compared(
+            a,
+            run_totals(exp.comparison[f"eta = {low:g}"]),
+            f"eta = {eta:g}",
+            run_totals(exp.comparison[f"eta = {eta:g}"]),
+            expect="lower",
+            metric="total real steps",
+            episodes=_span(exp),
+        )
+        for eta in etas[:-1]
+    ]
+
+
 @findings(
     "7.2",
     "7.3",
@@ -432,146 +509,222 @@ def _q_total(exp) -> float:
     ),
 )
 def eta_findings(study) -> list:
-    """Figs 7.2-7.3: what the threshold eta does to the queue, the real steps and the cost."""
+    """Figs 7.2-7.3: what the threshold eta does to the queue, the real steps and the cost. The
+    comparisons are judged by the rule (:func:`by_rule`) on one value per run."""
     exp = _main(study)
     s, etas = exp.summary(), sorted(exp.etas, reverse=True)
     alpha, gamma = exp.settings["alpha"], exp.settings["gamma"]
     first = gamma * alpha  # the largest TD error of a predecessor after the first goal visit (reward 1)
-    q_total, runs = _q_total(exp), exp.runs
+    q_total, runs, span = _q_total(exp), exp.runs, _span(exp)
+    res = {eta: exp.comparison[f"eta = {eta:g}"] for eta in etas}
     rows = []
 
     large = [eta for eta in etas if eta >= first]
-    if large:
-        shut = all(s[eta]["empty"] > 0.9 and s[eta]["total_steps"] > 0.85 * q_total for eta in large)
-        verdict = judge(shut, otherwise=no("pairs entered the queue and PS left Q-learning behind"))
+    below = [eta for eta in etas if eta < first]
+    if large and below:
+        ref = below[0]  # the largest threshold below gamma alpha
+        evidence = []
+        for eta in large:
+            evidence.append(
+                compared(f"eta = {eta:g}", run_empty_share(res[eta]), f"eta = {ref:g}", run_empty_share(res[ref]),
+                         expect="higher", metric="share of real steps ending with an empty queue", episodes=span)
+            )  # fmt: skip
+            evidence.append(
+                compared(f"eta = {eta:g}", run_totals(res[eta]), f"eta = {ref:g}", run_totals(res[ref]),
+                         expect="higher", metric="total real steps", episodes=span)
+            )  # fmt: skip
+        verdict = _ruled(
+            evidence,
+            yes=f"at or above gamma alpha = {first:.3f} the queue stays (nearly) shut and PS learns slower "
+            "than just below it",
+        )
+        measured = (
+            f"the largest first priority is gamma alpha = {first:.3f}; the queue is empty after "
+            + _and(f"{100 * s[eta]['empty']:.0f} % (eta = {eta:g})" for eta in large)
+            + f" of the real steps, against {100 * s[ref]['empty']:.0f} % for eta = {ref:g}; PS needs "
+            + _and(f"{s[eta]['total_steps']:,.0f} (eta = {eta:g})" for eta in large)
+            + f" real steps against {s[ref]['total_steps']:,.0f} (eta = {ref:g}) and Q-learning's {q_total:,.0f}"
+        )
     else:
-        verdict = partly(f"no threshold at or above gamma alpha = {first:.3f} was run")
+        evidence, measured = [], "no threshold on each side of gamma alpha was run"
+        verdict = not_shown(f"the claim needs thresholds above and below gamma alpha = {first:.3f}")
     rows.append(
         Finding(
             "eta must be below alpha (binary reward) before anything enters the queue",
             "stated (sec. 7.3, p. 70)",
-            f"the largest first priority is gamma alpha = {first:.3f}; "
-            + (
-                "the queue is empty after "
-                + _and(f"{100 * s[eta]['empty']:.0f} % (eta = {eta:g})" for eta in large)
-                + f" of the real steps, and PS learns like Q-learning ({_steps_list(s, large)} against "
-                f"{q_total:,.0f} real steps)"
-                if large
-                else "no such threshold was run"
-            ),
+            measured,
             verdict,
+            evidence=tuple(evidence),
         )
     )
 
     small = [eta for eta in etas if eta < first / 2]
-    filled = [s[eta]["filled_runs"] for eta in small]
+    filled = {eta: s[eta]["filled_runs"] for eta in small}
+    cap = exp.settings["capacity"]
     rows.append(
         Finding(
             "with a small eta the queue fills up after one goal visit",
             "fig. 7.2",
             "; ".join(
-                f"eta = {eta:g}: the queue reaches its {exp.settings['capacity']} pairs in "
-                f"{s[eta]['filled_runs']}/{runs} runs"
+                f"eta = {eta:g}: the queue reaches its {cap} pairs in {filled[eta]} of {runs} runs"
                 + (
                     f", a median {s[eta]['filled_after']:.0f} real steps after the first goal visit"
-                    if s[eta]["filled_runs"]
+                    if filled[eta]
                     else ""
                 )
                 for eta in small
             )
             or "no small threshold was run",
-            yes()
-            if small and all(f == runs for f in filled)
-            else partly("not in every run")
-            if any(filled)
-            else no("the queue never filled"),
+            (
+                yes("in every run, within a few hundred real steps of the first goal visit")
+                if all(f == runs for f in filled.values())
+                else partly("not in every run")
+                if any(filled.values())
+                else no("the queue never filled")
+            )
+            if small
+            else not_shown("no threshold below gamma alpha / 2 was run"),
+            evidence=Exact(
+                values={
+                    **{f"eta = {eta:g}: runs whose queue filled": filled[eta] for eta in small},
+                    **{
+                        f"eta = {eta:g}: median real steps after the first goal visit": float(s[eta]["filled_after"])
+                        for eta in small
+                        if filled[eta]
+                    },
+                },
+                against=f"all {runs} runs, the queue's capacity {cap}",
+            ),
         )
     )
 
-    totals = [s[eta]["total_steps"] for eta in etas]
+    closest = _smallest_first(exp, etas)
+    open_ = _undecided(closest)
     rows.append(
         Finding(
             "eta should be close to zero",
             "fig. 7.3, steps per episode",
             f"total real steps for eta = {', '.join(f'{eta:g}' for eta in etas)}: {_steps_list(s, etas)}",
-            judge(
-                _falls(totals),
-                otherwise=partly("the smallest eta is the fastest, but not step by step")
-                if totals[-1] == min(totals)
-                else no("a larger eta needed fewer real steps"),
-                why="the smaller eta, the fewer real steps",
+            _ruled(
+                closest,
+                yes=f"eta = {etas[-1]:g} needs fewer real steps than every larger threshold",
+                partly=f"eta = {etas[-1]:g} needs fewer real steps than "
+                + _and(e.b for e in closest if e.level == "yes")
+                + (f"; against {_and(open_)} the interval includes 0 at {runs} runs" if open_ else ""),
             ),
+            evidence=tuple(closest),
         )
     )
 
-    lo, hi = s[etas[0]]["updates_per_step"], s[etas[-1]]["updates_per_step"]
+    hi, lo = etas[-1], etas[0]
+    cost = (
+        compared(f"eta = {hi:g}", run_updates_per_step(res[hi]), f"eta = {lo:g}", run_updates_per_step(res[lo]),
+                 expect="higher", metric="value updates per real step", episodes=span),
+        compared(f"eta = {hi:g}", res[hi].updates.sum(axis=1), f"eta = {lo:g}", res[lo].updates.sum(axis=1),
+                 expect="higher", metric="value updates per run", episodes=span),
+    )  # fmt: skip
     rows.append(
         Finding(
             "the extra computation of a small eta still matters",
             "fig. 7.3, CPU time",
-            f"value updates per real step rise from {lo:.2f} (eta = {etas[0]:g}) to {hi:.2f} (eta = {etas[-1]:g}); "
-            "the CPU time is plotted, never judged (a wall clock)",
-            partly("in updates per real step; CPU time is not judged")
-            if hi > 1.5 * lo
-            else no("a small eta costs no more updates per step"),
+            f"value updates per real step: {s[lo]['updates_per_step']:.2f} (eta = {lo:g}) against "
+            f"{s[hi]['updates_per_step']:.2f} (eta = {hi:g}); per run in total {s[lo]['total_updates']:,.0f} against "
+            f"{s[hi]['total_updates']:,.0f}. Counted in value updates: the CPU time is plotted, never judged "
+            "(a wall clock)",
+            _ruled(
+                cost,
+                yes=f"eta = {hi:g} makes more value updates per real step and in total (CPU time is not judged)",
+                partly=f"more value updates per real step, but not more in total: eta = {hi:g} needs fewer real steps "
+                "(CPU time is not judged)",
+            ),
+            evidence=cost,
         )
     )
 
     same = all(
         np.array_equal(exp.comparison[n].steps[:, 0], exp.comparison["Q-learning"].steps[:, 0]) for n in exp.names()
     )
+    identical = min(
+        int(np.sum(exp.comparison[n].steps[:, 0] == exp.comparison["Q-learning"].steps[:, 0])) for n in exp.names()
+    )
     rows.append(
         Finding(
             "differences in the first episode are random",
             "caption of fig. 7.2",
-            "the first episodes of every eta and of Q-learning are identical "
+            "with the same seeds the first episode of every eta is Q-learning's, step for step "
             f"({s[etas[0]]['first_episode']:,.0f} steps on average)"
             if same
-            else "the first episodes differ between the thresholds",
-            no("same seeds here, and nothing to prioritise before the goal") if same else partly("they differ here"),
+            else "the first episodes differ between the thresholds on the same seeds",
+            yes(
+                "eta cannot act before the goal is found (no error exists), so a difference there comes from "
+                "the random numbers alone"
+            )
+            if same
+            else no("eta changes the first episode"),
+            evidence=Exact(
+                values={"runs whose first episode is Q-learning's for every eta": identical},
+                against=f"Q-learning on the same seeds, all {runs} runs",
+            ),
         )
     )
 
     if isinstance(study, EtaStudy):
         readings = {"N = 50": study.reflections, "capacity 500": study.capacity}
-        ordered = {label: _falls([e.summary()[eta]["total_steps"] for eta in etas]) for label, e in readings.items()}
+        evidence = [e for label, reading in readings.items() for e in _smallest_first(reading, etas, label=label)]
+        open_ = [f"{e.a.split('(')[1][:-1]}: against {e.b}" for e in evidence if e.level == "not shown"]
         rows.append(
             Finding(
                 "(the readings) the order does not hang on the lost digits",
                 "'5 reflection updates', 'a priority queue size of 5 elements'",
                 "; ".join(f"{label}: {_steps_list(e.summary(), etas)} real steps" for label, e in readings.items()),
-                judge(
-                    all(ordered.values()),
-                    otherwise=partly("the order changes under " + ", ".join(k for k, v in ordered.items() if not v)),
-                    why="the smaller eta, the fewer real steps, under either reading",
+                _ruled(
+                    evidence,
+                    yes=f"under either reading eta = {etas[-1]:g} needs fewer real steps than every larger threshold",
+                    partly=f"the order holds under either reading, except where the interval includes 0 "
+                    f"({'; '.join(open_)})"
+                    if open_ and not any(e.level == "no" for e in evidence)
+                    else None,
                 ),
+                kind="course",
+                evidence=tuple(evidence),
             )
         )
         high = study.high_alpha
         h, first_high = high.summary(), high.settings["gamma"] * high.settings["alpha"]
         middle = [eta for eta in etas if first <= eta < first_high]
-        helped = [
-            h[eta]["total_steps"] < 0.9 * _q_total(high) and h[eta]["updates_per_step"] > s[eta]["updates_per_step"]
-            for eta in middle
-        ]
+        evidence = []
+        for eta in middle:
+            name = f"eta = {eta:g}"
+            evidence.append(
+                compared(f"{name}, alpha = {high.settings['alpha']:g}", run_totals(high.comparison[name]),
+                         f"Q-learning, alpha = {high.settings['alpha']:g}", run_totals(high.comparison["Q-learning"]),
+                         expect="lower", metric="total real steps", episodes=span)
+            )  # fmt: skip
+            evidence.append(
+                compared(f"{name}, alpha = {high.settings['alpha']:g}", run_updates_per_step(high.comparison[name]),
+                         f"{name}, alpha = {alpha:g}", run_updates_per_step(exp.comparison[name]),
+                         expect="higher", metric="value updates per real step", episodes=span)
+            )  # fmt: skip
         rows.append(
             Finding(
                 "eta must be fitted to the reward function (the size of the errors)",
                 "sec. 7.3, p. 71",
                 f"with alpha = {high.settings['alpha']:g} (largest first priority {first_high:.3f}) "
                 + ", ".join(
-                    f"eta = {eta:g} makes {h[eta]['updates_per_step']:.2f} updates per step and needs "
+                    f"eta = {eta:g} makes {h[eta]['updates_per_step']:.2f} updates per step (against "
+                    f"{s[eta]['updates_per_step']:.2f} at alpha = {alpha:g}) and needs "
                     f"{h[eta]['total_steps']:,.0f} real steps"
                     for eta in middle
                 )
                 + f", against Q-learning's {_q_total(high):,.0f}",
-                (
-                    yes("a threshold that shut the queue at alpha = 0.2 lets pairs in at 0.5")
-                    if all(helped)
-                    else partly("not for every threshold")
+                _ruled(
+                    evidence,
+                    yes=f"thresholds that shut the queue at alpha = {alpha:g} let pairs in at "
+                    f"{high.settings['alpha']:g} and beat Q-learning",
                 )
                 if middle
-                else partly("no threshold between the two first priorities was run"),
+                else not_shown("no threshold between the two first priorities was run"),
+                evidence=tuple(evidence),
             )
         )
     return rows
@@ -641,9 +794,10 @@ def fig_7_3(experiment=None, **kwargs):
     """Fig 7.3: steps per episode, value updates per real step and CPU time per real step of PS
     for each eta, against Q-learning.
 
-    Mean of the runs, bands ±1 standard error; the CPU time is pooled over every run. It is
-    measured on this machine with a wall clock and moves by a factor of two or three from one run
-    of the cell to the next on a busy machine: read its order of magnitude only."""
+    Mean of the runs, bands 95 % intervals of the mean (none from fewer than 5 runs); the CPU
+    time is pooled over every run. It is measured on this machine with a wall clock and moves by a
+    factor of two or three from one run of the cell to the next on a busy machine: read its order
+    of magnitude only."""
     exp = eta_experiment(**kwargs) if experiment is None else _main(experiment)
     fig, axes = new_figure(1, 3, figsize=(14, 4.2), width_ratios=(1.2, 1.2, 0.8))
     tint = _eta_colours(exp.etas)
@@ -689,7 +843,7 @@ def fig_7_3(experiment=None, **kwargs):
     s = exp.settings
     fig.suptitle(
         f"Fig 7.3: PS({s['n_planning']}) with five thresholds eta on {exp.world.name}, capacity "
-        f"{s['capacity']} (mean of {runs} runs, bands ±1 standard error)",
+        f"{s['capacity']} ({_band_text(runs)})",
         fontsize="medium",
     )
     return fig
@@ -861,32 +1015,48 @@ _TRACE_LEARNERS = ("Watkins Q(0.8)", "SARSA(0.8)")
     ),
 )
 def model_findings(study) -> list:
-    """Figs 7.4-7.5: model-based against model-free, and PS's empty queue."""
+    """Figs 7.4-7.5: model-based against model-free, and PS's empty queue. The comparisons are
+    judged by the rule (:func:`by_rule`) on one value per run."""
+    from ..stats import interval
+
     exp = _main(study)
     s = exp.summary()
     model = [n for n in _MODEL_BASED if n in s]
     direct = [n for n in _TRACE_LEARNERS if n in s]
     total = {n: s[n]["total_steps"] for n in s}
+    steps = {n: run_totals(exp.comparison[n]) for n in s}
+    span = _span(exp)
     rows = []
 
-    beats = [m for m in model if all(total[m] < total[d] for d in direct)]
-    q_part = f" and {total['Q-learning']:,.0f} (Q-learning)" if "Q-learning" in s else ""
-    rows.append(
-        Finding(
-            "model-based methods are more data-efficient than direct RL",
-            "fig. 7.4",
-            "total real steps: "
-            + ", ".join(f"{m} {total[m]:,.0f}" for m in model)
-            + " against "
-            + ", ".join(f"{d} {total[d]:,.0f}" for d in direct)
-            + q_part,
-            yes()
-            if len(beats) == len(model)
-            else partly(f"{', '.join(beats)} yes; {', '.join(m for m in model if m not in beats)} not")
-            if beats
-            else no("every trace learner needed fewer real steps"),
+    def steps_against(a, b, label_a=None, label_b=None, *, expect="lower", values=steps, where=span):
+        return compared(label_a or a, values[a], label_b or b, values[b], expect=expect, metric="total real steps",
+                        episodes=where)  # fmt: skip
+
+    if model and direct:
+        evidence = [steps_against(m, d) for m in model for d in direct]
+        won = [m for m in model if all(e.level == "yes" for e in evidence if e.a == m)]
+        lost = [m for m in model if all(e.level == "no" for e in evidence if e.a == m)]
+        undecided = [m for m in model if m not in won and m not in lost]
+        q_part = f" and {total['Q-learning']:,.0f} (Q-learning)" if "Q-learning" in s else ""
+        parts = (
+            [f"{_and(won)} fewer real steps than both trace learners"] * bool(won)
+            + [f"{_and(lost)} more real steps than both"] * bool(lost)
+            + [f"{_and(undecided)}: not told apart from them at {exp.runs} runs (the intervals include 0)"]
+            * bool(undecided)
         )
-    )
+        rows.append(
+            Finding(
+                "model-based methods are more data-efficient than direct RL",
+                "fig. 7.4",
+                "total real steps: "
+                + ", ".join(f"{m} {total[m]:,.0f}" for m in model)
+                + " against "
+                + ", ".join(f"{d} {total[d]:,.0f}" for d in direct)
+                + q_part,
+                _ruled(evidence, **{level: "; ".join(parts) for level in ("yes", "partly", "no", "not_shown")}),
+                evidence=tuple(evidence),
+            )
+        )
 
     best_last = min(s[n]["last_steps"] for n in s)
     late = [m for m in model if s[m]["settled"] > 18 or s[m]["last_steps"] > 2 * best_last]
@@ -898,12 +1068,18 @@ def model_findings(study) -> list:
                 f"{m} settles from episode {s[m]['settled']}, {s[m]['last_steps']:,.0f} steps per episode at the end"
                 for m in model
             ),
-            judge(
-                not late,
-                otherwise=partly(f"{', '.join(late)} late or still far from the best")
-                if len(late) < len(model)
-                else no(),
-                why="every one settled by about episode 15",
+            yes("every one settled by about episode 15")
+            if not late
+            else partly(f"{_and(late)} late or still far from the best agent's {best_last:,.0f} steps per episode")
+            if len(late) < len(model)
+            else no(f"none settled by about episode 15 near the best agent's {best_last:,.0f} steps per episode"),
+            evidence=Exact(
+                values={
+                    **{f"{m}: settled from episode": s[m]["settled"] for m in model},
+                    **{f"{m}: steps per episode, last 5": s[m]["last_steps"] for m in model},
+                },
+                against="episode 15 (the mean curve within 20 % of its last 5 episodes' mean from then on, "
+                "and at most twice the best agent's last 5 episodes)",
             ),
         )
     )
@@ -911,13 +1087,14 @@ def model_findings(study) -> list:
     ps = [m for m in model if m.startswith("PS")]
     dyna = "Dyna-Q(10)"
     if dyna in s and ps:
-        factor = min(total[m] for m in ps) / total[dyna]
+        evidence = [steps_against(dyna, m) for m in ps]
         rows.append(
             Finding(
                 "Dyna-Q seemingly faster than PS",
                 "fig. 7.4",
                 f"{dyna} {total[dyna]:,.0f} real steps against " + ", ".join(f"{m} {total[m]:,.0f}" for m in ps),
-                judge(factor > 1, otherwise=no("PS needed fewer real steps"), why=f"by a factor of {factor:.1f}"),
+                _ruled(evidence, yes=f"by a factor of {min(total[m] for m in ps) / total[dyna]:.1f} in real steps"),
+                evidence=tuple(evidence),
             )
         )
 
@@ -925,10 +1102,20 @@ def model_findings(study) -> list:
     if planners:
         share = {m: empty_share(exp.comparison[m]).mean(axis=0) for m in planners}
         n_of = {m: int(m[3:-1]) for m in planners}
-        fewer = all(s[m]["updates_per_step"] < 0.8 * n_of[m] for m in planners)
-        mostly = all(s[m]["empty"] > 0.5 for m in planners)
+        empty = {m: interval(run_empty_share(exp.comparison[m])) for m in planners}
+        per_step = {m: interval(run_updates_per_step(exp.comparison[m])) for m in planners}
+        fewer = all(per_step[m].high < n_of[m] for m in planners)
+        mostly = all(empty[m].low > 0.5 for m in planners)
         never = {m: np.flatnonzero(share[m] > 0) for m in planners}
         busy_from = {m: int(never[m][-1] + 2) if never[m].size else 1 for m in planners}
+        values = {}
+        for m in planners:  # the means over the runs and their 95 % intervals
+            values[f"{m} empty share"] = empty[m].mean
+            values[f"{m} empty share low"] = empty[m].low
+            values[f"{m} empty share high"] = empty[m].high
+            values[f"{m} updates per step"] = per_step[m].mean
+            values[f"{m} updates per step low"] = per_step[m].low
+            values[f"{m} updates per step high"] = per_step[m].high
         rows.append(
             Finding(
                 "PS's queue is mostly empty after its reflections, so it reflects fewer than N times",
@@ -940,55 +1127,103 @@ def model_findings(study) -> list:
                     + f"), {s[m]['updates_per_step']:.1f} of {n_of[m]} updates per real step"
                     for m in planners
                 ),
-                yes()
+                yes("the queue is empty after more than half the real steps, and PS makes fewer than N updates a step")
                 if mostly and fewer
                 else partly(
-                    "it reflects fewer than N times, but the queue is empty after fewer than half the steps, "
-                    "most of them early"
+                    "it reflects fewer than N times, but the queue is empty after fewer than half the real steps "
+                    "(the intervals over the runs lie below 50 %), most of them early"
+                    if all(empty[m].high < 0.5 for m in planners)
+                    else "it reflects fewer than N times; whether the queue is empty after most steps is not decided"
                 )
                 if fewer
                 else no("PS reflects nearly N times"),
+                evidence=Exact(
+                    values=values, against="a share of 0.5 and N updates per real step (95 % t intervals over the runs)"
+                ),
             )
         )
-        same = [s[m].get("first_episode_is_q_learning", False) for m in planners]
+        q = exp.comparison["Q-learning"] if "Q-learning" in exp.names() else None
+        equal = (
+            {m: int(np.sum(exp.comparison[m].steps[:, 0] == q.steps[:, 0])) for m in planners} if q is not None else {}
+        )
+        same = bool(equal) and all(v == exp.runs for v in equal.values())
         rows.append(
             Finding(
                 "without reflections PS works like Q-learning",
                 "caption of fig. 7.5",
                 f"the first episode (before any error exists) equals Q-learning's, step for step, in "
-                f"{'all' if all(same) else 'not all'} of the {exp.runs} runs",
-                judge(all(same), otherwise=no("the first episodes differ"), why="in the first episode, exactly"),
+                f"{'all' if same else 'not all'} of the {exp.runs} runs",
+                yes("in the first episode, exactly") if same else no("the first episodes differ"),
+                evidence=Exact(
+                    values={f"{m}: runs whose first episode is Q-learning's": v for m, v in equal.items()},
+                    against=f"Q-learning on the same seeds, all {exp.runs} runs",
+                ),
             )
         )
 
     if isinstance(study, ModelStudy) and ("slip", 0.0) in study.sweeps:
         sweep = {key: e.summary() for key, e in study.sweeps.items()}
-        slow, busy = sweep["slip", SWEEP_ETAS[0]], sweep["slip", 0.0]
-        flat = sweep.get(("deterministic", 0.0))
-        gain = busy["PS(10)"]["total_steps"] < 0.9 * slow["PS(10)"]["total_steps"]
-        caught = busy["PS(10)"]["total_steps"] <= 1.1 * busy[dyna]["total_steps"]
-        text = (
-            f"PS(10) with eta = {SWEEP_ETAS[0]:g}: {slow['PS(10)']['total_steps']:,.0f} real steps (queue empty "
-            f"{100 * slow['PS(10)']['empty']:.0f} %); with eta = 0: {busy['PS(10)']['total_steps']:,.0f} (empty "
-            f"{100 * busy['PS(10)']['empty']:.0f} %) against Dyna-Q(10)'s {busy[dyna]['total_steps']:,.0f}"
-        )
-        if flat is not None:
-            text += (
-                f"; without slip, eta = 0: PS(10) {flat['PS(10)']['total_steps']:,.0f} against Dyna-Q(10) "
-                f"{flat[dyna]['total_steps']:,.0f}"
-            )
+        run_steps = {key: {n: run_totals(e.comparison[n]) for n in e.names()} for key, e in study.sweeps.items()}
+        top = SWEEP_ETAS[0]
+        slow, busy = sweep["slip", top], sweep["slip", 0.0]
+        evidence = (
+            compared("PS(10), eta = 0", run_steps["slip", 0.0]["PS(10)"], f"PS(10), eta = {top:g}",
+                     run_steps["slip", top]["PS(10)"], expect="lower", metric="total real steps", episodes=span),
+            compared("PS(10), eta = 0", run_steps["slip", 0.0]["PS(10)"], "Dyna-Q(10)",
+                     run_steps["slip", 0.0][dyna], expect="lower", metric="total real steps", episodes=span),
+        )  # fmt: skip
         rows.append(
             Finding(
                 "(sensitivity) the empty queue is why PS learns slower than Dyna-Q",
                 "pp. 71-72",
-                text,
-                yes("a busy queue lets PS catch Dyna-Q")
-                if caught
-                else partly("a busier queue helps PS, but on the slippery maze it stays behind Dyna-Q")
-                if gain
-                else no("a busier queue does not help PS"),
+                f"on the slippery maze, PS(10) with eta = {top:g}: {slow['PS(10)']['total_steps']:,.0f} real steps "
+                f"(queue empty {100 * slow['PS(10)']['empty']:.0f} %); with eta = 0: "
+                f"{busy['PS(10)']['total_steps']:,.0f} (empty {100 * busy['PS(10)']['empty']:.0f} %) against "
+                f"Dyna-Q(10)'s {busy[dyna]['total_steps']:,.0f}",
+                _ruled(
+                    evidence,
+                    yes="a busy queue lets PS catch Dyna-Q",
+                    partly="a busier queue helps PS, but on the slippery maze it stays behind Dyna-Q: the empty "
+                    "queue is one reason, not the whole",
+                    no="a busier queue does not help PS",
+                ),
+                evidence=evidence,
             )
         )
+        if ("deterministic", 0.0) in study.sweeps:
+            flat = sweep["deterministic", 0.0]
+            gap = {w: run_steps[w, 0.0]["PS(10)"] - run_steps[w, 0.0][dyna] for w in ("slip", "deterministic")}
+            slip_gap = compared("with slip", gap["slip"], "without slip", gap["deterministic"], expect="higher",
+                                metric="PS(10) minus Dyna-Q(10), total real steps, run for run (same seeds), eta = 0",
+                                episodes=span)  # fmt: skip
+            level = compared("PS(10), eta = 0, without slip", run_steps["deterministic", 0.0]["PS(10)"],
+                             "Dyna-Q(10), without slip", run_steps["deterministic", 0.0][dyna], expect="lower",
+                             metric="total real steps", episodes=span)  # fmt: skip
+            rows.append(
+                Finding(
+                    "(the course's sensitivity run) slip slows PS down far more than Dyna-Q",
+                    "the course's explanation: a sample model in a stochastic world (section 6.1)",
+                    f"eta = 0: with slip PS(10) {busy['PS(10)']['total_steps']:,.0f} against Dyna-Q(10) "
+                    f"{busy[dyna]['total_steps']:,.0f} real steps; without slip {flat['PS(10)']['total_steps']:,.0f} "
+                    f"against {flat[dyna]['total_steps']:,.0f} (the difference {_num(level.difference.mean)}, 95 % "
+                    f"interval [{_num(level.difference.low)}, {_num(level.difference.high)}])",
+                    _ruled(
+                        (slip_gap,),
+                        yes="Dyna-Q's lead over PS is far larger with slip than without; "
+                        + (
+                            "without slip PS needs fewer real steps"
+                            if level.level == "yes"
+                            else "without slip the two are not told apart"
+                            if level.level == "not shown"
+                            else "without slip PS still needs more real steps"
+                        )
+                        + ". That the sample model is the cause is the course's explanation; these runs do not "
+                        "isolate it",
+                    ),
+                    kind="course",
+                    evidence=slip_gap,
+                )
+            )
     return rows
 
 
@@ -1000,7 +1235,7 @@ def _agent_colour(name, i):
 def fig_7_4(experiment=None, **kwargs):
     """Fig 7.4: Prioritized Sweeping, Dyna-Q and two trace learners on the 15x15 maze with 8
     actions: steps per episode, accumulated steps and value updates per episode (in place of the
-    thesis's CPU time; mean of the runs, bands ±1 standard error)."""
+    thesis's CPU time; mean of the runs, bands 95 % intervals of the mean)."""
     exp = model_experiment(**kwargs) if experiment is None else _main(experiment)
     fig, axes = new_figure(1, 3, figsize=(14, 4.3))
     names = exp.names()
@@ -1040,7 +1275,7 @@ def fig_7_4(experiment=None, **kwargs):
     fig.suptitle(
         f"Fig 7.4: model-based against model-free on {exp.world.name} ({exp.world.n_actions} actions, slip; "
         f"binary reward; alpha={s['alpha']:g}, gamma={s['gamma']:g}, epsilon-greedy {s['epsilon']:g}, PS eta="
-        f"{s['eta']:g}; mean of {first.runs} runs, bands ±1 standard error)",
+        f"{s['eta']:g}; {_band_text(first.runs)})",
         fontsize="medium",
     )
     return fig
@@ -1085,7 +1320,7 @@ def fig_7_5(experiment=None, *, run=-1, **kwargs):
     left.set_ylim(0, 100)
     _episode_axis(left)
     left.set_ylabel("real steps ending with an empty queue [%]")
-    left.set_title(f"empty queue (mean of {first.runs} runs, ±1 SE)", fontsize="medium")
+    left.set_title(f"empty queue ({_band_text(first.runs)})", fontsize="small")
     left.grid(True, alpha=0.3)
     left.legend(fontsize="small")
     for i, name in enumerate(exp.names()):
@@ -1191,21 +1426,72 @@ def dyna_maze_experiment(
     reading="Sutton & Barto's own settings (their Example 8.1); nothing had to be read",
 )
 def dyna_maze_findings(exp) -> list:
-    """Sutton & Barto's figs 8.2-8.3 (course-only: their book, not the thesis): Dyna-Q with n = 0, 5
-    and 50 planning steps on their maze. Registered under "S&B 8.2" and "S&B 8.3", numbers that no
-    thesis figure and no recipe uses, so the replication report leaves them out."""
+    """Sutton & Barto's figs 8.2-8.3 (kind "book": their claims, not the thesis's): Dyna-Q with
+    n = 0, 5 and 50 planning steps on their maze. Registered under "S&B 8.2" and "S&B 8.3",
+    numbers that no thesis figure and no recipe uses."""
+    from ..stats import difference
+
     s = exp.summary()
     ns = sorted(s)
+    res = {n: exp.comparison[exp.name(n)] for n in ns}
     rows = []
-    firsts = [s[n]["first"] for n in ns]
+
+    base = ns[0]
+    margin = 0.3 * s[base]["first"]
+    gaps = {n: difference(res[n].steps[:, 0], res[base].steps[:, 0]) for n in ns[1:]}
+    inside = all(-margin < d.low and d.high < margin for d in gaps.values())
+    outside = any(d.low > margin or d.high < -margin for d in gaps.values())
     rows.append(
         Finding(
             "the first episode is about equally long for every n",
             "fig. 8.2",
             ", ".join(f"{s[n]['first']:,.0f} (n = {n})" for n in ns) + " steps (planning draws random numbers too)",
-            judge(max(firsts) <= 1.3 * min(firsts), otherwise=partly("they differ by more than 30 %")),
+            yes(f"every difference lies within 30 % of n = {base}'s first episode")
+            if inside
+            else no("a first episode differs by more than 30 %")
+            if outside
+            else not_shown(
+                f"the 95 % intervals of the differences reach {max(max(-d.low, d.high) for d in gaps.values()):,.0f} "
+                f"steps, wider than 30 % of the first episode ({margin:,.0f}): {exp.runs} runs cannot tell "
+                "'about equal' from 'different'"
+            ),
+            kind="book",
+            evidence=Exact(
+                values={
+                    **{f"n = {n} − n = {base}, low": d.low for n, d in gaps.items()},
+                    **{f"n = {n} − n = {base}, high": d.high for n, d in gaps.items()},
+                    "30 % of the first episode": margin,
+                },
+                against=f"±30 % of n = {base}'s first episode (95 % Welch intervals of the differences)",
+            ),
         )
     )
+
+    early = {n: res[n].steps[:, 1:10].mean(axis=1) for n in ns}
+    evidence = [
+        compared(
+            f"n = {b}",
+            early[b],
+            f"n = {a}",
+            early[a],
+            expect="lower",
+            metric="mean steps of episodes 2-10",
+            episodes="episodes 2-10",
+        )  # fmt: skip
+        for a, b in zip(ns, ns[1:])
+    ]
+    if evidence:
+        rows.append(
+            Finding(
+                "more planning steps, shorter episodes once the goal is known",
+                "fig. 8.2",
+                "mean steps of episodes 2-10: " + ", ".join(f"{s[n]['early']:,.1f} (n = {n})" for n in ns),
+                _ruled(evidence, yes="each step up in n shortens the early episodes"),
+                kind="book",
+                evidence=tuple(evidence),
+            )
+        )
+
     claims = {0: 25, 5: 5, 50: 3}  # about how many episodes each n needs
     for group in ((0,), (5, 50)):
         here = [n for n in group if n in s]
@@ -1221,28 +1507,72 @@ def dyna_maze_findings(exp) -> list:
                     f"n = {n}: within 20 % of its final {s[n]['last']:.1f} steps from episode {s[n]['settled']}"
                     for n in here
                 ),
-                judge(
-                    close,
-                    otherwise=partly("the order holds, the episode counts differ")
-                    if _falls([s[n]["settled"] for n in ns]) or len(ns) < 2
-                    else no(),
+                yes("within 30 % (at least 2 episodes) of the book's counts")
+                if close
+                else partly("the order holds, the episode counts differ")
+                if _falls([s[n]["settled"] for n in ns]) or len(ns) < 2
+                else no("the episode counts do not fall with n"),
+                kind="book",
+                evidence=Exact(
+                    values={f"n = {n}: settled from episode": s[n]["settled"] for n in here},
+                    against=", ".join(f"about {claims[n]} (n = {n})" for n in here)
+                    + ", within 30 % or 2 episodes; settled: the mean curve within 20 % of its last 10 episodes",
                 ),
             )
         )
-    valued = [s[n]["valued_mean"] for n in ns]
+
+    valued = {n: np.sum(exp.after[n].max(axis=2) > 0, axis=1) for n in ns}
+    evidence = [
+        compared(
+            f"n = {b}",
+            valued[b],
+            f"n = {a}",
+            valued[a],
+            expect="higher",
+            metric="states valued",
+            episodes=f"after episode {exp.after_episodes}",
+        )  # fmt: skip
+        for a, b in zip(ns, ns[1:])
+    ]
     reach = exp.world.n_states - 1
+    if evidence:
+        rows.append(
+            Finding(
+                "the more planning, the more states know a value early",
+                "fig. 8.3",
+                f"after {exp.after_episodes} episodes: "
+                + ", ".join(f"{s[n]['valued_mean']:.1f} (n = {n})" for n in ns)
+                + f" of {reach} states valued, means of {exp.runs} runs",
+                _ruled(evidence, yes="each step up in n values more states"),
+                kind="book",
+                evidence=tuple(evidence),
+            )
+        )
+    start = int(exp.world.start_states[0])
+    most = ns[-1]
+    reached = int(np.sum(exp.after[most][:, start].max(axis=1) > 0))
     rows.append(
         Finding(
-            "during the second episode, planning builds a policy that reaches back to the start",
+            f"with n = {most}, planning builds a policy that reaches back to the start during the second episode",
             "fig. 8.3",
-            f"after {exp.after_episodes} episodes: "
-            + ", ".join(f"{s[n]['valued_mean']:.1f} (n = {n})" for n in ns)
-            + f" of {reach} states valued, means of {exp.runs} runs",
-            yes()
-            if _falls(valued[::-1]) and valued[-1] >= 0.75 * reach
-            else partly("more planning values more states, but not most of the maze")
-            if _falls(valued[::-1])
-            else no(),
+            f"after {exp.after_episodes} episodes the start state has a value in {reached} of the {exp.runs} runs "
+            f"with n = {most} ("
+            + ", ".join(f"{int(np.sum(exp.after[n][:, start].max(axis=1) > 0))} with n = {n}" for n in ns[:-1])
+            + ")",
+            yes(f"in {reached} of the {exp.runs} runs")
+            if reached >= 0.75 * exp.runs
+            else partly(f"in {reached} of the {exp.runs} runs only")
+            if reached
+            else no("in no run"),
+            kind="book",
+            evidence=Exact(
+                values={
+                    f"n = {n}: runs whose start state is valued": int(np.sum(exp.after[n][:, start].max(axis=1) > 0))
+                    for n in ns
+                },
+                against=f"all {exp.runs} runs (a value at the start after {exp.after_episodes} episodes); "
+                "most of them (3 in 4) counts as reproduced",
+            ),
         )
     )
     return rows
@@ -1250,7 +1580,7 @@ def dyna_maze_findings(exp) -> list:
 
 def fig_dyna_maze(experiment=None, **kwargs):
     """Sutton & Barto's fig 8.2: steps per episode of Dyna-Q with n = 0, 5 and 50 planning steps on
-    their maze, from episode 2 (mean of the runs, bands ±1 standard error)."""
+    their maze, from episode 2 (mean of the runs, bands 95 % intervals of the mean)."""
     exp = dyna_maze_experiment(**kwargs) if experiment is None else experiment
     fig, ax = new_figure(figsize=(7.5, 4.2))
     tint = dict(zip(exp.ns, colours(len(exp.ns))))
@@ -1280,7 +1610,7 @@ def fig_dyna_maze(experiment=None, **kwargs):
     s = exp.settings
     ax.set_title(
         f"Dyna-Q on Sutton & Barto's maze (their fig 8.2): alpha={s['alpha']:g}, gamma={s['gamma']:g}, "
-        f"epsilon={s['epsilon']:g}\nmean of {res0.runs} runs, bands ±1 standard error; episode 1 "
+        f"epsilon={s['epsilon']:g}\n{_band_text(res0.runs)}; episode 1 "
         f"(about {res0.mean('steps')[0]:.0f} steps) left out",
         fontsize="medium",
     )

@@ -21,7 +21,10 @@ goal-only rewards every episode earns the same). The members are then run on the
 recomputes a setting the chapter has already run.
 
 ``closing_findings`` (registered as "closing", no thesis figure) judges the comparison against the
-conclusions the thesis drew in its chapters 5-7: the chapter's verdict table.
+conclusions the thesis drew in its chapters 5-7: the chapter's verdict table. Its rows are course
+checks (the course's own experiment; chapters 5-7 judge the claims on the thesis's figures), each
+judged by the rule on one value per run: the total reward, or the total real steps on a problem
+where every run earns the same reward.
 
 Everything these functions return is deterministic (seeded); CPU time is never used.
 """
@@ -36,7 +39,8 @@ from matplotlib.ticker import MaxNLocator
 from .. import plot
 from ..worlds import problems
 from . import new_figure
-from .replication import Finding, findings, judge, no, partly, yes
+from .ch7 import _and, _ruled
+from .replication import Finding, _num, compared, findings, not_shown
 
 __all__ = [
     "FAMILIES",
@@ -205,30 +209,40 @@ SMOOTH = 5  # trailing mean of the per-episode panels
 
 def fig_closing(comparison=None, *, members=None, **kwargs):
     """The closing comparison: for each problem (a row), each family's best member: steps per
-    episode (trailing mean over 5 episodes, log scale), accumulated reward, and accumulated value
-    updates (the cost, log scale). Mean of the runs, bands ±1 standard error. ``members``:
-    {problem: {family: member}} to show other members than the best ones."""
+    episode (trailing mean over 5 episodes, log scale), accumulated reward (accumulated real steps
+    where every agent earns the same reward in every episode, as on the Dyna maze: there the reward
+    lines would lie on top of each other), and accumulated value updates (the cost, log scale).
+    Mean of the runs; bands: 95 % intervals of the mean (``rl.stats.band``), none from fewer than
+    5 runs. ``members``: {problem: {family: member}} to show other members than the best ones."""
+    from ..stats import MIN_BAND_RUNS, band, band_label
+
     cmp = closing_comparison(**kwargs) if comparison is None else comparison
     rows = len(cmp.problems)
     fig, axes = new_figure(rows, 3, figsize=(14, 2.9 * rows + 0.8), squeeze=False)
     for i, problem in enumerate(cmp.problems):
         chosen = (members or {}).get(problem, cmp.best[problem])
+        rewards = np.concatenate([cmp.results[problem][chosen[f]].reward for f in FAMILY_COLOURS])
+        same_reward = bool(np.all(rewards == rewards.flat[0]))
         for family, colour in FAMILY_COLOURS.items():
             member = chosen[family]
             res = cmp.results[problem][member]
             x = np.arange(1, res.episodes + 1)
             label = f"{family}: {member}"
+            middle = res.steps if same_reward else res.reward
             for j, (data, smooth) in enumerate(
                 (
                     (res.steps, SMOOTH),
-                    (np.cumsum(res.reward, axis=1), 1),
+                    (np.cumsum(middle, axis=1), 1),
                     (np.cumsum(res.updates, axis=1), 1),
                 )
             ):
                 d = plot._moving_average(np.asarray(data, dtype=float), smooth)
-                mean, se = d.mean(axis=0), d.std(axis=0) / np.sqrt(res.runs)
+                if res.runs >= MIN_BAND_RUNS:
+                    mean, low, high = band(d)
+                    axes[i, j].fill_between(x, low, high, color=colour, alpha=0.2, lw=0)
+                else:
+                    mean = d.mean(axis=0)
                 axes[i, j].plot(x, mean, color=colour, lw=1.5, label=label)
-                axes[i, j].fill_between(x, mean - se, mean + se, color=colour, alpha=0.2, lw=0)
         shortest = closing_shortest(problem)
         axes[i, 0].axhline(shortest, color="black", ls=":", lw=1)
         low, high = axes[i, 0].get_ylim()
@@ -237,18 +251,19 @@ def fig_closing(comparison=None, *, members=None, **kwargs):
             axes[i, 0].set_ylabel("steps per episode\n(log scale)")
         else:
             axes[i, 0].set_ylabel("steps per episode")
-        axes[i, 1].set_ylabel("accumulated reward")
-        totals = {float(cmp.results[problem][chosen[f]].reward.sum(axis=1).mean()) for f in FAMILY_COLOURS}
-        if len(totals) == 1:
+        if same_reward:
+            axes[i, 1].set_ylabel("accumulated real steps")
             axes[i, 1].text(
                 0.03,
                 0.92,
-                "every agent: the same reward in every episode",
+                f"every agent earns {float(rewards.flat[0]):g} per episode:\nreal steps instead of the reward",
                 transform=axes[i, 1].transAxes,
                 fontsize="x-small",
                 va="top",
                 color="#444444",
             )
+        else:
+            axes[i, 1].set_ylabel("accumulated reward")
         axes[i, 0].xaxis.set_major_locator(MaxNLocator(integer=True))
         axes[i, 2].set_yscale("log")
         axes[i, 2].set_ylabel("accumulated value\nupdates (log scale)")
@@ -269,7 +284,7 @@ def fig_closing(comparison=None, *, members=None, **kwargs):
             ax.set_xlabel("episode")
     fig.suptitle(
         f"The best agent of each family on four problems (epsilon-greedy {EPSILON:g}; mean of {cmp.runs} runs, "
-        f"bands ±1 standard error; dotted: the shortest path)",
+        f"{band_label(cmp.runs)}; dotted: the shortest path)",
         fontsize="medium",
     )
     return fig
@@ -283,6 +298,42 @@ def _closing_scale(cmp) -> str:
     )
 
 
+def _closing_metric(cmp, problem):
+    """What data efficiency is measured in on ``problem``: the total reward per run (higher is
+    better), or the total real steps (lower) where every run of every family earns the same reward
+    (the goal-only reward of the Dyna maze)."""
+    totals = np.concatenate([cmp.result(problem, f).reward.sum(axis=1) for f in FAMILIES])
+    if np.all(totals == totals[0]):
+        return "total real steps", "lower", lambda res: res.steps.sum(axis=1)
+    return "total reward", "higher", lambda res: res.reward.sum(axis=1)
+
+
+def _against(cmp, problem, a, b):
+    """The evidence that family ``a``'s best member learns more from its data than ``b``'s on
+    ``problem`` (:func:`_closing_metric`)."""
+    metric, expect, value = _closing_metric(cmp, problem)
+    return compared(
+        f"{a} ({cmp.best[problem][a]}), {problem}",
+        value(cmp.result(problem, a)),
+        f"{b} ({cmp.best[problem][b]})",
+        value(cmp.result(problem, b)),
+        expect=expect,
+        metric=metric,
+        episodes=f"episodes 1-{cmp.episodes[problem]:,}",
+    )
+
+
+def _decided(evidence, probs) -> str:
+    """ "sutton-dyna-maze 1 of 3, maze-15x15 3 of 3": per problem, the comparisons decided the
+    thesis's way."""
+    out = []
+    for p in probs:
+        here = [e for e in evidence if e.a.endswith(f", {p}")]
+        if here:
+            out.append(f"{p} {sum(e.level == 'yes' for e in here)} of {len(here)}")
+    return ", ".join(out)
+
+
 @findings(
     "closing",
     experiment=closing_comparison,
@@ -294,7 +345,10 @@ def _closing_scale(cmp) -> str:
     ),
 )
 def closing_findings(cmp) -> list:
-    """The closing comparison against the conclusions the thesis drew in chapters 5-7."""
+    """The closing comparison against the conclusions the thesis drew in chapters 5-7. Each row is
+    a course check (kind "course": the course's own experiment re-tests claims that chapters 5-7
+    judge on the thesis's figures), judged by the rule (:func:`by_rule`) on one value per run:
+    the total reward, or the total real steps where every run earns the same reward."""
     s = cmp.summary()
     probs = list(cmp.problems)
     rows = []
@@ -302,91 +356,129 @@ def closing_findings(cmp) -> list:
     def rank_text(family):
         return ", ".join(f"{p} {s[p][family]['rank']}" for p in probs)
 
-    first = [p for p in probs if s[p]["planning"]["rank"] == 1]
+    direct = [f for f in FAMILIES if f != "planning"]
+    evidence = [_against(cmp, p, "planning", f) for p in probs for f in direct]
     rows.append(
         Finding(
             "model-based learning is more data-efficient than direct RL (chapter 7)",
             "fig. 7.4",
-            f"planning's rank (1 = the most reward, then the fewest real steps): {rank_text('planning')}",
-            yes("first on every problem")
-            if len(first) == len(probs)
-            else partly(f"first on {len(first)} of {len(probs)} problems")
-            if first
-            else no("never first"),
+            f"planning against the {len(direct)} direct families, comparisons decided its way per problem: "
+            f"{_decided(evidence, probs)} (its rank, 1 = the most reward, then the fewest real steps: "
+            f"{rank_text('planning')})",
+            _ruled(evidence, yes="ahead of every direct family on every problem"),
+            kind="course",
+            evidence=tuple(evidence),
         )
     )
 
-    def better(p, a, b):
-        return closing_score(cmp.result(p, a)) < closing_score(cmp.result(p, b))
-
-    wins = [p for p in probs if better(p, "trace", "one-step")]
-    example = max(probs, key=lambda p: s[p]["one-step"]["total_steps"] - s[p]["trace"]["total_steps"])
+    evidence = [_against(cmp, p, "trace", "one-step") for p in probs]
     rows.append(
         Finding(
             "eligibility traces speed up learning over one-step methods (chapter 6)",
             "figs. 6.6, 7.4",
-            f"the trace member beats the one-step member on {len(wins)} of {len(probs)} problems (on {example}: "
-            f"{s[example]['trace']['total_steps']:,.0f} against {s[example]['one-step']['total_steps']:,.0f} "
-            "real steps)",
-            yes()
-            if len(wins) == len(probs)
-            else partly(f"not on {', '.join(p for p in probs if p not in wins)}")
-            if wins
-            else no(),
+            "the trace member against the one-step member: "
+            + ", ".join(
+                f"{p} {'+' if e.difference.mean > 0 else ''}{_num(e.difference.mean)} {e.metric.replace('total ', '')}"
+                for p, e in zip(probs, evidence)
+            ),
+            _ruled(
+                evidence,
+                partly="ahead on "
+                + _and(p for p, e in zip(probs, evidence) if e.level == "yes")
+                + "; not told apart on "
+                + _and(p for p, e in zip(probs, evidence) if e.level == "not shown")
+                if all(e.level != "no" for e in evidence)
+                else None,
+            ),
+            kind="course",
+            evidence=tuple(evidence),
         )
     )
 
     hill = "delayed-reward-hill"
-    sig = s[hill]["sigmoidal"]["rank"] if hill in s else None
+    if hill in s:
+        evidence = [_against(cmp, hill, "sigmoidal", f) for f in FAMILIES if f != "sigmoidal"]
+        verdict = _ruled(
+            evidence,
+            not_shown=f"on the hill no interval excludes 0 at {cmp.runs} runs, at this one setting (-1, 4); "
+            "chapter 6 sweeps lambda and theta",
+            no="at this one setting (-1, 4); chapter 6 sweeps lambda and theta",
+        )
+    else:
+        evidence, verdict = [], not_shown("the hill is not in this comparison")
     rows.append(
         Finding(
             "the sigmoidal credit assignment learns fastest when its lambda is steep enough (chapter 6)",
             "figs. 6.7-6.8, on the hill",
             f"the sigmoidal member's rank: {rank_text('sigmoidal')}",
-            partly("the hill is not in this comparison")
-            if sig is None
-            else judge(sig == 1, otherwise=no("at this one setting (-1, 4); chapter 6 sweeps lambda and theta")),
+            verdict,
+            kind="course",
+            evidence=tuple(evidence),
         )
     )
 
     cliff = "thesis-cliff"
     if cliff in s:
-        q, sarsa = (float(cmp.results[cliff][m].reward.sum(axis=1).mean()) for m in ("Q-learning", "SARSA"))
+        res = cmp.results[cliff]
+        q, sarsa = (res[m].reward.sum(axis=1) for m in ("Q-learning", "SARSA"))
         episodes = cmp.episodes[cliff]
+        e = compared("SARSA", sarsa, "Q-learning", q, expect="higher", metric="total reward",
+                     episodes=f"episodes 1-{episodes:,}")  # fmt: skip
         rows.append(
             Finding(
                 "SARSA earns more online reward than Q-learning on the cliff (chapter 5)",
                 "fig. 5.2, 2,000 episodes",
-                f"over the first {episodes:,} episodes: SARSA {sarsa:,.0f}, Q-learning {q:,.0f} total reward per run",
-                judge(
-                    sarsa > q,
-                    otherwise=partly(
-                        f"not at the thesis's scale: {episodes:,} episodes are too few (chapter 5 runs 2,000)"
-                    )
-                    if episodes < 2000
-                    else no(),
+                f"over the first {episodes:,} episodes: SARSA {sarsa.mean():,.0f}, Q-learning {q.mean():,.0f} "
+                "total reward per run",
+                _ruled(
+                    (e,),
+                    no=f"SARSA earns less over these {episodes:,} episodes (chapter 5 judges 2,000)",
+                    not_shown=f"the interval includes 0 over these {episodes:,} episodes (chapter 5 judges 2,000)",
                 ),
+                kind="course",
+                evidence=e,
             )
         )
 
-    def per_step(p, family):
+    def per_step(res):
+        return res.updates.sum(axis=1) / res.steps.sum(axis=1)
+
+    evidence = [
+        compared(
+            f"planning ({cmp.best[p]['planning']}), {p}",
+            per_step(cmp.result(p, "planning")),
+            f"{f} ({cmp.best[p][f]})",
+            per_step(cmp.result(p, f)),
+            expect="higher",
+            metric="value updates per real step",
+            episodes=f"episodes 1-{cmp.episodes[p]:,}",
+        )  # fmt: skip
+        for p in probs
+        for f in ("one-step", "trace")
+    ]
+
+    def mean_per_step(p, family):
         return s[p][family]["total_updates"] / s[p][family]["total_steps"]
 
-    above_one = all(per_step(p, "planning") > per_step(p, "one-step") for p in probs)
-    above_trace = [p for p in probs if per_step(p, "planning") > per_step(p, "trace")]
     rows.append(
         Finding(
             "planning costs more computation per step (chapter 7)",
             "fig. 7.4, CPU time",
             "value updates per real step, planning against traces: "
-            + ", ".join(f"{p} {per_step(p, 'planning'):.1f} against {per_step(p, 'trace'):.1f}" for p in probs),
-            (
-                yes()
-                if len(above_trace) == len(probs)
-                else partly("more than one-step learning; against traces, it depends on how long the traces grow")
+            + ", ".join(
+                f"{p} {mean_per_step(p, 'planning'):.1f} against {mean_per_step(p, 'trace'):.1f}" for p in probs
             )
-            if above_one
-            else no("not even more than one-step learning"),
+            + " (counted in value updates; CPU time is not judged)",
+            _ruled(
+                evidence,
+                partly="more than one-step learning everywhere; against traces, only on "
+                + _and(p for p in probs if any(e.level == "yes" and e.a.endswith(p) for e in evidence[1::2]))
+                + ": it depends on how long the traces grow"
+                if all(e.level == "yes" for e in evidence[0::2])
+                else None,
+            ),
+            kind="course",
+            evidence=tuple(evidence),
         )
     )
     return rows
