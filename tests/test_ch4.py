@@ -326,12 +326,24 @@ def test_recipes_draw_labelled_figures_from_small_experiments():
         matplotlib.pyplot.close(fig)
 
 
-# -- the findings: verdicts follow the numbers -----------------------------------------------------
+# -- the findings: verdicts follow the rule ----------------------------------------------------------
 R = figures.replication
 
 
 def levels(rows):
     return [r.verdict.level for r in rows]
+
+
+def follow_the_rule(rows):
+    """Every finding has a kind; a compared one carries its evidence and its verdict is the rule's."""
+    for row in rows:
+        assert row.kind in R.KINDS
+        compared = [e for e in row.evidence if isinstance(e, R.Compared)]
+        if compared:
+            assert row.verdict.level == R.by_rule(*compared).level, row.finding
+        for e in compared:
+            assert e.difference.n_a >= 2 and e.difference.n_b >= 2 and e.episodes
+        assert "at most 0" not in row.measured and "at least 100" not in row.measured
 
 
 def test_every_chapter_4_figure_has_findings_and_its_study_takes_its_scale():
@@ -342,12 +354,18 @@ def test_every_chapter_4_figure_has_findings_and_its_study_takes_its_scale():
     assert R.study_of("4.3").thesis_scale == {"runs": 100, "episodes": 1000}
 
 
-def test_exact_findings_need_no_experiment():
+def test_exact_findings_need_no_experiment_and_carry_their_numbers():
     for number in ("4.1", "4.5", "4.7"):
-        table = R.verdicts(number)
-        assert table.rows and "exact (no sampling)" in table.caption()
+        rows = R.evaluate(number)
+        assert rows and all(isinstance(e, R.Exact) for r in rows for e in r.evidence)
+        assert all(r.evidence for r in rows)
+        table = R.verdicts(number)  # the store
+        assert "exact (no sampling)" in table.caption().lower() and "replication store" in table.caption()
     assert levels(R.evaluate("4.5")) == ["yes", "no"]  # shift invariance: the sign of Q does not matter
-    assert levels(R.evaluate("4.1")) == levels(R.evaluate("4.7")) == ["partly"]  # our maps
+    # our drawings of the lost maps: checks of the course's set-up, never tallied as reproduced
+    for number in ("4.1", "4.7"):
+        rows = R.evaluate(number)
+        assert [r.kind for r in rows] == ["course"] and levels(rows) == ["yes"]
 
 
 def fake_sweep(values, per_value_steps, episodes=100):
@@ -362,68 +380,171 @@ def fake_sweep(values, per_value_steps, episodes=100):
     return figures.Sweep("epsilon", tuple(values), tuple(results), "maze-15x15", episodes, len(totals), 0, 100.0)
 
 
-def test_epsilon_verdicts_follow_the_numbers():
+NOISE = np.random.default_rng(0).normal(0, 1, 20)
+
+
+def test_the_rule_on_constructed_epsilon_sweeps():
     values = (0.0, 0.01, 0.1, 0.5, 1.0)
-    rng = np.random.default_rng(0)
-    noise = rng.normal(0, 1, 20)
-    # the claims hold: an interior optimum at 0.5, greedy erratic and slower at the end
-    good = fake_sweep(
-        values, [3000 + 600 * noise, 2600 + 50 * noise, 2550 + 50 * noise, 2400 + 50 * noise, 9e4 + noise]
-    )
+    n = NOISE
+    # the claims hold: an interior optimum, greedy erratic and slower at the end (its routes are longer)
+    good = fake_sweep(values, [3000 + 600 * n, 2600 + 50 * n, 2550 + 50 * n, 2400 + 50 * n, 9e4 + n])
     rows = figures.epsilon_findings(figures.EpsilonStudy(good))
-    assert levels(rows) == ["yes", "yes", "yes", "yes"]
-    # they fail: greedy is best and no more erratic than the others
-    bad = fake_sweep(values, [2000 + 50 * noise, 2600 + 50 * noise, 2700 + 50 * noise, 2800 + 50 * noise, 9e4 + noise])
+    follow_the_rule(rows)
+    assert levels(rows) == ["yes", "yes", "yes", "yes"]  # ε = 0.5 is the cheapest, as the thesis says
+    # they fail: greedy is cheapest and no more erratic, ε = 0.5 costs more than ε = 0.01
+    bad = fake_sweep(values, [2000 + 50 * n, 2600 + 50 * n, 2700 + 50 * n, 2800 + 50 * n, 9e4 + n])
     rows = figures.epsilon_findings(bad)
-    assert levels(rows)[:3] == ["no", "no", "no"] and len(rows) == 4  # a bare Sweep: no goal-1 check
-    assert "an end of the range" in rows[0].verdict.why
+    follow_the_rule(rows)
+    assert levels(rows) == ["partly", "no", "not shown", "no"]  # a bare Sweep: no goal-1 rows
+    assert "greedy is cheaper" in rows[0].verdict.why and "greedy (ε = 0)" in rows[1].verdict.why
+    # the same numbers for greedy and ε = 0.01, shifted a little: the interval includes 0
+    close = fake_sweep(values, [2600 + 50 * n, 2600 + 50 * n[::-1], 2700 + 50 * n, 2800 + 50 * n, 9e4 + n])
+    assert levels(figures.epsilon_findings(close))[0] == "partly"
+    assert "not shown" in figures.epsilon_findings(close)[0].verdict.why
 
 
-def test_epsilon_study_at_a_tiny_scale_computes_its_verdicts():
+def test_the_literal_reading_is_judged_as_a_thesis_finding_and_our_reading_as_a_course_check():
+    values = (0.0, 0.01, 0.1, 0.5, 1.0)
+    n = NOISE
+    sweep = fake_sweep(values, [3000 + 600 * n, 2600 + 50 * n, 2550 + 50 * n, 2400 + 50 * n, 9e4 + n])
+    literal = fake_sweep((0.0, 0.01, 0.1), [2000 + 50 * n, 2300 + 50 * n, 2500 + 50 * n])
+    rows = figures.epsilon_findings(figures.EpsilonStudy(sweep, literal))
+    follow_the_rule(rows)
+    thesis_literal, check_reading = rows[-2], rows[-1]
+    assert thesis_literal.kind == "thesis" and thesis_literal.verdict.level == "no"  # greedy wins under goal 1
+    assert check_reading.kind == "course" and check_reading.verdict.level == "yes"
+    table = R.VerdictTable([check_reading], "test").markdown().split("\n\n*")[0]  # the table without its caption
+    assert "**holds**" in table and "reproduced" not in table
+
+
+class FakeComparison:
+    """A stand-in for rl.compare's result: named results with steps and reward (runs, episodes)."""
+
+    def __init__(self, results):
+        self.results = results
+
+    def items(self):
+        return self.results.items()
+
+    def names(self):
+        return list(self.results)
+
+
+def fake_result(per_episode):
+    from types import SimpleNamespace
+
+    steps = np.asarray(per_episode, dtype=np.float64)
+    return SimpleNamespace(steps=steps, reward=-steps, runs=steps.shape[0], episodes=steps.shape[1])
+
+
+def large_maze(freq_before, freq_after, rivals, runs=10, episodes=500, eps=None):
+    """Per-episode steps: frequency-based explores (``freq_before``) until its switch at 400; the
+    rivals walk ``rivals[name]`` steps an episode; each run a little noise."""
+    rng = np.random.default_rng(1)
+    noise = lambda: rng.normal(0, 1, (runs, episodes))  # noqa: E731
+    freq = np.where(np.arange(episodes) < 400, freq_before, freq_after) + noise()
+    results = {"frequency K=400": fake_result(freq)}
+    for name, level in rivals.items():
+        results[name] = fake_result(level + noise())
+    if eps is not None:
+        results["ε-greedy ε=0.01"] = fake_result(eps + noise())
+    return FakeComparison(results)
+
+
+def test_the_rule_on_constructed_large_maze_comparisons():
+    thesis = ("Boltzmann T=10", "Boltzmann T=30", "Max-Boltzmann ε=0.6 T=15")
+    # frequency-based costs less in total and walks the shortest episodes after its switch
+    cmp = large_maze(100, 20, dict.fromkeys(thesis, 90), eps=80)
+    rows = figures.large_maze_findings(cmp)
+    follow_the_rule(rows)
+    assert levels(rows) == ["yes", "yes", "partly"]  # ε-greedy: cheaper in total, slower at the end
+    assert rows[2].kind == "course" and "ε-greedy" in rows[2].verdict.why
+    # one rival is cheaper in total (as Max-Boltzmann at the thesis's scale): partly, not reproduced
+    rows = figures.large_maze_findings(large_maze(100, 20, {"Boltzmann T=10": 90, "Max-Boltzmann ε=0.6 T=15": 40}))
+    assert levels(rows)[0] == "partly" and "the other way against Max-Boltzmann" in rows[0].verdict.why
+    # every rival is cheaper and faster: no
+    rows = figures.large_maze_findings(large_maze(100, 50, dict.fromkeys(thesis, 30)))
+    assert levels(rows) == ["no", "no"]
+    # the same numbers for everyone, up to noise: not shown at this scale
+    rows = figures.large_maze_findings(large_maze(60, 60, dict.fromkeys(thesis, 60), runs=3))
+    assert levels(rows) == ["not shown", "not shown"]
+    # runs that end before the switch cannot show the convergence after it
+    short = large_maze(100, 20, dict.fromkeys(thesis, 90), episodes=300)
+    assert figures.large_maze_findings(short)[1].verdict.level == "not shown"
+
+
+def test_the_rule_on_a_constructed_annealing_comparison():
+    def cmp(levels_by_name):
+        rng = np.random.default_rng(2)
+        return FakeComparison({k: fake_result(v + rng.normal(0, 1, (8, 50))) for k, v in levels_by_name.items()})
+
+    rows = figures.annealing_findings(cmp({"constant α=0.2": 50, "α=1/n^0.6": 40, "α=1/n^1": 120}))
+    follow_the_rule(rows)
+    assert levels(rows) == ["yes", "partly"] and "α=1/n^0.6 is cheaper" in rows[1].verdict.why
+    rows = figures.annealing_findings(cmp({"constant α=0.2": 50, "α=1/n^0.8": 80, "α=1/n^1": 120}))
+    assert levels(rows) == ["yes", "yes"]
+    table = figures.annealing_verdicts(cmp({"constant α=0.2": 50, "α=1/n^1": 50}))
+    assert table.judged == "preview" and "Preview" in table.caption() and "8 runs x 50 episodes" in table.caption()
+    assert table.levels() == ["not shown", "not shown"]
+
+
+def test_epsilon_study_at_a_tiny_scale_computes_a_preview():
     data = R.study_of("4.3").run(runs=2, episodes=20)
     assert (data.runs, data.episodes, data.literal.runs) == (2, 20, 2)
     table = R.verdicts("4.3", data)
-    assert len(table.rows) == 5 and "2 runs x 20 episodes" in table.caption()
-    assert "100 runs x 1,000 episodes" in table.caption()
-    # the recipes draw the study's bundle: fig 4.3 shows the goal-1 check dashed
+    assert len(table.rows) == 6 and "2 runs x 20 episodes" in table.caption()
+    assert "Preview" in table.caption() and "100 runs x 1,000 episodes" in table.caption()
+    follow_the_rule(R.evaluate("4.3", data))
+    # the recipes draw the study's bundle: fig 4.3 shows the goal-1 check dashed, with no bars from 2 runs
     fig = figures.fig_4_3(data)
     assert any("goal reward 1" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+    assert "no bars: 2 runs are too few" in fig.get_suptitle()
     matplotlib.pyplot.close(fig)
 
 
 def test_temperature_and_hidden_goal_studies_at_a_tiny_scale():
     data = R.study_of("4.6").run(runs=2, episodes=20)
     assert data.reference.episodes == 20 and data.literal.goal == 1.0
-    assert len(R.evaluate("4.6", data)) == 3
+    rows = R.evaluate("4.6", data)
+    assert len(rows) == 3
+    follow_the_rule(rows)
     matplotlib.pyplot.close(figures.fig_4_6(data))
     hidden = R.study_of("4.8").run(runs=2, episodes=20)
     rows = R.evaluate("4.8", hidden)
-    # 20 episodes are too few to learn the hidden goal: the balanced agents' verdict says so
-    assert rows[1].verdict.level == "no" and "0%" in rows[1].measured
+    follow_the_rule(rows)
+    # 20 episodes are too few to learn the hidden goal: no balanced agent earns more than the others
+    assert rows[1].verdict.level != "yes" and "0 of 2" in rows[1].measured
 
 
 def test_hidden_goal_verdicts_follow_the_numbers():
     sweep = figures.hidden_goal_sweep((0.1, 10.0, 30.0), episodes=300, runs=6)
-    assert levels(figures.hidden_goal_findings(sweep)) == ["yes", "yes", "yes"]
+    rows = figures.hidden_goal_findings(sweep)
+    follow_the_rule(rows)
+    assert levels(rows) == ["yes", "yes", "yes"]
+    assert "T = 0.1 0 of 6" in rows[0].measured  # counts of runs, not "at most 0%"
     with pytest.raises(ValueError, match="must include temperatures"):
         figures.hidden_goal_findings(figures.hidden_goal_sweep((0.1, 10.0), episodes=20, runs=2))
 
 
-def test_max_boltzmann_verdicts_follow_the_numbers():
+def test_max_boltzmann_verdicts_follow_the_rule():
     cmp = R.study_of("4.9").run(runs=3, episodes=150)
     rows = figures.max_boltzmann_findings(cmp)
+    follow_the_rule(rows)
     assert len(rows) == 3 and "3 runs x 150 episodes" in R.verdicts("4.9", cmp).caption()
     # without its best agents, Max-Boltzmann (only T = 15) must lose to a far better epsilon-greedy
     agents = {k: v for k, v in figures.MAX_BOLTZMANN_AGENTS.items() if k.endswith("T=15") or k.startswith("B")}
     agents["ε-greedy ε=0.01"] = rl.EpsilonGreedy(0.01)
-    worse = figures.max_boltzmann_findings(figures.max_boltzmann_comparison(agents, runs=3, episodes=300))
-    assert worse[0].verdict.level == "no" and "ε-greedy ε=0.01" in worse[0].verdict.why
+    worse = figures.max_boltzmann_findings(figures.max_boltzmann_comparison(agents, runs=5, episodes=300))
+    assert worse[0].verdict.level == "partly" and len(worse) == 2  # beats Boltzmann, not ε-greedy ε = 0.01
+    assert [e.level for e in worse[0].evidence][-1] == "no"
 
 
 def test_directed_verdicts_at_a_small_scale():
     cmp = R.study_of("4.10").run(runs=3, episodes=700)
     rows = figures.directed_findings(cmp)
-    assert levels(rows) == ["yes", "yes", "yes", "no", "no"]
+    follow_the_rule(rows)
+    assert levels(rows) == ["yes", "yes", "yes", "no", "yes"]
+    assert rows[-1].kind == "course"  # c cannot matter: the course's reading of the switch
     assert "our minimum K is 600" in rows[1].verdict.why
     # too short to pass the K = 600 switch: nobody learns G, and the verdict says so
     short = figures.directed_findings(figures.directed_comparison(runs=2, episodes=500))
@@ -431,17 +552,24 @@ def test_directed_verdicts_at_a_small_scale():
 
 
 def test_large_maze_verdicts_state_what_a_small_scale_cannot_measure():
-    cmp = R.study_of("4.11").run(runs=1, episodes=3)
+    cmp = R.study_of("4.11").run(runs=2, episodes=3)
     rows = figures.large_maze_findings(cmp)
-    assert rows[-1].verdict.level == "partly" and "not measurable" in rows[-1].verdict.why
+    follow_the_rule(rows)
+    assert rows[1].verdict.level == "not shown" and "before the switch" in rows[1].verdict.why
+    fig = figures.fig_4_11(cmp)  # no bands from 2 runs, and the title says why
+    assert "no band: 2 runs are too few" in fig.get_suptitle()
+    matplotlib.pyplot.close(fig)
 
 
-def test_annealing_verdicts_follow_the_numbers():
-    cmp = figures.annealing_comparison((0.6, 1.0), episodes=300, runs=10)
-    rows = figures.annealing_findings(cmp)
-    assert rows[0].verdict.level == "yes"  # 1/n is much slower
-    table = figures.annealing_verdicts(cmp)
-    assert "10 runs x 300 episodes" in table.caption()
-    # only strong annealing: none is cheaper than the constant alpha, so the second claim holds
-    strong = figures.annealing_comparison((1.0,), episodes=300, runs=10)
-    assert figures.annealing_findings(strong)[1].verdict.level == "yes"
+def test_the_stored_verdicts_of_chapter_4_are_judged_at_the_thesis_scale():
+    for number, scale in (("4.3", "100 runs x 1,000 episodes"), ("4.11", "10 runs x 1,000 episodes")):
+        table = R.verdicts(number)
+        assert table.judged == "thesis" and scale in table.caption()
+        for row in table.rows:
+            assert row["kind"] in R.KINDS
+            if row["evidence"] and row["evidence"][0]["type"] == "difference":
+                assert all(e["runs_a"] >= 5 for e in row["evidence"])
+    # fig 4.11 at the thesis's scale: Max-Boltzmann costs fewer steps than frequency-based
+    first = R.verdicts("4.11").rows[0]
+    assert first["verdict"] == "partly"
+    assert [e["result"] for e in first["evidence"]] == ["yes", "yes", "no"]

@@ -65,7 +65,7 @@ from ..worlds import problems
 from ..worlds.mdp import greedy_path, policy_path
 from ..worlds.rewards import Rewards
 from . import colours, new_figure, recipe
-from .replication import Finding, VerdictTable, findings, judge, no, partly, yes
+from .replication import Exact, Finding, VerdictTable, by_rule, compared, findings, judge, no, not_shown, yes
 
 __all__ = [
     "CH4_GOAL",
@@ -277,7 +277,8 @@ class Sweep:
     """One run of ``runs`` seeded runs for each value of one parameter (``"epsilon"`` or ``"T"``).
 
     ``results[i]`` is the RunResult of ``values[i]``; ``sweep[value]`` looks one up. The methods
-    return per-value summaries over the runs as arrays (mean and standard error)."""
+    return per-value summaries over the runs as arrays (mean and standard error, or with
+    ``interval`` the 95 % interval of the mean)."""
 
     parameter: str
     values: tuple
@@ -310,6 +311,17 @@ class Sweep:
         x = self.per_run(record, last) / last
         return x.mean(axis=1), x.std(axis=1) / math.sqrt(self.runs)
 
+    def interval(self, record="steps", last=None):
+        """Per value: the mean over the runs of each run's total ``record`` (or, with ``last``, of its
+        mean per episode over the last ``last`` episodes) and its 95 % t interval, as arrays
+        ``(mean, low, high)`` (``rl.stats.band`` over the runs)."""
+        from ..stats import band
+
+        x = self.per_run(record, None if last is None else min(last, self.episodes))
+        if last is not None:
+            x = x / min(last, self.episodes)
+        return band(x.T)
+
     def spread(self, record="steps") -> np.ndarray:
         """Standard deviation over the runs of each run's total."""
         return self.per_run(record).std(axis=1)
@@ -320,16 +332,18 @@ class Sweep:
         return self.values[int(np.argmax(mean) if record == "reward" else np.argmin(mean))]
 
     def table(self, record="steps", last=100) -> str:
-        """A plain-text table of the totals, the spread and the last episodes (safe to print)."""
-        mean, se = self.total(record)
-        fin, fin_se = self.final(record, last)
+        """A plain-text table of the totals with the half-width of their 95 % interval (over the runs),
+        the spread of the runs and the last episodes (safe to print)."""
+        mean, low, high = self.interval(record) if self.runs >= 2 else (self.total(record)[0],) * 3
+        fin, fin_low, fin_high = self.interval(record, last) if self.runs >= 2 else (self.final(record, last)[0],) * 3
         sd = self.spread(record)
         head = (
-            f"{self.parameter:>8} {'total ' + record:>16} {'+-1 SE':>8} {'SD of runs':>11} {f'last {last}/episode':>17}"
+            f"{self.parameter:>8} {'total ' + record:>16} {'± 95 %':>8} {'SD of runs':>11} "
+            f"{f'last {min(last, self.episodes)}/episode ± 95 %':>26}"
         )
         lines = [head]
-        for v, m, s, d, f, fs in zip(self.values, mean, se, sd, fin, fin_se):
-            lines.append(f"{v:>8g} {m:>16,.0f} {s:>8,.0f} {d:>11,.0f} {f:>11.1f} +-{fs:4.1f}")
+        for v, m, h, d, f, fh in zip(self.values, mean, high - mean, sd, fin, fin_high - fin):
+            lines.append(f"{v:>8g} {m:>16,.0f} {h:>8,.0f} {d:>11,.0f} {f:>17.1f} ± {fh:6.1f}")
         return "\n".join(lines)
 
 
@@ -606,6 +620,35 @@ def _sweep_colours(values):
     return colours(len(values))
 
 
+def _bars(sweep, record="steps", last=None):
+    """The points and error bars of a sweep's summary: the mean per value and the bars' lengths below
+    and above it, the 95 % interval of the mean over the runs (None: fewer runs than an interval needs)."""
+    from ..stats import MIN_BAND_RUNS
+
+    mean, low, high = sweep.interval(record, last) if sweep.runs >= 2 else (None, None, None)
+    if mean is None:
+        x = sweep.per_run(record, last) / (1 if last is None else min(last, sweep.episodes))
+        return x.mean(axis=1), None
+    if sweep.runs < MIN_BAND_RUNS:
+        return mean, None
+    return mean, np.vstack([mean - low, high - mean])
+
+
+def _bars_label(runs) -> str:
+    """What a sweep figure's error bars are, or why there are none."""
+    from ..stats import MIN_BAND_RUNS
+
+    if runs < MIN_BAND_RUNS:
+        return f"no bars: {runs} run{'s' if runs != 1 else ''} are too few for an interval (at least {MIN_BAND_RUNS})"
+    return "bars: 95 % interval of the mean"
+
+
+def _band_label(runs) -> str:
+    from ..stats import band_label
+
+    return band_label(runs)
+
+
 def _curves(results_by_name):
     return {name: res.curves() for name, res in results_by_name.items()}
 
@@ -668,20 +711,20 @@ def fig_4_1(world=None):
 @recipe("4.2")
 def fig_4_2(sweep=None, *, window=10):
     """The epsilon sweep's learning curves: steps per episode and accumulated steps for each
-    epsilon, mean of the runs with +-1 standard error (the thesis: 1000 episodes, 100 runs)."""
+    epsilon, mean of the runs with its 95 % interval (none from fewer than 5 runs; the thesis: 1000
+    episodes, 100 runs)."""
     sweep, _ = _epsilon_parts(sweep, None)
     names = {f"ε={v:g}": r for v, r in zip(sweep.values, sweep.results)}
     fig = plot.learning_curves(
         _curves(names),
         panels=("steps", "cum_steps"),
-        spread="sem",
         smooth=window,
         log=("steps", "cum_steps"),
         colors=_sweep_colours(sweep.values),
         figsize=(11.5, 4.6),
         title=(
             f"Fig 4.2: Q-learning with ε-greedy exploration on {sweep.problem} (goal reward {sweep.goal:g}): "
-            f"mean of {sweep.runs} runs, band ±1 standard error"
+            f"mean of {sweep.runs} runs, {_band_label(sweep.runs)}"
         ),
     )
     return fig
@@ -690,7 +733,7 @@ def fig_4_2(sweep=None, *, window=10):
 @recipe("4.3")
 def fig_4_3(sweep=None, other=None, *, last=100):
     """Totals against epsilon: the total steps (= value updates) of the run and the steps per
-    episode of its last 100 episodes, mean +-1 standard error; ``other``, a sweep under another
+    episode of its last 100 episodes, mean with its 95 % interval; ``other``, a sweep under another
     reading (the goal worth 1), drawn dashed. ``sweep`` may be an :class:`EpsilonStudy` (its
     literal sweep is then ``other``)."""
     sweep, other = _epsilon_parts(sweep, other)
@@ -699,14 +742,20 @@ def fig_4_3(sweep=None, other=None, *, last=100):
         if sw is None:
             continue
         label = f"goal reward {sw.goal:g}"
-        mean, se = sw.total("steps")
-        ax1.errorbar(sw.values, mean, yerr=se, fmt=style, color=colour, ms=4, capsize=2, label=label)
+        mean, bars = _bars(sw, "steps")
+        ax1.errorbar(sw.values, mean, yerr=bars, fmt=style, color=colour, ms=4, capsize=2, label=label)
         best = sw.best("steps")
         ax1.plot(
-            [best], [mean[sw.values.index(best)]], "*", ms=14, color=colour, mec="black", label=f"lowest: ε={best:g}"
+            [best],
+            [mean[sw.values.index(best)]],
+            "*",
+            ms=14,
+            color=colour,
+            mec="black",
+            label=f"lowest mean: ε={best:g}",
         )
-        fin, fin_se = sw.final("steps", last)
-        ax2.errorbar(sw.values, fin, yerr=fin_se, fmt=style, color=colour, ms=4, capsize=2, label=label)
+        fin, fin_bars = _bars(sw, "steps", last)
+        ax2.errorbar(sw.values, fin, yerr=fin_bars, fmt=style, color=colour, ms=4, capsize=2, label=label)
     steps = expected_steps(ch4_world(sweep.problem, goal=sweep.goal))
     ax2.axhline(steps["fastest"], color="tab:green", lw=1, ls=":", label=f"fastest policy: {steps['fastest']:.1f}")
     ax2.axhline(steps["random"], color="tab:red", lw=1, ls=":", label=f"random walk: {steps['random']:,.0f}")
@@ -719,7 +768,9 @@ def fig_4_3(sweep=None, other=None, *, last=100):
     ax1.set_title("cost of learning", fontsize="medium")
     ax2.set_ylabel(f"steps per episode, last {last} episodes")
     ax2.set_title("what the agent does at the end", fontsize="medium")
-    fig.suptitle(f"Fig 4.3: the epsilon sweep on {sweep.problem}, mean of {sweep.runs} runs (bars: ±1 standard error)")
+    fig.suptitle(
+        f"Fig 4.3: the epsilon sweep on {sweep.problem}, mean of {sweep.runs} runs ({_bars_label(sweep.runs)})"
+    )
     return fig
 
 
@@ -800,7 +851,7 @@ def fig_4_5(temperatures=(0.1, 1.0, 10.0, 100.0), *, world=None):
 @recipe("4.6")
 def fig_4_6(sweep=None, reference=None, other=None, *, last=100):
     """The Boltzmann temperature sweep on the 15x15 maze: total steps and the steps per episode at
-    the end against T, mean +-1 standard error; ``reference`` (an epsilon sweep) adds its best
+    the end against T, mean with its 95 % interval; ``reference`` (an epsilon sweep) adds its best
     epsilon as a line, ``other`` (a sweep under the goal-1 reading) is drawn dashed. ``sweep`` may be
     a :class:`TemperatureStudy`, which brings both."""
     if isinstance(sweep, TemperatureStudy):
@@ -814,13 +865,13 @@ def fig_4_6(sweep=None, reference=None, other=None, *, last=100):
     for sw, style, colour in ((sweep, "o-", "tab:purple"), (other, "s--", "tab:gray")):
         if sw is None:
             continue
-        mean, se = sw.total("steps")
+        mean, bars = _bars(sw, "steps")
         ax1.errorbar(
-            sw.values, mean, yerr=se, fmt=style, color=colour, ms=4, capsize=2, label=f"goal reward {sw.goal:g}"
+            sw.values, mean, yerr=bars, fmt=style, color=colour, ms=4, capsize=2, label=f"goal reward {sw.goal:g}"
         )
-        fin, fin_se = sw.final("steps", last)
+        fin, fin_bars = _bars(sw, "steps", last)
         ax2.errorbar(
-            sw.values, fin, yerr=fin_se, fmt=style, color=colour, ms=4, capsize=2, label=f"goal reward {sw.goal:g}"
+            sw.values, fin, yerr=fin_bars, fmt=style, color=colour, ms=4, capsize=2, label=f"goal reward {sw.goal:g}"
         )
     if reference is not None:
         best = reference.best("steps")
@@ -846,7 +897,7 @@ def fig_4_6(sweep=None, reference=None, other=None, *, last=100):
     ax1.set_ylabel(f"total steps = value updates\nin {sweep.episodes} episodes")
     ax2.set_ylabel(f"steps per episode, last {last} episodes")
     fig.suptitle(
-        f"Fig 4.6: Boltzmann exploration on {sweep.problem}, mean of {sweep.runs} runs (bars: ±1 standard error)"
+        f"Fig 4.6: Boltzmann exploration on {sweep.problem}, mean of {sweep.runs} runs ({_bars_label(sweep.runs)})"
     )
     return fig
 
@@ -887,8 +938,8 @@ def fig_4_8(sweep=None):
     sweep = hidden_goal_sweep() if sweep is None else sweep
     world = ch4_world(sweep.problem, goal=None)
     fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.5, 4.2))
-    mean, se = sweep.total("reward")
-    ax1.errorbar(sweep.values, mean, yerr=se, fmt="o-", color="tab:purple", ms=4, capsize=2)
+    mean, bars = _bars(sweep, "reward")
+    ax1.errorbar(sweep.values, mean, yerr=bars, fmt="o-", color="tab:purple", ms=4, capsize=2)
     ax1.axhline(0, color="gray", lw=0.8)
     optimal = path_reward(world, hidden_goal_paths(world)["optimal"]) * sweep.episodes
     sub = path_reward(world, hidden_goal_paths(world)["without G"]) * sweep.episodes
@@ -910,7 +961,7 @@ def fig_4_8(sweep=None):
         ax.grid(True, alpha=0.3, which="both")
     fig.suptitle(
         f"Fig 4.8: Boltzmann exploration on the hidden-goal task, {sweep.runs} runs of {sweep.episodes} episodes "
-        "(bars: ±1 standard error)"
+        f"({_bars_label(sweep.runs)})"
     )
     return fig
 
@@ -919,7 +970,6 @@ def _comparison_figure(cmp, title, *, window, panels=("reward", "cum_reward"), l
     fig = plot.learning_curves(
         _curves(cmp.results),
         panels=panels,
-        spread="sem",
         smooth=window,
         log=log,
         ylim=ylim,
@@ -936,12 +986,12 @@ def _comparison_figure(cmp, title, *, window, panels=("reward", "cum_reward"), l
 @recipe("4.9")
 def fig_4_9(cmp=None, *, window=20):
     """Max-Boltzmann against Boltzmann and epsilon-greedy on the 15x15 maze (goal 100): reward per
-    episode and accumulated reward, mean of the runs +-1 standard error."""
+    episode and accumulated reward, mean of the runs with its 95 % interval (none from fewer than 5 runs)."""
     cmp = max_boltzmann_comparison() if cmp is None else cmp
     first = next(iter(cmp.results.values()))
     return _comparison_figure(
         cmp,
-        f"Fig 4.9: combination strategies on the 15x15 maze, mean of {first.runs} runs (band ±1 standard error)",
+        f"Fig 4.9: combination strategies on the 15x15 maze, mean of {first.runs} runs ({_band_label(first.runs)})",
         window=window,
         ylim={"reward": (-400, 100)},
     )
@@ -950,14 +1000,14 @@ def fig_4_9(cmp=None, *, window=20):
 @recipe("4.10")
 def fig_4_10(cmp=None, *, window=20):
     """Directed exploration (frequency, recency, error) against Boltzmann and Max-Boltzmann on the
-    tougher hidden-goal task: reward per episode and accumulated reward, +-1 standard error; the
+    tougher hidden-goal task: reward per episode and accumulated reward, 95 % interval; the
     dotted line is the switch of the K=400 agents from exploring to exploiting."""
     cmp = directed_comparison() if cmp is None else cmp
     first = next(iter(cmp.results.values()))
     return _comparison_figure(
         cmp,
         f"Fig 4.10: directed and undirected exploration on the tougher hidden-goal task, mean of {first.runs} runs "
-        "(band ±1 standard error)",
+        f"({_band_label(first.runs)})",
         window=window,
         log=("cum_reward",),
         ylim={"reward": (-300, 70)},
@@ -968,13 +1018,14 @@ def fig_4_10(cmp=None, *, window=20):
 @recipe("4.11")
 def fig_4_11(cmp=None, *, window=10):
     """The random 100x100 maze (8 actions, slip, goal 100): steps per episode and accumulated steps,
-    +-1 standard error. Default: the thesis's scale, 10 runs of 1000 episodes (minutes)."""
+    95 % interval over the runs (none from fewer than 5). Default: the thesis's scale, 10 runs of
+    1000 episodes (minutes)."""
     cmp = large_maze_comparison() if cmp is None else cmp
     first = next(iter(cmp.results.values()))
     return _comparison_figure(
         cmp,
         f"Fig 4.11: the random 100x100 maze, mean of {first.runs} runs of {first.episodes} episodes "
-        "(band ±1 standard error)",
+        f"({_band_label(first.runs)})",
         window=window,
         panels=("steps", "cum_steps"),
         log=("steps", "cum_steps"),
@@ -988,7 +1039,7 @@ def fig_annealing(cmp=None, *, window=10):
     return _comparison_figure(
         cmp,
         f"Learning-rate annealing on the 15x15 maze, ε-greedy ε=0.05, mean of {first.runs} runs "
-        "(band ±1 standard error)",
+        f"({_band_label(first.runs)})",
         window=window,
         panels=("steps", "cum_steps"),
         log=("steps", "cum_steps"),
@@ -1021,15 +1072,8 @@ def fig_switch_sensitivity(data=None, *, kind="frequency"):
 # =============================================================================================
 # Each function below turns a study's data into Finding rows; the chapter's verdict tables and the
 # replication report both call it (through ``figures.verdicts``), so the verdict logic lives here only.
-# Quantitative claims are judged from the numbers, with "clearly" meaning two standard errors.
-def _z(a, se_a, b, se_b) -> float:
-    """(a - b) in standard errors of the difference (inf when both are exact)."""
-    se = math.hypot(se_a, se_b)
-    if se == 0.0:
-        return math.inf if a > b else (-math.inf if a < b else 0.0)
-    return (a - b) / se
-
-
+# A finding that compares settings is judged by the rule of ``replication.RULE``: the 95 % Welch
+# interval of the difference of one value per run (``compared``), never pooled episodes.
 def _comparison_scale(cmp) -> str:
     first = next(iter(cmp.results.values()))
     return f"{first.runs:,} run{'s' if first.runs != 1 else ''} x {first.episodes:,} episodes"
@@ -1042,34 +1086,98 @@ def _index(sweep, value):
     raise ValueError(f"the {sweep.parameter} sweep must include {value:g}; its values are {list(sweep.values)}")
 
 
-def _settles_at(result, level, window=20):
-    """The first episode from which the mean reward (over the runs, smoothed over ``window``
-    episodes) stays at or above ``level``; None if it never does."""
-    mean = result.reward.mean(axis=0)
-    if mean.size < window:
-        return None
-    smooth = np.convolve(mean, np.ones(window) / window, mode="valid")
-    below = np.flatnonzero(smooth < level)
-    start = 0 if below.size == 0 else int(below[-1]) + 1
-    return None if start >= smooth.size else start
+def _episodes(first, last) -> str:
+    """ "episodes 401-1,000": which episodes each run's value covers."""
+    return f"episodes {first:,}-{last:,}" if last > first else f"episode {first:,}"
+
+
+def _spread_values(x) -> np.ndarray:
+    """Each run's distance from the median of its setting: a larger mean distance is a larger spread
+    (comparing these with Welch's interval is the Brown-Forsythe test of equal spread)."""
+    x = np.asarray(x, dtype=np.float64)
+    return np.abs(x - np.median(x))
+
+
+def _rule(*evidence, yes_why="", partly_why="", no_why="", unclear_why=""):
+    """``by_rule(*evidence)`` with a reason written for the level it reaches (empty: which comparisons
+    went which way)."""
+    level = by_rule(*evidence).level
+    why = {"yes": yes_why, "partly": partly_why, "no": no_why, "not shown": unclear_why}[level]
+    return by_rule(*evidence, why=why or _which_way(evidence))
+
+
+def _which_way(evidence) -> str:
+    """Which comparisons were decided the thesis's way, which the other way, which not at all."""
+    if len(evidence) == 1:
+        return {"yes": "", "no": "the interval excludes 0 the other way",
+                "not shown": "the interval includes 0"}[evidence[0].level]  # fmt: skip
+    same_a = len({e.a for e in evidence}) == 1
+    name = (lambda e: e.b) if same_a else (lambda e: f"{e.a} against {e.b}")
+    parts = []
+    for level, text in (("yes", "the thesis's way against"), ("no", "the other way against"),
+                        ("not shown", "not shown at this scale against")):  # fmt: skip
+        names = [name(e) for e in evidence if e.level == level]
+        if names:
+            parts.append(f"{text} {', '.join(names)}" if same_a else f"{text.rsplit(' against', 1)[0]}: "
+                         + ", ".join(names))  # fmt: skip
+    return "; ".join(parts)
+
+
+def _count(flags) -> str:
+    """ "3 of 40" runs for a 0/1 array of runs."""
+    flags = np.asarray(flags)
+    return f"{int(flags.sum())} of {flags.size}"
+
+
+def _settles_per_run(result, level, window=20) -> np.ndarray:
+    """Per run, the episode (1-based) from which its reward, averaged over the trailing ``window``
+    episodes, stays at or above ``level``; a run that never settles counts as settling after its last
+    episode (episodes + 1), a censored value."""
+    reward = np.asarray(result.reward, dtype=np.float64)
+    episodes = reward.shape[1]
+    out = np.full(reward.shape[0], float(episodes + 1))
+    if episodes < window:
+        return out
+    kernel = np.ones(window) / window
+    for r in range(reward.shape[0]):
+        smooth = np.convolve(reward[r], kernel, mode="valid")  # smooth[i]: episodes i+1 .. i+window
+        below = np.flatnonzero(smooth < level)
+        start = 0 if below.size == 0 else int(below[-1]) + 1
+        if start < smooth.size:
+            out[r] = float(start + window)
+    return out
 
 
 @findings("4.1", reading="the thesis's drawing of the maze was lost: maze-15x15 is ours")
 def exploration_maze_findings(data=None) -> list[Finding]:
-    """Fig 4.1: the maze of the exploration tests (exact: dynamic programming, no sampling)."""
+    """Fig 4.1: the maze of the exploration tests (exact: dynamic programming, no sampling). The map
+    is the course's drawing, so this is a check of the course's set-up."""
     world = ch4_world()
     steps = expected_steps(world)
     settings = world.n_actions == 8 and np.allclose(world.slip, [0.02, 0.05, 0.86, 0.05, 0.02])
-    settings = settings and world.rewards.step == -1.0 and world.shape == (15, 15)
+    settings = bool(settings and world.rewards.step == -1.0 and world.shape == (15, 15))
     return [
         Finding(
-            "a 15×15 maze, 8 actions, slip [2, 5, 86, 5, 2] %, the standard reward",
+            "our maze has the thesis's settings: 15×15, 8 actions, slip [2, 5, 86, 5, 2] %, the standard reward",
             thesis="fig 4.1 (lost), §4.2",
             measured=f"our drawing: {world.n_states} states, shortest path {len(world.shortest_path()) - 1} steps, "
             f"the fastest policy expects {steps['fastest']:.1f}, a random walk {steps['random']:,.0f}",
-            verdict=partly("the settings are the thesis's, the map is ours")
+            verdict=yes("the settings are the thesis's; the map is ours (the thesis's drawing was lost)")
             if settings
             else no("the maze's settings differ from the thesis's"),
+            kind="course",
+            evidence=Exact(
+                {
+                    "shape": f"{world.shape[0]}×{world.shape[1]}",
+                    "actions": int(world.n_actions),
+                    "slip": [float(p) for p in world.slip],
+                    "step reward": float(world.rewards.step),
+                    "states": int(world.n_states),
+                    "fastest policy, expected steps": steps["fastest"],
+                    "random walk, expected steps": steps["random"],
+                },
+                against="the settings of §4.2; the steps by dynamic programming",
+            ),
         )
     ]
 
@@ -1080,107 +1188,152 @@ def _study_scale(d) -> str:
     return f"{d.runs:,} runs x {d.episodes:,} episodes" + extra
 
 
+def _eps_name(v) -> str:
+    return "greedy (ε = 0)" if v == 0 else f"ε = {v:g}"
+
+
 @findings(
     "4.2",
     "4.3",
     "4.4",
     experiment=epsilon_study,
     thesis_scale=dict(runs=100, episodes=1000),
-    reading="the goal reward read as 100 (the text's '1' lost its zeros); '1[000] episodes, 1[00] times' per ε; "
-    "the step count (= value updates) stands in for CPU time",
+    reading="the goal reward read as 100 (the text's '1' lost its zeros; the literal 1 is judged too); "
+    "'1[000] episodes, 1[00] times' per ε; the step count (= value updates) stands in for CPU time; "
+    "the best ε is picked from the same runs it is judged on",
     scale=_study_scale,
 )
 def epsilon_findings(data) -> list[Finding]:
     """Figs 4.2-4.4 from an :class:`EpsilonStudy` (or a bare epsilon Sweep: no goal-1 check)."""
     sweep, literal = _epsilon_parts(data, None)
-    tot, se = sweep.total("steps")
-    fin, fin_se = sweep.final("steps")
-    sd = sweep.spread("steps")
+    episodes, last = sweep.episodes, min(100, sweep.episodes)
+    whole, end = _episodes(1, episodes), _episodes(episodes - last + 1, episodes)
+    tot = sweep.per_run("steps")  # (values, runs): each run's total steps
+    fin = sweep.per_run("steps", last) / last  # each run's steps per episode at the end
+    mean, sd = tot.mean(axis=1), tot.std(axis=1)
     i0, i01, i1, i5 = (_index(sweep, v) for v in (0.0, 0.01, 0.1, 0.5))
-    best = sweep.best("steps")
-    ib = _index(sweep, best)
+    ihi = int(np.argmax(sweep.values))
+    interior = [i for i, v in enumerate(sweep.values) if 0.0 < v < sweep.values[ihi]]
+    ib = min(interior, key=lambda i: mean[i])
+    best, top = sweep.values[ib], sweep.values[ihi]
     fastest = expected_steps(ch4_world(sweep.problem, goal=sweep.goal))["fastest"]
     rows = []
 
-    # 1. an interior optimum (the thesis: at 0.5)
-    z_best = _z(tot[i0], se[i0], tot[ib], se[ib])
-    if not 0.0 < best < 1.0:
-        v1 = no(f"the lowest total is at ε = {best:g}, an end of the range")
-    else:
-        gaps = []
-        if abs(best - 0.5) > 0.1 + 1e-9:
-            gaps.append(f"at ε = {best:g}, not 0.5")
-        if z_best < 2.0:
-            gaps.append(f"shallow ({z_best:.1f} SE better than greedy)")
-        v1 = judge(not gaps, otherwise=partly("interior, but " + " and ".join(gaps)), why="interior, near 0.5")
+    # 1. an interior optimum: exploration must be balanced against exploitation
+    e_greedy = compared(_eps_name(best), tot[ib], _eps_name(0.0), tot[i0], expect="lower", metric="total steps",
+                        episodes=whole)  # fmt: skip
+    e_random = compared(_eps_name(best), tot[ib], _eps_name(top), tot[ihi], expect="lower", metric="total steps",
+                        episodes=whole)  # fmt: skip
     rows.append(
         Finding(
-            "an interior optimum: some 0 < ε < 1 costs the fewest steps",
-            thesis="ε = 0.5 best (fig 4.3)",
-            measured=f"lowest total at ε = {best:g}: {tot[ib]:,.0f} ± {se[ib]:,.0f}, "
-            f"greedy {tot[i0]:,.0f} ± {se[i0]:,.0f}, ε = 0.5 {tot[i5]:,.0f}",
-            verdict=v1,
+            "an interior optimum: some 0 < ε < 1 costs fewer steps than both greedy and ε = 1 "
+            "(exploration must be balanced against exploitation)",
+            thesis="fig 4.3",
+            measured=f"mean total steps: lowest at ε = {best:g}, {mean[ib]:,.0f}; greedy {mean[i0]:,.0f}; "
+            f"ε = {top:g} {mean[ihi]:,.0f}",
+            verdict=_rule(
+                e_greedy,
+                e_random,
+                yes_why=f"ε = {best:g} costs fewer steps than either end",
+                partly_why=f"ε = {best:g} is cheaper than ε = {top:g}, but its edge over greedy is "
+                + (
+                    "not shown at this scale (the interval includes 0)"
+                    if e_greedy.level == "not shown"
+                    else "reversed: greedy is cheaper"
+                )
+                if e_random.level == "yes"
+                else f"ε = {best:g} is cheaper than greedy, not than ε = {top:g}",
+            ),  # fmt: skip
+            evidence=(e_greedy, e_random),
         )
     )
 
-    # 2. tiny epsilon is erratic
-    ratio = sd[i0] / sd[i1] if sd[i1] > 0 else math.inf
+    # 2. where the optimum lies: the thesis's ε = 0.5
+    others = [i for i in range(len(sweep.values)) if i != i5]
+    io = min(others, key=lambda i: mean[i])
+    e_half = compared("ε = 0.5", tot[i5], _eps_name(sweep.values[io]), tot[io], expect="lower",
+                      metric="total steps", episodes=whole)  # fmt: skip
     rows.append(
         Finding(
-            "tiny ε is erratic: a large spread over the runs",
-            thesis="fig 4.4",
-            measured=f"SD of the runs' totals: greedy {sd[i0]:,.0f}, ε = 0.01 {sd[i01]:,.0f}, ε = 0.1 {sd[i1]:,.0f}",
-            verdict=yes(f"greedy runs spread {ratio:.1f}× as much as ε = 0.1's")
-            if ratio >= 2.0
-            else (partly(f"only {ratio:.1f}× the spread of ε = 0.1") if ratio > 1.2 else no("no larger spread")),
+            "ε = 0.5 costs the fewest steps",
+            thesis="fig 4.3, p. 32",
+            measured=f"mean total steps: ε = 0.5 {mean[i5]:,.0f}; the cheapest other, "
+            f"{_eps_name(sweep.values[io])}, {mean[io]:,.0f}",
+            verdict=_rule(e_half, no_why=f"on our drawing of the maze ε = 0.5 costs {mean[i5] / mean[io]:.1f}× the "
+                          f"steps of {_eps_name(sweep.values[io])}; the optimum's place belongs to the lost maze"),
+            evidence=e_half,
+        )
+    )  # fmt: skip
+
+    # 3. tiny epsilon is erratic: the runs' totals spread more
+    e_spread = compared(_eps_name(0.0), _spread_values(tot[i0]), "ε = 0.1", _spread_values(tot[i1]),
+                        expect="higher", metric="a run's distance from the median total steps",
+                        episodes=whole)  # fmt: skip
+    rows.append(
+        Finding(
+            "tiny ε is erratic: its runs differ much more",
+            thesis="fig 4.4, p. 32",
+            measured=f"SD of the runs' total steps: greedy {sd[i0]:,.0f}, ε = 0.01 {sd[i01]:,.0f}, "
+            f"ε = 0.1 {sd[i1]:,.0f}",
+            verdict=_rule(e_spread, yes_why=f"greedy runs spread {sd[i0] / sd[i1]:.1f}× as much as ε = 0.1's"),
+            evidence=e_spread,
         )
     )
 
-    # 3. tiny epsilon keeps sub-optimal routes
-    z_fin = _z(fin[i0], fin_se[i0], fin[i01], fin_se[i01])
+    # 4. tiny epsilon keeps sub-optimal routes
+    e_route = compared(_eps_name(0.0), fin[i0], "ε = 0.01", fin[i01], expect="higher", metric="steps per episode",
+                       episodes=end)  # fmt: skip
     rows.append(
         Finding(
             "tiny ε sticks to sub-optimal routes",
             thesis="p. 32",
-            measured=f"last {min(100, sweep.episodes)} episodes: greedy {fin[i0]:.1f} ± {fin_se[i0]:.1f} steps, "
-            f"ε = 0.01 {fin[i01]:.1f} ± {fin_se[i01]:.1f} (fastest policy {fastest:.1f})",
-            verdict=yes(f"greedy ends {z_fin:.1f} SE slower")
-            if z_fin >= 2.0
-            else (partly(f"greedy ends slower, but only {z_fin:.1f} SE") if z_fin > 0 else no("greedy ends as fast")),
+            measured=f"steps per episode, last {last} episodes: greedy {fin[i0].mean():.1f}, ε = 0.01 "
+            f"{fin[i01].mean():.1f} (fastest policy {fastest:.1f})",
+            verdict=_rule(e_route, yes_why="greedy ends on longer routes than a slightly exploring agent"),
+            evidence=e_route,
         )
     )
 
-    # 4. the balance: both ends cost more than the optimum
-    rising = bool(np.all(np.diff(tot[ib:]) > 0))
-    rows.append(
-        Finding(
-            "exploration must be balanced against exploitation",
-            thesis="fig 4.3",
-            measured=f"total steps ×{tot[i5] / tot[ib]:.2f} at ε = 0.5, ×{tot[-1] / tot[ib]:.0f} at ε = 1, "
-            f"×{tot[i0] / tot[ib]:.3f} at ε = 0 (against the best)",
-            verdict=judge(
-                0.0 < best < 1.0 and rising and tot[-1] > 2.0 * tot[ib],
-                otherwise=partly("the cost does not rise steadily on both sides of the best ε"),
-                why="both ends cost more, and the cost rises steadily above the best ε",
-            ),
-        )
-    )
-
-    # 5. the check of the reading: with the goal worth 1, greedy is optimistic enough by itself
+    # 5. the literal reading (goal 1): the thesis's claim judged under it, and the check of our reading
     if literal is not None:
-        lit_tot = literal.total("steps")[0]
-        lit_best = literal.best("steps")
+        lit = literal.per_run("steps")
+        lit_mean = lit.mean(axis=1)
+        l0 = _index(literal, 0.0)
+        l_int = [i for i, v in enumerate(literal.values) if 0.0 < v < 1.0]
+        lb = min(l_int, key=lambda i: lit_mean[i])
+        e_lit = compared(_eps_name(literal.values[lb]), lit[lb], _eps_name(0.0), lit[l0], expect="lower",
+                         metric="total steps", episodes=whole)  # fmt: skip
         rows.append(
             Finding(
-                "(check of the reading) with the goal worth 1, no ε > 0 pays",
-                thesis="— (our check, not the thesis's)",
-                measured=f"goal 1: lowest total at ε = {lit_best:g}; greedy {lit_tot[0]:,.0f} steps, "
-                f"ε = 0.01 {lit_tot[_index(literal, 0.01)]:,.0f}",
-                verdict=judge(
-                    lit_best == 0.0,
-                    otherwise=no(f"ε = {lit_best:g} pays under the goal-1 reading too: the reading does not decide"),
-                    why="greedy is best: the interior optimum needs the goal-100 reading",
-                ),
+                "an interior optimum, under the literal reading of the goal reward (1)",
+                thesis="fig 4.3, the standard reward as printed",
+                measured=f"goal 1, mean total steps: greedy {lit_mean[l0]:,.0f}; the cheapest ε > 0, "
+                f"ε = {literal.values[lb]:g}, {lit_mean[lb]:,.0f}",
+                verdict=_rule(e_lit, no_why="with the goal worth 1, greedy costs fewer steps than every ε > 0"),
+                reading="the goal reward read literally as 1",
+                evidence=e_lit,
+            )
+        )
+        e_check = tuple(
+            compared(
+                _eps_name(0.0), lit[l0], _eps_name(v), lit[i], expect="lower", metric="total steps", episodes=whole
+            )  # fmt: skip
+            for i, v in enumerate(literal.values)
+            if v > 0.0
+        )
+        rows.append(
+            Finding(
+                "(check of the reading) the goal read as 100 is what makes ε pay: with the goal worth 1, greedy "
+                "costs fewer steps than every ε > 0",
+                thesis="— (the course's reading)",
+                measured=f"goal 1, mean total steps: greedy {lit_mean[l0]:,.0f}; "
+                + ", ".join(f"ε = {v:g} {lit_mean[i]:,.0f}" for i, v in enumerate(literal.values) if v > 0.0),
+                verdict=_rule(
+                    *e_check,
+                    yes_why="greedy is optimistic enough by itself: the thesis's findings need the goal-100 reading",
+                ),  # fmt: skip
+                kind="course",
+                evidence=e_check,
             )
         )
     return rows
@@ -1192,6 +1345,7 @@ def boltzmann_scale_findings(data=None) -> list[Finding]:
     p_gap5 = float(boltzmann_probabilities([5.0, 0.0], 1.0)[0])
     p_shift = float(boltzmann_probabilities([-95.0, -100.0], 1.0)[0])
     p_cold = float(boltzmann_probabilities([1.0, 0.0], 1.0)[0])
+    against = "the Boltzmann formula P(a) = exp(Q(a)/T) / Σ exp(Q(b)/T), two actions"
     return [
         Finding(
             "with T = 1 exploration practically stops outside [−1, 1]",
@@ -1199,6 +1353,7 @@ def boltzmann_scale_findings(data=None) -> list[Finding]:
             measured=f"two actions 5 apart: the better one is taken with P = {p_gap5:.4f} at T = 1 "
             f"(1 apart: {p_cold:.3f})",
             verdict=judge(p_gap5 > 0.99, otherwise=no("the choice stays soft"), why="a gap of 5 makes it greedy"),
+            evidence=Exact({"P(better), Q = (5, 0), T = 1": p_gap5, "P(better), Q = (1, 0), T = 1": p_cold}, against),
         ),
         Finding(
             "negative Q-values keep Boltzmann exploring whatever T is",
@@ -1207,6 +1362,9 @@ def boltzmann_scale_findings(data=None) -> list[Finding]:
             verdict=no("it is the gaps' scale, not the sign")
             if math.isclose(p_shift, p_gap5, rel_tol=1e-9)
             else yes("negative values change the choice"),
+            evidence=Exact(
+                {"P(better), Q = (5, 0), T = 1": p_gap5, "P(better), Q = (−95, −100), T = 1": p_shift}, against
+            ),  # fmt: skip
         ),
     ]
 
@@ -1216,76 +1374,129 @@ def boltzmann_scale_findings(data=None) -> list[Finding]:
     experiment=temperature_study,
     thesis_scale=dict(runs=20, episodes=500),
     reading="the goal read as 100; T from 0.1 to 30 (the printed axis lost its digits); the run count is not "
-    "printed: 20 runs of 500 episodes, the chapter's choice",
+    "printed: 20 runs of 500 episodes, the chapter's choice; the thesis's '1%' read as '1[00]%'",
     scale=_study_scale,
 )
 def temperature_findings(data) -> list[Finding]:
     """Fig 4.6 from a :class:`TemperatureStudy`."""
+    from ..stats import interval
+
     sweep, reference, literal = data.sweep, data.reference, data.literal
-    sd = sweep.spread("steps")
-    fin, fin_se = sweep.final("steps")
+    episodes, last = sweep.episodes, min(100, sweep.episodes)
+    fin = sweep.per_run("steps", last) / last
     steps = expected_steps(ch4_world(sweep.problem, goal=sweep.goal))
     values = np.array(sweep.values)
-    hot, cold = int(np.argmax(values)), int(np.argmin(values))
     rows = []
 
-    share = fin[hot] / steps["random"]
+    # 1. "almost 1[00]% uniform exploration independent of T": at every T of the thesis's range the
+    #    end episodes would be as long as a random walk's
+    thesis_T = [i for i, v in enumerate(values) if v >= 1.0 - 1e-9]
+    if not thesis_T:
+        raise ValueError("the temperature sweep must include temperatures of 1 or more")
+    ends = {i: interval(fin[i]) for i in thesis_T}
+    half = 0.5 * steps["random"]
+    far = [i for i in thesis_T if ends[i].high < half]
+    near = [i for i in thesis_T if ends[i].low >= half]
     lit = ""
     if literal is not None:
-        lit = f"; with the goal worth 1 already T = {max(literal.values):g} gives {literal.final('steps')[0][-1]:,.0f}"
+        lit = f"; with the goal worth 1, T = {max(literal.values):g} ends at {literal.final('steps')[0][-1]:,.0f}"
+    if far:
+        lo, hi = min(thesis_T, key=lambda i: ends[i].mean), max(thesis_T, key=lambda i: ends[i].mean)
+        v1 = no(f"how much the agent explores depends on T: its end episodes take {ends[lo].mean:,.1f} steps at "
+                f"T = {values[lo]:g} (the fastest policy {steps['fastest']:.1f}) and {ends[hi].mean:,.0f} at "
+                f"T = {values[hi]:g}; at T = {', '.join(f'{values[i]:g}' for i in far)} clearly fewer than half a "
+                "random walk's")  # fmt: skip
+    elif len(near) == len(thesis_T):
+        v1 = yes("every T of 1 or more ends near a random walk's steps")
+    else:
+        v1 = not_shown("the intervals of the end episodes straddle half a random walk's steps")
     rows.append(
         Finding(
-            "a large T explores almost uniformly (the gaps between values are small against T)",
+            "almost uniform exploration whatever T, with the standard reward's large negative values",
             thesis="p. 35",
-            measured=f"T = {values[hot]:g}: {fin[hot]:,.0f} steps an episode at the end, {share:.0%} of the random "
-            f"walk's {steps['random']:,.0f}{lit}",
-            verdict=judge(share >= 0.25, otherwise=partly(f"T = {values[hot]:g} still heads for the goal"), why=""),
+            measured=f"steps per episode, last {last} episodes: "
+            + ", ".join(f"T = {values[i]:g} {ends[i].mean:,.1f}" for i in thesis_T)
+            + f" (a random walk {steps['random']:,.0f}, the fastest policy {steps['fastest']:.1f}){lit}",
+            verdict=v1,
+            evidence=Exact(
+                {
+                    **{
+                        f"T = {values[i]:g}, end steps an episode, 95 % interval": f"[{ends[i].low:,.1f}, "
+                        f"{ends[i].high:,.1f}]"
+                        for i in thesis_T
+                    },  # fmt: skip
+                    "random walk, expected steps": steps["random"],
+                },
+                against="the random walk's expected steps by dynamic programming: 'uniform' when a T's whole "
+                "interval lies above half of them, not when it lies below",
+            ),
         )
     )
 
-    middle = [i for i, v in enumerate(values) if values[cold] < v <= 3.0 + 1e-9]
-    if not middle:
-        raise ValueError("the temperature sweep must include values above its smallest and up to 3")
-    worst = max(middle, key=lambda i: sd[i])
-    spread = sd[worst] / sd[cold] if sd[cold] > 0 else math.inf
-    loops = [i for i in middle if _z(fin[i], fin_se[i], fin[cold], fin_se[cold]) >= 2.0]
-    measured = (
-        f"SD of the runs' totals: {sd[worst]:,.0f} at T = {values[worst]:g} against {sd[cold]:,.0f} at "
-        f"T = {values[cold]:g}; steps an episode at the end, T ≤ 3: "
-        + ", ".join(f"{fin[i]:.1f}" for i in [cold, *middle])
-    )
-    if spread > 1.5 and loops:
-        v2 = yes(f"more spread, and lasting detours at T = {', '.join(f'{values[i]:g}' for i in loops)}")
-    elif spread > 1.5:
-        v2 = partly(f"more spread between T = {values[middle[0]]:g} and 3, but no lasting loops")
-    elif loops:
-        v2 = partly("lasting detours, but no more spread")
-    else:
-        v2 = no("no more spread and no lasting loops")
-    rows.append(Finding("small T is erratic (sub-optimal loops at T = 3)", "fig 4.6", measured, v2))
-
-    if reference is not None:
-        n = min(sweep.episodes, reference.episodes)
+    # 2. small T is erratic: sub-optimal loops (at T = 3), against the best ε-greedy agent
+    if reference is not None and any(math.isclose(v, 3.0) for v in values):
+        i3 = _index(sweep, 3.0)
         eps = reference.best("steps")
-        eps_tot = reference[eps].steps[:, :n].sum(axis=1).mean()
-        t_first = np.array([r.steps[:, :n].sum(axis=1).mean() for r in sweep.results])
-        usual = [i for i, v in enumerate(values) if v >= 1.0 - 1e-9]  # the thesis's temperatures
-        best_t = int(np.argmin(t_first))
-        margin = t_first[best_t] / eps_tot - 1.0
-        if t_first[best_t] <= eps_tot:
-            v3 = no(f"T = {values[best_t]:g} beats the best ε")
-        elif margin < 0.1:
-            v3 = partly(f"a T of the reward's scale works: T = {values[best_t]:g} is within {margin:.0%}")
-        else:
-            v3 = yes(f"every T costs at least {margin:.0%} more")
-        t1 = f"T = {values[usual[0]]:g} {t_first[usual[0]]:,.0f}; " if usual else ""
+        n = min(episodes, reference.episodes)
+        ref_tot = reference[eps].steps[:, :n].sum(axis=1).astype(np.float64)
+        ref_fin = reference[eps].steps[:, n - min(100, n) : n].mean(axis=1).astype(np.float64)
+        t3_tot = sweep.results[i3].steps[:, :n].sum(axis=1).astype(np.float64)
+        t3_fin = sweep.results[i3].steps[:, n - min(100, n) : n].mean(axis=1).astype(np.float64)
+        e_spread = compared("T = 3", _spread_values(t3_tot), f"ε = {eps:g}", _spread_values(ref_tot),
+                            expect="higher", metric="a run's distance from the median total steps",
+                            episodes=_episodes(1, n))  # fmt: skip
+        e_loops = compared("T = 3", t3_fin, f"ε = {eps:g}", ref_fin, expect="higher", metric="steps per episode",
+                           episodes=_episodes(n - min(100, n) + 1, n))  # fmt: skip
+        rows.append(
+            Finding(
+                "small T is erratic: sub-optimal loops (T < 5; at T = 3)",
+                thesis="fig 4.6, p. 35",
+                measured=f"SD of the runs' total steps: T = 3 {t3_tot.std():,.0f}, the best ε (= {eps:g}) "
+                f"{ref_tot.std():,.0f}; steps per episode at the end: T = 3 {t3_fin.mean():.1f}, "
+                f"ε = {eps:g} {ref_fin.mean():.1f}",
+                verdict=_rule(
+                    e_spread,
+                    e_loops,
+                    yes_why="more spread, and longer routes at the end",
+                    partly_why="T = 3's runs spread more, but they do not end in loops"
+                    if e_spread.level == "yes"
+                    else "longer routes at the end, but no more spread",
+                    no_why=f"T = 3's runs end on near-fastest routes ({t3_fin.mean():.1f} steps an episode, the "
+                    f"fastest policy {steps['fastest']:.1f}), shorter than ε = {eps:g}'s; "
+                    + (
+                        "their larger spread is not shown at this scale"
+                        if e_spread.level == "not shown"
+                        else "and they spread no more"
+                    ),
+                    unclear_why="neither a larger spread nor longer routes at the end are shown at this scale",
+                ),  # fmt: skip
+                evidence=(e_spread, e_loops),
+            )
+        )
+
+    # 3. Boltzmann is worse than epsilon-greedy with the standard reward
+    if reference is not None:
+        n = min(episodes, reference.episodes)
+        eps = reference.best("steps")
+        eps_tot = reference[eps].steps[:, :n].sum(axis=1).astype(np.float64)
+        t_first = [r.steps[:, :n].sum(axis=1).astype(np.float64) for r in sweep.results]
+        bt = int(np.argmin([t.mean() for t in t_first]))
+        e_worse = compared(f"T = {values[bt]:g}", t_first[bt], f"ε = {eps:g}", eps_tot, expect="higher",
+                           metric="total steps", episodes=_episodes(1, n))  # fmt: skip
+        usual = [i for i in thesis_T if i != bt]
         rows.append(
             Finding(
                 "Boltzmann is worse than ε-greedy with the standard reward",
                 thesis="pp. 35, 38",
-                measured=f"steps in the first {n} episodes: best ε (= {eps:g}) {eps_tot:,.0f}; {t1}"
-                f"the best T (= {values[best_t]:g}) {t_first[best_t]:,.0f}",
-                verdict=v3,
+                measured=f"mean total steps, first {n} episodes: the best ε (= {eps:g}) {eps_tot.mean():,.0f}; "
+                f"the best T (= {values[bt]:g}) {t_first[bt].mean():,.0f}"
+                + (f"; T = {values[usual[0]]:g} {t_first[usual[0]].mean():,.0f}" if usual else ""),
+                verdict=_rule(
+                    e_worse,
+                    yes_why=f"even the best T costs {t_first[bt].mean() / eps_tot.mean() - 1:.0%} "
+                    "more steps than the best ε",
+                ),  # fmt: skip
+                evidence=e_worse,
             )
         )
     return rows
@@ -1293,7 +1504,8 @@ def temperature_findings(data) -> list[Finding]:
 
 @findings("4.7", reading="the layout is our drawing of the lost figure; the goal '1[00]', the obstacle '-1[0]'")
 def hidden_goal_task_findings(data=None) -> list[Finding]:
-    """Fig 4.7: the hidden-goal task's two paths (exact: value iteration)."""
+    """Fig 4.7: the hidden-goal task's two paths (exact: value iteration). The layout is the
+    course's drawing, so this is a check of the course's set-up."""
     world = ch4_world("hidden-goal")
     paths = hidden_goal_paths(world)
     best, sub = (path_reward(world, paths[k]) for k in ("optimal", "without G"))
@@ -1301,13 +1513,25 @@ def hidden_goal_task_findings(data=None) -> list[Finding]:
     ok = world.kind_of(paths["optimal"][-1]) == "G" and world.kind_of(paths["without G"][-1]) == "g"
     return [
         Finding(
-            "two easy sub-optimal goals, one high-reward goal behind painful but penetrative obstacles",
-            thesis="fig 4.7 (lost)",
+            "our task is the thesis's: two easy sub-optimal goals, one high-reward goal behind painful but "
+            "penetrative obstacles",
+            thesis="fig 4.7 (lost), pp. 35-36",
             measured=f"our drawing: optimal {len(paths['optimal']) - 1} steps through {through} obstacles, "
             f"{best:+.0f}; best without G {len(paths['without G']) - 1} steps, {sub:+.0f}",
-            verdict=partly("the layout is ours, the point is the thesis's")
+            verdict=yes("the optimal path leads through the obstacles to G; the layout is ours")
             if ok and through > 0 and best > sub
             else no("the optimal path does not lead through the obstacles to G"),
+            kind="course",
+            evidence=Exact(
+                {
+                    "optimal path, steps": len(paths["optimal"]) - 1,
+                    "obstacles on it": int(through),
+                    "optimal path, reward": best,
+                    "best path without G, steps": len(paths["without G"]) - 1,
+                    "best path without G, reward": sub,
+                },
+                against="value iteration, gamma = 0.99",
+            ),
         )
     ]
 
@@ -1316,69 +1540,88 @@ def hidden_goal_task_findings(data=None) -> list[Finding]:
     "4.8",
     experiment=hidden_goal_sweep,
     thesis_scale=dict(runs=40, episodes=1000),
-    reading="the thesis's run and episode counts are not printed: 40 runs of 1000 episodes per T, the chapter's choice",
+    reading="the thesis's run and episode counts are not printed: 40 runs of 1000 episodes per T, the chapter's "
+    "choice; a run 'learns G' when the greedy path of its final Q table leads to G",
 )
 def hidden_goal_findings(sweep) -> list[Finding]:
     """Fig 4.8 from the hidden-goal temperature sweep."""
     world = ch4_world(sweep.problem, goal=None)
     optimal = path_reward(world, hidden_goal_paths(world)["optimal"])
     values = np.array(sweep.values)
-    learned = np.array([exploits_goal(r, world).mean() for r in sweep.results])
-    found = np.array([found_goal(r).mean() for r in sweep.results])
-    total = sweep.total("reward")[0]
-    final = sweep.final("reward")[0]
+    episodes, last = sweep.episodes, min(100, sweep.episodes)
+    end = _episodes(episodes - last + 1, episodes)
+    learned = [exploits_goal(r, world).astype(np.float64) for r in sweep.results]  # 1 or 0 per run
+    found = [found_goal(r).astype(np.float64) for r in sweep.results]
+    final = sweep.per_run("reward", last) / last  # each run's reward per episode at the end
     cold = [i for i, v in enumerate(values) if v <= 2.0 + 1e-9]
     mid = [i for i, v in enumerate(values) if 5.0 - 1e-9 <= v <= 15.0 + 1e-9]
     hot = [i for i, v in enumerate(values) if v >= 20.0 - 1e-9]
     if not (cold and mid and hot):
         raise ValueError("the hidden-goal sweep must include temperatures up to 2, from 5 to 15 and from 20")
+    name = lambda i: f"T = {values[i]:g}"  # noqa: E731
+    learn_metric = "runs whose greedy path goes to G (1 or 0 a run)"
     rows = []
 
-    most = learned[cold].max()
+    # 1. greedier agents never find it: against the balanced agent that learns it most often
+    bm = max(mid, key=lambda i: learned[i].mean())
+    e_cold = tuple(compared(name(i), learned[i], name(bm), learned[bm], expect="lower", metric=learn_metric,
+                            episodes=f"after {episodes:,} episodes") for i in cold)  # fmt: skip
     rows.append(
         Finding(
             "greedier agents never find the high-reward goal",
             thesis="fig 4.8",
-            measured=f"T ≤ 2: at most {most:.0%} of the runs learn G (at T = {values[cold[0]]:g}, "
-            f"{found[cold[0]]:.0%} enter it once, by chance, and forget it)",
-            verdict=yes() if most <= 0.1 else (partly(f"{most:.0%} of the runs learn it") if most <= 0.5 else no()),
+            measured="runs that learn G: "
+            + ", ".join(f"{name(i)} {_count(learned[i])}" for i in cold)
+            + f" ({name(bm)}: {_count(learned[bm])}); that enter G at least once: "
+            + ", ".join(f"{name(i)} {_count(found[i])}" for i in cold),
+            verdict=_rule(*e_cold, yes_why=f"they settle for g: {int(sum(learned[i].sum() for i in cold))} of "
+                          f"{sum(learned[i].size for i in cold)} runs at T ≤ 2 learn to go to G, though "
+                          f"{int(sum(found[i].sum() for i in cold))} enter it at least once by chance"),
+            evidence=e_cold,
         )
-    )
+    )  # fmt: skip
 
-    least = learned[mid].min()
-    top = max(mid, key=lambda i: total[i])
-    good = final[top] >= 0.9 * optimal
+    # 2. balanced agents find it and use it: they earn more at the end than any greedier or wilder agent
+    outside = [i for i in cold + hot]
+    bo = max(outside, key=lambda i: final[i].mean())
+    e_mid = tuple(compared(name(i), final[i], name(bo), final[bo], expect="higher", metric="reward per episode",
+                           episodes=end) for i in mid)  # fmt: skip
     rows.append(
         Finding(
             "balanced agents find it and use it",
             thesis="fig 4.8",
-            measured=f"T = 5 to 15: at least {least:.0%} of the runs learn G; T = {values[top]:g} earns "
-            f"{total[top]:+,.0f} in total, {final[top]:+.1f} an episode at the end (optimal {optimal:+.0f})",
-            verdict=judge(
-                least >= 0.9 and good,
-                otherwise=partly("some balanced T falls short") if least >= 0.5 or good else no(),
-                why="",
-            ),
+            measured="runs that learn G: " + ", ".join(f"{name(i)} {_count(learned[i])}" for i in mid)
+            + f"; reward per episode, last {last} episodes: "
+            + ", ".join(f"{name(i)} {final[i].mean():+.1f}" for i in mid)
+            + f" (the best other, {name(bo)}, {final[bo].mean():+.1f}; optimal {optimal:+.0f})",
+            verdict=_rule(*e_mid, yes_why="every T from 5 to 15 ends with more reward than any greedier or "
+                          "more explorative T"),
+            evidence=e_mid,
         )
-    )
+    )  # fmt: skip
 
-    knows = learned[hot].min()
-    wasted = max(final[i] for i in hot) < 0.5 * optimal
+    # 3. very explorative agents find it but do not exploit it
+    greediest = min(cold, key=lambda i: values[i])
+    best_mid = max(mid, key=lambda i: final[i].mean())
+    e_hot = []
+    for i in hot:
+        e_hot.append(compared(name(i), learned[i], name(greediest), learned[greediest], expect="higher",
+                              metric=learn_metric, episodes=f"after {episodes:,} episodes"))  # fmt: skip
+        e_hot.append(compared(name(i), final[i], name(best_mid), final[best_mid], expect="lower",
+                              metric="reward per episode", episodes=end))  # fmt: skip
     rows.append(
         Finding(
             "very explorative agents find it but do not exploit it",
             thesis="fig 4.8",
-            measured=f"T ≥ 20: at least {knows:.0%} of the greedy paths lead to G, but the agents act nearly at "
-            f"random: {max(total[i] for i in hot):+,.0f} in total at best",
-            verdict=judge(
-                knows >= 0.9 and wasted,
-                otherwise=partly("they exploit it" if knows >= 0.9 else "they do not learn where G is")
-                if knows >= 0.9 or wasted
-                else no(),
-                why="",
-            ),
+            measured="runs that learn G: " + ", ".join(f"{name(i)} {_count(learned[i])}" for i in hot)
+            + f"; reward per episode, last {last} episodes: "
+            + ", ".join(f"{name(i)} {final[i].mean():+.1f}" for i in hot)
+            + f" ({name(best_mid)}: {final[best_mid].mean():+.1f})",
+            verdict=_rule(*e_hot, yes_why="their greedy paths know the way to G, but they keep acting nearly "
+                          "at random"),
+            evidence=tuple(e_hot),
         )
-    )
+    )  # fmt: skip
     return rows
 
 
@@ -1393,50 +1636,57 @@ def hidden_goal_findings(sweep) -> list[Finding]:
 def max_boltzmann_findings(cmp) -> list[Finding]:
     """Fig 4.9 from the comparison of ``MAX_BOLTZMANN_AGENTS``."""
     thesis_mb = "Max-Boltzmann ε=0.6 T=15"
-    total = {n: r.reward.sum(axis=1).mean() for n, r in cmp.items()}
+    results = dict(cmp.items())
+    total = {n: r.reward.sum(axis=1).astype(np.float64) for n, r in results.items()}
     mbs = [n for n in total if n.startswith("Max-Boltzmann")]
     others = [n for n in total if n not in mbs]
     boltz = [n for n in others if n.startswith("Boltzmann")]
     if thesis_mb not in total or not others or not boltz:
         raise ValueError(f"cmp must hold {thesis_mb!r}, Boltzmann and ε-greedy agents; it holds {list(total)}")
-    n = min(100, next(iter(cmp.results.values())).episodes)
-    first = {k: r.steps[:, :n].sum(axis=1).mean() for k, r in cmp.items()}
-    best_other = max(others, key=total.get)
-    best = max(total, key=total.get)
-    if min(total[k] for k in mbs) > total[best_other]:
-        v1 = yes("at every T tried")
-    elif total[thesis_mb] > total[best_other]:
-        v1 = yes("at the thesis's T = 15")
-    else:
-        v1 = no(f"{best_other} earns more")
-    mb_text = " / ".join(f"{total[k]:+,.0f}" for k in mbs)
-    return [
+    episodes = next(iter(results.values())).episodes
+    whole = _episodes(1, episodes)
+    n = min(100, episodes)
+    first = {k: r.steps[:, :n].sum(axis=1).astype(np.float64) for k, r in results.items()}
+    mean = {k: v.mean() for k, v in total.items()}
+
+    e_beats = tuple(compared(thesis_mb, total[thesis_mb], k, total[k], expect="higher", metric="total reward",
+                             episodes=whole) for k in others)  # fmt: skip
+    e_start = tuple(compared(thesis_mb, first[thesis_mb], k, first[k], expect="lower", metric="total steps",
+                             episodes=_episodes(1, n)) for k in boltz)  # fmt: skip
+    rivals = [k for k in mbs if k != thesis_mb]
+    e_best = tuple(compared(thesis_mb, total[thesis_mb], k, total[k], expect="higher", metric="total reward",
+                            episodes=whole) for k in rivals)  # fmt: skip
+    rows = [
         Finding(
             "Max-Boltzmann beats Boltzmann and ε-greedy (at the thesis's settings)",
             thesis="fig 4.9",
-            measured=f"total reward: {', '.join(mbs)}: {mb_text}; the best other, {best_other}: "
-            f"{total[best_other]:+,.0f}",
-            verdict=v1,
+            measured=f"mean total reward: {thesis_mb} {mean[thesis_mb]:+,.0f}; "
+            + ", ".join(f"{k} {mean[k]:+,.0f}" for k in others),
+            verdict=_rule(*e_beats, yes_why="more reward than every Boltzmann and ε-greedy agent compared"),
+            evidence=e_beats,
         ),
         Finding(
             "no high initial cost (unlike Boltzmann)",
             thesis="p. 38",
-            measured=f"steps in the first {n} episodes: "
-            + ", ".join(f"{k} {first[k]:,.0f}" for k in boltz)
-            + f"; {thesis_mb} {first[thesis_mb]:,.0f}",
-            verdict=judge(
-                first[thesis_mb] < min(first[k] for k in boltz),
-                otherwise=no("a Boltzmann agent starts as cheaply"),
-                why="",
-            ),
-        ),
-        Finding(
-            "ε = 0.6, T = 15 is the best combination",
-            thesis="p. 38",
-            measured=f"best: {best} ({total[best]:+,.0f}); {thesis_mb} {total[thesis_mb]:+,.0f}",
-            verdict=judge(best == thesis_mb, otherwise=no(f"on this maze {best} is better"), why=""),
+            measured=f"mean steps in the first {n} episodes: {thesis_mb} {first[thesis_mb].mean():,.0f}; "
+            + ", ".join(f"{k} {first[k].mean():,.0f}" for k in boltz),
+            verdict=_rule(*e_start, yes_why="it starts cheaper than every Boltzmann agent"),
+            evidence=e_start,
         ),
     ]
+    if rivals:
+        best = max(mbs, key=mean.get)
+        rows.append(
+            Finding(
+                "ε = 0.6, T = 15 is the best combination",
+                thesis="p. 38",
+                measured=f"mean total reward: {thesis_mb} {mean[thesis_mb]:+,.0f}; "
+                + ", ".join(f"{k} {mean[k]:+,.0f}" for k in rivals),
+                verdict=_rule(*e_best, no_why=f"on this maze {best} earns more"),
+                evidence=e_best,
+            )
+        )
+    return rows
 
 
 @findings(
@@ -1445,7 +1695,8 @@ def max_boltzmann_findings(cmp) -> list[Finding]:
     thesis_scale=dict(runs=20, episodes=2000),
     reading="the legend read as frequency-based K = 400, 500, 600 exploring episodes with c = 5, error-based c = 1, 5, "
     "Boltzmann T = 10, 20, 30, Max-Boltzmann ε = .8 with T = 30, 40; a directed agent explores by Q_exp for K "
-    "episodes, then acts greedily on Q; gamma_exp = 0.9; the map is ours",
+    "episodes, then acts greedily on Q; gamma_exp = 0.9; the map is ours; 'converged' = a run's reward, averaged "
+    "over 20 episodes, stays at 90 % of the optimum or above",
     scale=_comparison_scale,
 )
 def directed_findings(cmp) -> list[Finding]:
@@ -1454,7 +1705,8 @@ def directed_findings(cmp) -> list[Finding]:
     optimal = path_reward(hard, hidden_goal_paths(hard)["optimal"])
     results = dict(cmp.items())
     episodes = next(iter(results.values())).episodes
-    learned = {k: float(exploits_goal(r, hard).mean()) for k, r in results.items()}
+    learned = {k: exploits_goal(r, hard).astype(np.float64) for k, r in results.items()}
+    found = {k: found_goal(r).astype(np.float64) for k, r in results.items()}
     freq = {int(k.split("K=")[1]): k for k in results if k.startswith("frequency")}
     errors = [k for k in results if k.startswith("error")]
     undirected = [k for k in results if k.startswith(("Boltzmann", "Max-Boltzmann"))]
@@ -1464,100 +1716,124 @@ def directed_findings(cmp) -> list[Finding]:
         )
     rows = []
 
+    # 1. low initial costs: reward while the K = 400 agent explores
     n = min(400, episodes)
-    first = {k: r.reward[:, :n].sum(axis=1).mean() for k, r in results.items()}
-    beaten = [k for k in undirected if first[freq[400]] > first[k]]
-    best_und = max(undirected, key=first.get)
+    first = {k: r.reward[:, :n].sum(axis=1).astype(np.float64) for k, r in results.items()}
+    f400 = freq[400]
+    e_first = tuple(compared(f400, first[f400], k, first[k], expect="higher", metric="total reward",
+                             episodes=_episodes(1, n)) for k in undirected)  # fmt: skip
+    best_und = max(undirected, key=lambda k: first[k].mean())
     rows.append(
         Finding(
             "frequency-based exploration has low initial costs",
             thesis="fig 4.10",
-            measured=f"reward in the first {n} episodes: frequency K=400 {first[freq[400]]:+,.0f}; "
-            f"the best undirected, {best_und}, {first[best_und]:+,.0f}",
-            verdict=yes("cheaper than every undirected agent")
-            if len(beaten) == len(undirected)
-            else (partly(f"cheaper than {len(beaten)} of {len(undirected)}") if beaten else no()),
+            measured=f"mean reward in the first {n} episodes: {f400} {first[f400].mean():+,.0f}; "
+            f"the best undirected, {best_und}, {first[best_und].mean():+,.0f}",
+            verdict=_rule(*e_first, yes_why="it loses less reward than every undirected agent while it explores"),
+            evidence=e_first,
         )
     )
 
-    ok = sorted(K for K, k in freq.items() if learned[k] >= 0.9 and K + 15 < episodes)
-    shares = ", ".join(f"K = {K}: {learned[freq[K]]:.0%}" for K in sorted(freq))
+    # 2. sudden convergence when exploring stops; too early a switch and it does not converge
+    ok = sorted(K for K, k in freq.items() if learned[k].mean() >= 0.9 and K + 15 < episodes)
+    shares = ", ".join(f"K = {K}: {_count(learned[freq[K]])}" for K in sorted(freq))
     if not ok:
-        v2 = no(f"no frequency agent learns G in {episodes} episodes")
-        measured = f"runs that learn G: {shares}"
+        rows.append(
+            Finding(
+                "it converges suddenly, when exploring stops; too early and it does not converge",
+                "fig 4.10, p. 41",
+                f"runs that learn G: {shares}",
+                no(f"no frequency agent learns G in {episodes} episodes"),
+            )
+        )
+        K = max(freq)
     else:
         K = ok[0]
-        mean = results[freq[K]].reward.mean(axis=0)
-        # the mean reward over the runs, 10 episodes before the switch and 10 from just after it
-        before, after = mean[max(0, K - 10) : K].mean(), mean[K + 5 : K + 15].mean()
-        sudden = before < 0.0 < 0.8 * optimal <= after
-        early = [k for k in sorted(freq) if k < K and learned[freq[k]] <= 0.1]
-        note = "" if K <= 400 else f"our minimum K is {K}, not 400"
-        if sudden and early:
-            v2 = yes(note)
-        elif sudden or early:
-            v2 = partly("it converges suddenly, but no K is too early" if sudden else "it converges, but not suddenly")
-        else:
-            v2 = no()
-        measured = (
-            f"K = {K}: mean reward {before:+.0f} an episode just before episode {K}, {after:+.0f} just after "
-            f"(optimal {optimal:+.0f}); runs that learn G: {shares}"
+        reward = results[freq[K]].reward.astype(np.float64)
+        before, after = reward[:, max(0, K - 10) : K].mean(axis=1), reward[:, K + 5 : K + 15].mean(axis=1)
+        e_jump = compared(f"{freq[K]}, after", after, f"{freq[K]}, before", before, expect="higher",
+                          metric="reward per episode", episodes=f"episodes {K + 6:,}-{K + 15:,} against "
+                          f"{max(0, K - 10) + 1:,}-{K:,}")  # fmt: skip
+        evidence = [e_jump]
+        early = [k for k in sorted(freq) if k < K]
+        for k in early:
+            evidence.append(compared(freq[k], learned[freq[k]], freq[K], learned[freq[K]], expect="lower",
+                                     metric="runs whose greedy path goes to G (1 or 0 a run)",
+                                     episodes=f"after {episodes:,} episodes"))  # fmt: skip
+        note = "" if K <= 400 else f"; our minimum K is {K}, not the thesis's 400"
+        rows.append(
+            Finding(
+                "it converges suddenly, when exploring stops; too early and it does not converge",
+                thesis="fig 4.10, p. 41",
+                measured=f"{freq[K]}: mean reward {before.mean():+.0f} an episode just before episode {K}, "
+                f"{after.mean():+.0f} just after (optimal {optimal:+.0f}); runs that learn G: {shares}",
+                verdict=_rule(
+                    *evidence,
+                    yes_why="the reward jumps at the switch, and every earlier switch fails" + note,
+                    partly_why=(
+                        "the reward jumps at the switch, but not every earlier switch fails"
+                        if e_jump.level == "yes"
+                        else "earlier switches fail, but the reward does not jump at the switch"
+                    )
+                    + note,
+                ),  # fmt: skip
+                evidence=tuple(evidence),
+            )
         )
-    rows.append(
-        Finding(
-            "it converges suddenly, when exploring stops; too early and it does not converge",
-            "fig 4.10, p. 41",
-            measured,
-            v2,
-        )
-    )
 
-    entered = max(float(found_goal(results[k]).mean()) for k in errors)
+    # 3. error-based exploration struggles when the way to the reward hurts (against frequency-based)
+    e_err = tuple(compared(k, found[k], f400, found[f400], expect="lower",
+                           metric="runs that enter G at least once (1 or 0 a run)",
+                           episodes=f"episodes 1-{episodes:,}") for k in errors)  # fmt: skip
     rows.append(
         Finding(
             "error-based exploration struggles when the way to the reward hurts",
             thesis="p. 40",
-            measured=f"error-based agents enter G in at most {entered:.0%} of the runs",
-            verdict=yes() if entered <= 0.1 else (partly(f"it enters G in {entered:.0%}") if entered <= 0.5 else no()),
+            measured="runs that enter G at least once: "
+            + ", ".join(f"{k} {_count(found[k])}" for k in [*errors, f400]),
+            verdict=_rule(
+                *e_err, yes_why="the error-based agents avoid the painful door; frequency-based walks through it"
+            ),  # fmt: skip
+            evidence=e_err,
         )
     )
 
+    # 4. the undirected agents converge faster than frequency-based (K: the first switch that learns G)
     level = 0.9 * optimal
-    settle = {k: _settles_at(results[k], level) for k in undirected}
-    settled = {k: e for k, e in settle.items() if e is not None}
-    final = {k: results[k].reward[:, -100:].mean() for k in undirected}
-    best_final = max(undirected, key=final.get)
-    if not settled:
-        v4 = no("on our map the undirected agents never settle near the optimum")
-    else:
-        first_settled = min(settled, key=settled.get)
-        v4 = judge(
-            not ok or settled[first_settled] < ok[0],
-            otherwise=partly(f"{first_settled} settles, but after the frequency agent"),
-            why=f"{first_settled} settles from episode {settled[first_settled]}",
-        )
+    settle = {k: _settles_per_run(results[k], level) for k in [*undirected, freq[K]]}
+    e_fast = tuple(compared(k, settle[k], freq[K], settle[freq[K]], expect="lower",
+                            metric="episode of convergence (never: after the last)",
+                            episodes=f"episodes 1-{episodes:,}") for k in undirected)  # fmt: skip
+    never = {k: int((settle[k] > episodes).sum()) for k in settle}
     rows.append(
         Finding(
             "Boltzmann and Max-Boltzmann converge faster than frequency-based",
             thesis="p. 40",
-            measured="runs that learn G: "
-            + ", ".join(f"{k} {learned[k]:.0%}" for k in undirected[:2])
-            + f"; the best undirected reward of the last 100 episodes: {best_final} {final[best_final]:+.0f} "
-            f"(optimal {optimal:+.0f})",
-            verdict=v4,
+            measured=f"runs that converge (reward ≥ {level:+.0f} an episode, over 20 episodes, from then on): "
+            + ", ".join(f"{k} {settle[k].size - never[k]} of {settle[k].size}" for k in settle)
+            + f"; {freq[K]}'s converge from episode {np.median(settle[freq[K]]):,.0f} (median)",
+            verdict=_rule(
+                *e_fast,
+                no_why=f"on our map {freq[K]} converges first: the undirected agents keep "
+                "exploring, and few of their runs settle near the optimum",
+            ),  # fmt: skip
+            evidence=e_fast,
         )
     )
 
+    # 5. the course's reading of the switch: c cannot matter
     if len(errors) >= 2:
         same = bool(np.array_equal(results[errors[0]].steps, results[errors[1]].steps))
         rows.append(
             Finding(
-                "the scaling constant c matters",
-                thesis="legends vary c",
+                "(check of the switch reading) under the library's switch the scaling constant c cannot matter",
+                thesis="— (the legends vary c)",
                 measured=f"{errors[0]} and {errors[1]} identical to the last step: {same}",
-                verdict=no("under this switch c cannot matter (chapter section 2.4)")
+                verdict=yes("c scales Q_exp, and the argmax ignores a scale (chapter section 2.4)")
                 if same
-                else yes("c changes the runs"),
+                else no("c changes the runs"),
+                kind="course",
+                evidence=Exact({"identical steps in every run": same}, against=f"{errors[0]} and {errors[1]}"),
             )
         )
     return rows
@@ -1577,100 +1853,127 @@ def large_maze_findings(cmp) -> list[Finding]:
     results = dict(cmp.items())
     freq = next((k for k in results if k.startswith("frequency")), None)
     eps = [k for k in results if k.startswith("ε-greedy")]
-    compared = [k for k in results if k.startswith(("Boltzmann", "Max-Boltzmann"))]
-    if freq is None or not compared:
+    thesis_agents = [k for k in results if k.startswith(("Boltzmann", "Max-Boltzmann"))]
+    if freq is None or not thesis_agents:
         raise ValueError(f"cmp must hold a frequency agent and undirected ones; it holds {list(results)}")
-    total = {k: r.steps.sum(axis=1).mean() for k, r in results.items()}
     episodes = results[freq].episodes
+    whole = _episodes(1, episodes)
+    total = {k: r.steps.sum(axis=1).astype(np.float64) for k, r in results.items()}
+    K = int(freq.split("K=")[1]) if "K=" in freq else 400
+    start = K + 50  # a few episodes after the switch, once the exploring episode has ended
+    after = None
+    if episodes > start:
+        after = {k: r.steps[:, start:].mean(axis=1).astype(np.float64) for k, r in results.items()}
     rows = []
-    beaten = [k for k in compared if total[freq] < total[k]]
+
+    e_total = tuple(compared(freq, total[freq], k, total[k], expect="lower", metric="total steps", episodes=whole)
+                    for k in thesis_agents)  # fmt: skip
     rows.append(
         Finding(
             "frequency-based exploration beats the undirected strategies at scale",
-            thesis="fig 4.11",
-            measured=f"total steps in {episodes} episodes: "
-            + "; ".join(f"{k} {total[k]:,.0f}" for k in [freq, *compared]),
-            verdict=yes("against every strategy the thesis compared")
-            if len(beaten) == len(compared)
-            else (partly(f"against {len(beaten)} of {len(compared)}") if beaten else no()),
+            thesis="fig 4.11, p. 42",
+            measured=f"mean total steps in {episodes:,} episodes: "
+            + "; ".join(f"{k} {total[k].mean():,.0f}" for k in [freq, *thesis_agents]),
+            verdict=_rule(*e_total, yes_why="it needs fewer steps than every strategy the thesis compared"),
+            evidence=e_total,
         )
     )
-    if eps:
-        e = eps[0]
-        ratio = total[freq] / total[e]
-        rows.append(
-            Finding(
-                "... and is superior to undirected methods in general",
-                thesis="p. 42",
-                measured=f"{e}: {total[e]:,.0f} steps, frequency-based ×{ratio:.2f} of it",
-                verdict=judge(
-                    ratio < 0.95,
-                    otherwise=partly(f"{e}, which the thesis left out, is as cheap or cheaper"),
-                    why=f"cheaper than {e} too",
-                ),
-            )
-        )
-    K = int(freq.split("K=")[1]) if "K=" in freq else 400
-    start = K + 50  # a few episodes after the switch, once the exploring episode has ended
-    if episodes <= start:
+
+    if after is None:
         rows.append(
             Finding(
                 "frequency-based converges faster than anyone else",
                 thesis="fig 4.11",
                 measured=f"the runs end at episode {episodes}, before its switch at {K}",
-                verdict=partly(f"not measurable at this scale: it needs more than {start} episodes"),
+                verdict=not_shown(f"the runs end before the switch: it needs more than {start} episodes"),
             )
         )
     else:
-        after = {k: r.steps[:, start:].mean() for k, r in results.items()}
-        rivals = [k for k in results if k != freq]
-        best_rival = min(rivals, key=after.get)
+        late = _episodes(start + 1, episodes)
+        e_after = tuple(compared(freq, after[freq], k, after[k], expect="lower", metric="steps per episode",
+                                 episodes=late) for k in thesis_agents)  # fmt: skip
         rows.append(
             Finding(
-                "frequency-based converges faster than anyone else",
+                "frequency-based converges faster than anyone else (once it stops exploring)",
                 thesis="fig 4.11",
-                measured=f"steps per episode from episode {start}: frequency {after[freq]:,.0f}; the best other, "
-                f"{best_rival}, {after[best_rival]:,.0f}",
-                verdict=judge(after[freq] < after[best_rival], otherwise=no(f"{best_rival} is faster"), why=""),
+                measured=f"mean steps per episode from episode {start + 1}: "
+                + "; ".join(f"{k} {after[k].mean():,.0f}" for k in [freq, *thesis_agents]),
+                verdict=_rule(*e_after, yes_why=f"after its switch at episode {K} its episodes are the shortest"),
+                evidence=e_after,
             )
         )
+
+    if eps:
+        e = eps[0]
+        e_eps = [compared(freq, total[freq], e, total[e], expect="lower", metric="total steps", episodes=whole)]
+        if after is not None:
+            e_eps.append(compared(freq, after[freq], e, after[e], expect="lower", metric="steps per episode",
+                                  episodes=_episodes(start + 1, episodes)))  # fmt: skip
+        rows.append(
+            Finding(
+                f"(the course's addition) frequency-based beats {e} too, which the thesis left out",
+                thesis="— (p. 42 calls directed exploration superior in general)",
+                measured=f"mean total steps: {freq} {total[freq].mean():,.0f}, {e} {total[e].mean():,.0f}"
+                + (f"; per episode from episode {start + 1}: {after[freq].mean():,.0f} against "
+                   f"{after[e].mean():,.0f}" if after is not None else ""),
+                verdict=_rule(*e_eps, partly_why=f"{e} is cheaper in total (its greedy part explores untried "
+                              "pairs by itself), but slower once the frequency agent stops exploring",
+                              no_why=f"{e} costs fewer steps"),
+                kind="course",
+                evidence=tuple(e_eps),
+            )
+        )  # fmt: skip
     return rows
 
 
 def annealing_findings(cmp) -> list[Finding]:
-    """Section 4.1 (no figure in the thesis): Wiering's annealed learning rate against a constant one,
-    from ``annealing_comparison()``."""
-    total = {n: r.steps.sum(axis=1).mean() for n, r in cmp.items()}
-    se = {n: r.steps.sum(axis=1).std() / math.sqrt(r.runs) for n, r in cmp.items()}
+    """Section 4.1 (no figure in the thesis, so no store entry): Wiering's annealed learning rate
+    against a constant one, from ``annealing_comparison()``; :func:`annealing_verdicts` shows them
+    as a preview at the chapter's scale."""
+    results = dict(cmp.items())
+    total = {n: r.steps.sum(axis=1).astype(np.float64) for n, r in results.items()}
     base = "constant α=0.2"
     annealed = [n for n in total if n != base]
     if base not in total or not annealed:
         raise ValueError(f"cmp must hold {base!r} and annealed agents; it holds {list(total)}")
-    strong = max(annealed, key=lambda n: float(n.split("^")[1]))
-    mild = min(annealed, key=lambda n: float(n.split("^")[1]))
-    ratio = total[strong] / total[base]
-    z = _z(total[strong], se[strong], total[base], se[base])
-    cheaper = [n for n in annealed if total[n] < total[base]]
+    whole = _episodes(1, next(iter(results.values())).episodes)
+    beta = {n: float(n.split("^")[1]) for n in annealed}
+    strong = max(annealed, key=beta.get)
+    mean = {n: v.mean() for n, v in total.items()}
+    e_strong = compared(strong, total[strong], base, total[base], expect="higher", metric="total steps",
+                        episodes=whole)  # fmt: skip
+    e_all = tuple(compared(n, total[n], base, total[base], expect="higher", metric="total steps", episodes=whole)
+                  for n in sorted(annealed, key=beta.get))  # fmt: skip
     return [
         Finding(
             "annealing with β near 1 is slow: early pairs stop learning before the goal's value arrives",
             thesis="argued (p. 31), no figure",
-            measured=f"{strong}: {total[strong]:,.0f} ± {se[strong]:,.0f} steps, {ratio:.1f}× the constant α's "
-            f"{total[base]:,.0f}; " + "; ".join(f"{n}: {total[n] / total[base]:.2f}×" for n in annealed if n != strong),
-            verdict=yes() if ratio > 1.2 and z >= 2.0 else (partly("slower, but not clearly") if ratio > 1 else no()),
+            measured=f"mean total steps: {strong} {mean[strong]:,.0f}, {mean[strong] / mean[base]:.1f}× the "
+            f"constant α's {mean[base]:,.0f}",
+            verdict=_rule(e_strong, yes_why=f"{strong} needs more steps than the constant α"),
+            evidence=e_strong,
         ),
         Finding(
-            "there is no reason to anneal α",
+            "there is no reason to anneal α: every annealed rate costs more than the constant one",
             thesis="argued (p. 31)",
-            measured=f"the mildest annealing ({mild}, starting at α = 1) needs {total[mild] / total[base]:.2f}× the "
-            "constant α's steps",
-            verdict=partly("it depends on β; the constant α is the safe choice")
-            if cheaper
-            else yes("every annealed rate tried is slower"),
+            measured="mean total steps against the constant α's: "
+            + ", ".join(f"{n} {mean[n] / mean[base]:.2f}×" for n in sorted(annealed, key=beta.get)),
+            verdict=_rule(
+                *e_all,
+                yes_why="every annealed rate tried is slower",
+                partly_why="it depends on β: "
+                + ", ".join(
+                    f"{e.a} is {'cheaper' if e.level == 'no' else 'not shown slower'}"
+                    for e in e_all
+                    if e.level != "yes"
+                ),
+            ),  # fmt: skip
+            evidence=e_all,
         ),
     ]
 
 
 def annealing_verdicts(cmp) -> VerdictTable:
-    """The verdict table of :func:`annealing_findings` (section 4.1 has no thesis figure)."""
-    return VerdictTable(annealing_findings(cmp), _comparison_scale(cmp))
+    """The findings of :func:`annealing_findings` as a table. Section 4.1 has no thesis figure, so
+    they have no entry in the verdict store: the table is a preview at ``cmp``'s scale."""
+    return VerdictTable(annealing_findings(cmp), _comparison_scale(cmp), judged="preview")
