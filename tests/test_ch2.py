@@ -170,7 +170,9 @@ def test_the_studies_run_at_a_small_scale():
 def test_the_store_holds_every_chapter_2_finding_judged_at_the_thesis_scale():
     for number in ("2.3", "2.5", "2.7", "2.8"):
         table = replication.verdicts(number)
-        assert table.judged == "thesis" and table.caption().startswith("Judged at the thesis's scale")
+        assert table.judged == "thesis" and table.caption().startswith(
+            ("Judged at the thesis's scale", "Exact (no sampling)")
+        )
         assert all(row["evidence"] and row["kind"] in replication.KINDS for row in table.rows)
     assert replication.verdicts("2.5").scale == "100 episodes"
     assert replication.verdicts("2.8").scale == "exact (no sampling)"

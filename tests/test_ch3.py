@@ -513,7 +513,9 @@ def test_the_studies_run_at_a_small_scale():
 def test_the_store_holds_chapter_3_judged_at_the_thesis_scale():
     for number in ("3.1", "3.2", "3.4", "3.5", "3.6", "3.7"):
         table = replication.verdicts(number)
-        assert table.judged == "thesis" and table.caption().startswith("Judged at the thesis's scale")
+        assert table.judged == "thesis" and table.caption().startswith(
+            ("Judged at the thesis's scale", "Exact (no sampling)")
+        )
         for row in table.rows:
             assert row["kind"] in replication.KINDS and row["evidence"], row["claim"]
             if row["evidence"][0]["type"] == "difference":
