@@ -156,7 +156,7 @@ def test_the_report_draws_the_figure_from_the_data_of_its_findings(toy_study, tm
     # The overrides reach the experiment, and the report states the scale it ran at.
     assert "3 runs x 5 episodes" in text and "20 runs x 1,000 episodes" in text
     # Only the thesis finding is tallied; the course's check is counted apart.
-    assert "| 99.1 | 1 | 1 reproduced | 1 (1 hold) |" in text and "**Thesis findings: 1** (1 reproduced)" in text
+    assert "| 99.1 | 1 | 1 reproduced | course: 1 holds |" in text and "**Thesis findings: 1** (1 reproduced)" in text
     stored = R.read_store(tmp_path / "verdicts.json")
     assert [(e["claim"], e["kind"], e["runs"]) for e in stored] == [
         ("A beats B", "thesis", 3),

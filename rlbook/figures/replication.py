@@ -702,13 +702,14 @@ def _report_study(study, numbers_here, overrides, out, dpi, bar, sections, summa
 def _tally(rows) -> tuple:
     """``(thesis findings, their verdicts, the course's and book's checks)`` as report cells."""
     thesis = [r["verdict"] for r in rows if r["kind"] == "thesis"]
-    others = [r for r in rows if r["kind"] != "thesis"]
     counts = ", ".join(f"{thesis.count(level)} {_LABEL[level]}" for level in LEVELS if level in thesis) or "-"
-    checks = "-"
-    if others:
-        held = sum(r["verdict"] == "yes" for r in others)
-        checks = f"{len(others)} ({held} hold)"
-    return str(len(thesis)), counts, checks
+    checks = []
+    for kind, labels, name in (("course", _COURSE_LABEL, "course"), ("book", _LABEL, "book")):
+        levels = [r["verdict"] for r in rows if r["kind"] == kind]
+        if levels:
+            shown = ", ".join(f"{levels.count(level)} {labels[level]}" for level in LEVELS if level in levels)
+            checks.append(f"{name}: {shown}")
+    return str(len(thesis)), counts, "; ".join(checks) or "-"
 
 
 def write_report(out_dir, *, numbers=None, overrides=None, progress=True, dpi=100, note="", errors=None) -> Path:
