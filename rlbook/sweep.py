@@ -378,7 +378,8 @@ def _bar(total, progress):
 
 
 def _default_executor(tasks):
-    # spawn, not fork: forking a process that holds numba's and the worker threads' state is unsafe.
+    # spawn: the start method every platform has. A fork-started pool works too (workers.py makes a
+    # forked child its own worker threads), and gives the same numbers.
     import multiprocessing  # here: the process machinery costs `import rlbook` milliseconds
     from concurrent.futures import ProcessPoolExecutor
 

@@ -53,6 +53,19 @@ def _pool() -> ThreadPoolExecutor:
         return _POOL
 
 
+def _forget_pool_in_child():
+    """A forked child has none of its parent's threads, so its copy of the pool would queue jobs
+    that no thread ever takes (``rl.sweep`` on a fork-started process pool hung there). It starts
+    afresh: a new lock (the parent's may have been held at the fork) and a pool made on first use."""
+    global _POOL, _POOL_LOCK
+    _POOL = None
+    _POOL_LOCK = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):  # POSIX; Windows has no fork
+    os.register_at_fork(after_in_child=_forget_pool_in_child)
+
+
 def run_workers(jobs, control, on_poll=None):
     """Run each callable of ``jobs`` on a worker thread until all return; stoppable by SIGINT.
 

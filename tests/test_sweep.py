@@ -3,6 +3,7 @@
 import _thread
 import importlib
 import math
+import os
 import threading
 from concurrent.futures import Executor, Future, ThreadPoolExecutor
 
@@ -328,3 +329,44 @@ def test_backend_numba_refuses_a_part_without_kernel_before_anything_runs():
     with pytest.raises(ValueError, match="Coin has no numba kernel"):
         rl.sweep(CLIFF, {"Q": agent}, grid={"alpha": [0.1]}, episodes=2, backend="numba", executor=executor)
     assert executor.submitted == 0
+
+
+FORK_SCRIPT = """
+import multiprocessing, sys
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+import numpy as np
+import rlbook as rl
+
+world = rl.problems.load("sutton-cliff")
+agent = rl.QLearning(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))
+rl.run(world, agent, episodes=5, runs=2, seed=0)       # the worker threads now exist in this process
+grid = {"alpha": [0.2, 0.5]}
+with ThreadPoolExecutor(2) as pool:
+    threads = rl.sweep(world, {"Q": agent}, grid=grid, episodes=20, runs=3, seed=1, executor=pool)
+with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
+    forked = rl.sweep(world, {"Q": agent}, grid=grid, episodes=20, runs=3, seed=1, executor=pool)
+for alpha in grid["alpha"]:
+    a, b = threads.result("Q", alpha), forked.result("Q", alpha)
+    assert np.array_equal(a.steps, b.steps) and np.array_equal(a.Q, b.Q), alpha
+print("same numbers")
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork on this platform")
+def test_a_fork_started_pool_after_a_run_gives_the_thread_pools_numbers(tmp_path):
+    """Forked children have none of the parent's worker threads: they must make their own, not
+    queue work for threads that do not exist (this used to hang). Run apart, with a time limit."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "fork_sweep.py"
+    script.write_text(FORK_SCRIPT)
+    done = subprocess.run(
+        [sys.executable, str(script)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=os.environ | {"RLBOOK_PROGRESS": "0"},
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "same numbers"
