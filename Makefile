@@ -14,6 +14,8 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 # Compiled kernels are cached under .numba_cache/<hash of rlbook's sources> (rlbook/fast/__init__.py).
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
+# Bit-identical exp in both backends: numba must call the C library's, not Intel's SVML (DESIGN.md).
+export NUMBA_DISABLE_INTEL_SVML := 1
 export MPLBACKEND := Agg
 
 # What lint and format look at (notebooks are excluded in pyproject.toml's [tool.ruff]).

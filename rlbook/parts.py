@@ -28,7 +28,7 @@ What a run hands the code of a part is its **workspace** (principle 7): one name
 holding the part's parameters as typed scalars (a choice becomes its index in ``choices``) and the
 per-run arrays the part allocates for a given MDP (``arrays(mdp)``: traces, models, counts). Both
 backends receive the same named tuple; in the kernels its class is also what selects the part's
-code at compile time (``rlbook/fast/dispatch.py``).
+code at compile time (``rlbook/fast/registry.py``, ``kernel_of``).
 """
 
 from __future__ import annotations

@@ -38,6 +38,9 @@ _noted = False
 @lru_cache(maxsize=1)
 def numba_available() -> bool:
     """True when numba imports (checked once per process)."""
+    # Intel's SVML (numba uses it when icc-rt is installed) computes exp differently from the C
+    # library that the reference's math.exp calls: Boltzmann's draws would differ in the last bit.
+    os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")
     try:
         import numba  # noqa: F401
     except Exception:  # ImportError, or a broken install that fails while importing

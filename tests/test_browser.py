@@ -46,9 +46,9 @@ import pytest
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parent.parent
-# The numbered chapters; the appendix (A-simulator.ipynb) holds one app, not slider panels, and
-# has a test of its own (test_the_simulator_builds_runs_stops_and_saves).
-CHAPTERS = sorted(p for p in (ROOT / "chapters").glob("*.ipynb") if p.name[0].isdigit())
+# The numbered chapters and appendix B (its interval panel); appendix A (A-simulator.ipynb) holds one
+# app, not slider panels, and has a test of its own (test_the_simulator_builds_runs_stops_and_saves).
+CHAPTERS = sorted(p for p in (ROOT / "chapters").glob("*.ipynb") if p.name[0].isdigit() or p.name.startswith("B-"))
 SCREENSHOTS = Path(__file__).resolve().parent / "screenshots"
 WIDGET = "application/vnd.jupyter.widget-view+json"
 BROKEN_WIDGET_TEXTS = ("Error displaying widget", "model not found", "Loading widget...")

@@ -178,7 +178,8 @@ def test_terminal_values_stay_zero(learner_cls, strategy_cls):
     mdp = world.to_mdp()
     res = rl.run(world, make(learner_cls, strategy_cls, q0=1.0), episodes=5, runs=2, seed=1)
     assert np.all(res.Q[:, mdp.terminal] == 0.0)
-    assert np.any(res.Q[:, ~mdp.terminal] != 0.0)
+    # q0 = 1 everywhere else: the learner moved some of those values (so the terminal ones had the chance to move too)
+    assert np.any(res.Q[:, ~mdp.terminal] != 1.0)
 
 
 @pytest.mark.parametrize("strategy_cls", KERNEL_STRATEGIES, ids=lambda c: c.__name__)

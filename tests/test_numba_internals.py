@@ -359,3 +359,16 @@ def test_cache_base_from_the_environment(monkeypatch, tmp_path):
     monkeypatch.delenv("NUMBA_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert fast.cache_base() == tmp_path / "xdg" / "rlbook-numba"
+
+
+def test_numba_never_uses_intel_svml_for_exp():
+    """The kernels' exp must be the C library's, as the reference's math.exp (bit-identical
+    Boltzmann draws): rlbook turns SVML off before numba loads, whatever the environment."""
+    import subprocess
+    import sys
+
+    code = "import rlbook.fast, numba; print(int(numba.config.DISABLE_INTEL_SVML))"
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_INTEL_SVML"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "1"
