@@ -7,6 +7,7 @@ from pathlib import Path
 import ipywidgets
 import numpy as np
 import pytest
+from matplotlib.collections import FillBetweenPolyCollection
 from matplotlib.colors import to_rgba
 
 import rlbook as rl
@@ -372,3 +373,217 @@ def test_benchmark_hooks_time_every_slider_move_of_a_real_panel():
     compute, draw = sliders.time_panel(make_panel, [{"gamma": 0.5}, {"gamma": 0.9}, {"gamma": 0.7}])
     assert seen == [0.5, 0.9, 0.7]  # one recompute per move, in order
     assert 0 < compute < 1 and 0 < draw < 1
+
+
+# -- the bands of every live panel: the 95 % t interval of the mean, none from fewer than 5 runs ---
+# A panel's band must be rl.stats.band of the per-run curves it averages (to 1e-9), its legend or
+# title must say so (rl.stats.band_label), and from fewer than rl.stats.MIN_BAND_RUNS runs no band
+# may be visible, with the label saying why.
+
+
+def trailing_mean(values, window):
+    """Each run's mean over the last ``window`` episodes (fewer at the start), by a plain loop."""
+    values = np.asarray(values, dtype=float)
+    return np.stack([values[:, max(0, i - window + 1) : i + 1].mean(axis=1) for i in range(values.shape[1])], axis=1)
+
+
+def visible_bands(ax):
+    return [c for c in ax.collections if isinstance(c, FillBetweenPolyCollection) and c.get_visible()]
+
+
+def band_edges(band, x):
+    """The lower and upper edge of a fill_between band at each of ``x``."""
+    v = band.get_paths()[0].vertices
+    at = [v[np.isclose(v[:, 0], xi), 1] for xi in x]
+    return np.array([y.min() for y in at]), np.array([y.max() for y in at])
+
+
+def assert_bands(ax, expected, exact=True):
+    """``ax`` shows, for each ``(x, per-run values)`` of ``expected``, the band rl.stats.band gives
+    (and, with ``exact``, no other); with fewer than 5 runs that curve has no band."""
+    pool = visible_bands(ax)
+    want = [(x, values) for x, values in expected if values.shape[0] >= rl.stats.MIN_BAND_RUNS]
+    if exact:
+        assert len(pool) == len(want)
+    for x, values in want:
+        _, low, high = rl.stats.band(values)
+        found = [
+            b
+            for b in pool
+            if len(b.get_paths()[0].vertices) == 2 * len(x) + 3
+            and np.allclose(band_edges(b, x), (low, high), rtol=0, atol=1e-9)
+        ]
+        assert found, "no band equals rl.stats.band of the curve"
+        pool.remove(found[0])
+
+
+def band_text(runs):
+    return rl.stats.band_label(runs)
+
+
+def test_the_band_helpers_are_rl_stats_band():
+    rng = np.random.default_rng(3)
+    values = rng.normal(size=(7, 40)) * 50
+    mean, low, high = widgets.panel._mean_band(values)
+    for got, want in zip((mean, low, high), rl.stats.band(values)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    assert widgets.panel._mean_band(values[:4])[1:] == (None, None)  # 4 runs: no band
+    i = rl.stats.interval(values[:, 0])
+    assert (
+        widgets.panel._interval_text(values[:, 0], ".3f") == f"{i.mean:.3f} (95 % interval {i.low:.3f} to {i.high:.3f})"
+    )
+    assert widgets.panel._interval_text(values[:4, 0], ".3f") == f"{values[:4, 0].mean():.3f}"
+
+
+def test_first_agent_band_is_the_95_interval_and_follows_the_sliders(dyna, monkeypatch):
+    panel = widgets.first_agent_panel(dyna, episodes=30, runs=6)
+    curve = panel.figure.axes[0]
+    x = np.arange(1, 31)
+    assert_bands(curve, [(x, panel.data["result"].steps)])
+    assert curve.get_legend().get_title().get_text() == band_text(6)
+    assert band_text(6).endswith("interval of the mean over 6 runs")
+    # The t factor is computed when the panel is built, not on a redraw.
+    import scipy.stats
+
+    monkeypatch.setattr(scipy.stats.t, "ppf", lambda *a, **k: pytest.fail("t.ppf on a redraw"))
+    panel.update(epsilon=0.5)
+    monkeypatch.undo()
+    assert panel.error is None
+    assert_bands(curve, [(x, panel.data["result"].steps)])
+    few = widgets.first_agent_panel(dyna, episodes=30, runs=4)
+    assert visible_bands(few.figure.axes[0]) == []
+    assert few.figure.axes[0].get_legend().get_title().get_text().startswith("no band: 4 runs are too few")
+    few.update(epsilon=0.5)
+    assert visible_bands(few.figure.axes[0]) == []
+
+
+def test_chapter_3_bands():
+    from rlbook.widgets import ch3
+
+    panel = widgets.discount_panel(episodes=60, runs=5)
+    curve = panel.figure.axes[0]
+    x = np.arange(1, 61)
+
+    def expected(data):
+        return [(x, trailing_mean(data["comparison"][n].steps, ch3.SMOOTH)) for n in data["comparison"].names()]
+
+    assert_bands(curve, expected(panel.data))
+    assert band_text(5) in curve.get_legend().get_title().get_text()
+    panel.update(alpha=0.3)
+    assert_bands(curve, expected(panel.data))
+    few = widgets.discount_panel(episodes=60, runs=3)
+    assert visible_bands(few.figure.axes[0]) == []
+    assert "no band: 3 runs are too few" in few.figure.axes[0].get_legend().get_title().get_text()
+    reward = widgets.reward_panel(episodes=30, runs=5)
+    left = reward.figure.axes[0]
+    assert len(visible_bands(left)) == 2  # the standard reward's and yours
+    reward.update(step=-0.5)
+    assert_bands(left, [(np.arange(1, 31), trailing_mean(reward.data["result"].steps, ch3.SMOOTH))], exact=False)
+    assert len(visible_bands(left)) == 2
+
+
+def test_chapter_4_bands():
+    from rlbook.widgets import ch4
+
+    eps = widgets.epsilon_panel(episodes=40, runs=5)
+    x = np.arange(1, 41)
+
+    def eps_expected(data):
+        return [(x, trailing_mean(data[k].steps, ch4.WINDOW)) for k in ("result", "greedy")]
+
+    assert_bands(eps.figure.axes[0], eps_expected(eps.data))
+    eps.update(epsilon=0.2)
+    assert_bands(eps.figure.axes[0], eps_expected(eps.data))
+    assert band_text(5) in eps.title and "±1 SE" not in eps.title
+    assert "95 % interval" in eps.status.value and "±" not in eps.status.value
+    boltz = widgets.boltzmann_panel(episodes=50, runs=5)
+    boltz.update(T=3.0)
+    assert_bands(boltz.figure.axes[0], [(np.arange(1, 51), trailing_mean(boltz.data["result"].reward, ch4.WINDOW))])
+    assert boltz.figure.axes[0].get_legend().get_title().get_text() == band_text(5)
+    mb = widgets.max_boltzmann_panel(episodes=40, runs=3)
+    mb.update(T=3.0)
+    assert visible_bands(mb.figure.axes[0]) == [] and "no band: 3 runs" in mb.title
+
+
+def test_chapter_5_bands_and_legend(cliff):
+    from rlbook.widgets import ch5
+
+    panel = widgets.on_off_panel(cliff, episodes=60, runs=5)
+    x = np.arange(1, 61)
+
+    def check(panel):
+        cmp = panel.data["comparison"]
+        assert_bands(panel.figure.axes[0], [(x, trailing_mean(cmp[n].reward, ch5.WINDOW)) for n in ch5.NAMES])
+        falls = [(x, trailing_mean(figures.falls(cliff, cmp[n]), ch5.WINDOW)) for n in ch5.NAMES]
+        assert_bands(panel.figure.axes[1], falls)
+
+    check(panel)
+    panel.update(epsilon=0.3)
+    check(panel)
+    # One legend: a line per learner, the two path styles, and what the band is.
+    (legend,) = panel.figure.legends
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert texts[:2] == list(ch5.NAMES) and "run 0's greedy path" in texts[2] and "DP fixed point" in texts[3]
+    assert texts[4] == band_text(5) and legend.legend_handles[4].get_visible()
+    assert band_text(5) in panel.title and "standard error" not in panel.title
+    few = widgets.on_off_panel(cliff, episodes=60, runs=3)
+    few.update(alpha=0.5)
+    assert visible_bands(few.figure.axes[0]) == visible_bands(few.figure.axes[1]) == []
+    (legend,) = few.figure.legends
+    assert legend.get_texts()[4].get_text().startswith("no band: 3 runs are too few")
+    assert not legend.legend_handles[4].get_visible()
+
+
+def test_chapter_6_bands():
+    hill = figures.hill_world()
+    panel = widgets.hill_panel(hill, episodes=30, runs=5)
+    left = panel.figure.axes[0]
+    x = np.arange(1, 31)
+
+    def expected(data):
+        return [(x, trailing_mean(data[n]["fuel"], 10)) for n in widgets.ch6._LEARNERS]
+
+    assert_bands(left, expected(panel.data))
+    panel.update(theta=1.0)
+    assert_bands(left, expected(panel.data))
+    assert left.get_legend().get_title().get_text() == band_text(5)
+    few = widgets.hill_panel(hill, episodes=30, runs=4)
+    assert visible_bands(few.figure.axes[0]) == []
+    assert few.figure.axes[0].get_legend().get_title().get_text().startswith("no band: 4 runs")
+
+
+def test_chapter_7_bands():
+    ps = widgets.ps_panel(episodes=8, runs=5)
+    ps.update(eta=0.0)
+    assert_bands(ps.figure.axes[0], [(np.arange(1, 9), ps.data["result"].steps)])
+    assert ps.figure.axes[0].get_legend().get_title().get_text() == band_text(5)
+    dyna = widgets.dyna_panel(episodes=8, runs=5)
+    dyna.update(n_planning=10)
+    assert_bands(dyna.figure.axes[0], [(np.arange(2, 9), dyna.data["result"].steps[:, 1:])])
+    few = widgets.dyna_panel(episodes=8, runs=4)
+    few.update(n_planning=10)
+    assert visible_bands(few.figure.axes[0]) == []
+    assert few.figure.axes[0].get_legend().get_title().get_text().startswith("no band: 4 runs")
+
+
+def test_chapter_8_bands():
+    from rlbook.widgets import ch8
+
+    panel = widgets.closing_panel(runs=5, problem="sutton-dyna-maze")
+
+    def check(panel):
+        families = panel.data["families"].values()
+        x = [np.arange(1, d["result"].episodes + 1) for d in families]
+        per_run = {
+            0: [trailing_mean(d["result"].steps, ch8.SMOOTH) for d in families],
+            1: [np.cumsum(d["result"].reward, axis=1) for d in families],
+            2: [np.cumsum(d["result"].updates, axis=1).astype(float) for d in families],
+        }
+        for k, values in per_run.items():
+            assert_bands(panel.figure.axes[k], list(zip(x, values)))
+
+    check(panel)
+    panel.update(planning="PS(10)")
+    check(panel)
+    assert band_text(5) in panel.figure.axes[0].get_legend().get_title().get_text()
+    assert band_text(5) in panel.title and "95 % interval" in panel.status.value

@@ -4,10 +4,16 @@
 cached on disk (``rlbook/fast/__init__.py``); a stamp in the cache folder, which is keyed by the
 package's sources, records that this folder is warm, so later starts skip the work. Without numba
 there is nothing to compile: it says so and exits 0 (the chapters then run on the reference backend).
+
+The work is one task per learner x strategy pair (each compiles that pair's run loop) and one for
+the DP sweeps. The tasks run on a process pool over the cores (``RLBOOK_WARM_JOBS``, default all;
+1 compiles in this process), all writing to the one on-disk cache, which numba writes through
+temporary files and renames. A bar counts the pairs done and estimates the time left from them.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -17,25 +23,75 @@ from . import CACHE_DIR, NUMBA
 STAMP = Path(CACHE_DIR) / "warm.stamp" if NUMBA else None
 
 
-def warm() -> float:
-    """Compile (or load) the run loop for every registered learner with every registered strategy
-    that have kernels, and the DP sweeps; returns the seconds it took."""
+def tasks() -> list:
+    """``(learner, strategy)`` classes for every registered pair of rlbook's own parts that have
+    kernels, then ``(None, None)``: the DP sweeps."""
+    from ..parts import registered
+
+    def own(kind):
+        return [e.part for e in registered(kind) if e.has_kernel and e.part.__module__.startswith("rlbook.")]
+
+    return [(learner, strategy) for learner in own("learner") for strategy in own("strategy")] + [(None, None)]
+
+
+def compile_task(learner, strategy) -> None:
+    """Compile (or load) one pair's run loop on a tiny world; ``(None, None)``: the DP sweeps."""
     import numpy as np
 
     from .. import dp
-    from ..parts import registered
     from ..run import run
     from ..worlds.grid import GridWorld
 
-    t0 = time.perf_counter()
     world = GridWorld.from_text("S.\n.G", name="warm-up")
-    learners = [e.part for e in registered("learner") if e.has_kernel and e.part.__module__.startswith("rlbook.")]
-    strategies = [e.part for e in registered("strategy") if e.has_kernel and e.part.__module__.startswith("rlbook.")]
-    for learner in learners:
-        for strategy in strategies:
-            run(world, learner(explore=strategy()), episodes=1, backend="numba", progress=False)
-    dp.value_iteration(world, gamma=0.9)
-    dp.policy_evaluation(world, np.zeros(world.n_states, dtype=np.int64), gamma=0.9)
+    if learner is None:
+        dp.value_iteration(world, gamma=0.9)
+        dp.policy_evaluation(world, np.zeros(world.n_states, dtype=np.int64), gamma=0.9)
+    else:
+        run(world, learner(explore=strategy()), episodes=1, backend="numba", progress=False)
+
+
+def _jobs(jobs) -> int:
+    if jobs is None:
+        text = os.environ.get("RLBOOK_WARM_JOBS", "").strip()
+        jobs = int(text) if text else (os.cpu_count() or 1)
+    if int(jobs) < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs!r}")
+    return int(jobs)
+
+
+def warm(jobs=None, progress=False) -> float:
+    """Compile (or load) the run loop for every registered learner with every registered strategy
+    that have kernels, and the DP sweeps, on ``jobs`` processes (default: ``RLBOOK_WARM_JOBS`` or
+    every core); ``progress``: a bar of the pairs done. Returns the seconds it took."""
+    t0 = time.perf_counter()
+    work = tasks()
+    jobs = min(_jobs(jobs), len(work))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(work), desc="compiling kernels", unit="part", file=sys.stderr)
+    try:
+        if jobs == 1:
+            for learner, strategy in work:
+                compile_task(learner, strategy)
+                if bar is not None:
+                    bar.update(1)
+        else:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            # spawn: a fresh interpreter per worker, the same on every platform
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+                futures = [pool.submit(compile_task, learner, strategy) for learner, strategy in work]
+                for future in as_completed(futures):
+                    future.result()  # a failed compile stops the warm-up with its error
+                    if bar is not None:
+                        bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
     return time.perf_counter() - t0
 
 
@@ -45,10 +101,15 @@ def main() -> int:
         return 0
     if STAMP.exists():
         return 0
-    print("Compiling the course's kernels once (numba); this takes a minute the first time ...", flush=True)
-    seconds = warm()
+    jobs = min(_jobs(None), len(tasks()))
+    print(
+        f"Compiling the course's kernels once (numba), {len(tasks())} parts on {jobs} process"
+        f"{'es' if jobs > 1 else ''}; later starts load them from the cache ...",
+        flush=True,
+    )
+    seconds = warm(jobs, progress=True)
     STAMP.parent.mkdir(parents=True, exist_ok=True)
-    STAMP.write_text(f"warmed in {seconds:.1f} s\n")
+    STAMP.write_text(f"warmed in {seconds:.1f} s on {jobs} processes\n")
     print(f"Done in {seconds:.0f} s; later starts skip this.", flush=True)
     return 0
 

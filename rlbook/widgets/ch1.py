@@ -23,8 +23,9 @@ from .. import plot
 from ..agents.onestep import QLearning
 from ..dp import value_iteration
 from ..explore import EpsilonGreedy
+from ..stats import band_label
 from ..worlds.mdp import greedy_path
-from .panel import LivePanel, _slider
+from .panel import LivePanel, _fill_band, _mean_band, _slider
 
 __all__ = ["first_agent_compute", "first_agent_draw", "first_agent_status", "first_agent_panel"]
 
@@ -79,8 +80,9 @@ def _limits(world, data):
 
 
 def first_agent_draw(fig, world, data):
-    """Left: mean steps per episode (log scale, band +-1 standard error over the runs) against the
-    shortest path; right: run 0's state values ``max_a Q(s, a)`` as a heatmap, with its greedy path.
+    """Left: mean steps per episode (log scale, band: the 95 % t interval of the mean over the runs,
+    none from fewer than 5 runs) against the shortest path; right: run 0's state values
+    ``max_a Q(s, a)`` as a heatmap, with its greedy path.
 
     Returns ``refresh(data)``, which updates the same artists in place.
     """
@@ -88,14 +90,10 @@ def first_agent_draw(fig, world, data):
     res = data["result"]
     x = np.arange(1, res.episodes + 1)
 
-    def mean_and_se(res):
-        mean = res.mean("steps")
-        se = res.std("steps") / np.sqrt(res.runs) if res.runs > 1 else np.zeros_like(mean)
-        return mean, se
-
-    mean, se = mean_and_se(res)
+    style = dict(color="tab:blue", alpha=0.25)
+    mean, low, high = _mean_band(res.steps)
     (line,) = curve.plot(x, mean, color="tab:blue", label=f"mean of {res.runs} runs")
-    band = [curve.fill_between(x, mean - se, mean + se, color="tab:blue", alpha=0.25, lw=0, label="±1 SE")]
+    band = [_fill_band(curve, x, low, high, **style)]
     curve.axhline(data["shortest"], color="tab:green", ls="--", label=f"shortest path ({data['shortest']} steps)")
     curve.set_yscale("log")
     curve.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
@@ -105,7 +103,7 @@ def first_agent_draw(fig, world, data):
     curve.set_ylabel("steps per episode (log scale)")
     curve.set_title("learning curve")
     curve.grid(True, alpha=0.3)
-    curve.legend(fontsize="small", loc="upper right")
+    legend = curve.legend(fontsize="small", loc="upper right", title=band_label(res.runs), title_fontsize="x-small")
 
     log = _log_scale(world)
     norm = LogNorm(vmin=LOG_FLOOR, vmax=1.0) if log else Normalize(*_limits(world, data))
@@ -128,10 +126,10 @@ def first_agent_draw(fig, world, data):
 
     def refresh(data):
         res = data["result"]
-        mean, se = mean_and_se(res)
+        mean, low, high = _mean_band(res.steps)
         line.set_data(x, mean)
-        band[0].remove()
-        band[0] = curve.fill_between(x, mean - se, mean + se, color="tab:blue", alpha=0.25, lw=0)
+        band[0] = _fill_band(curve, x, low, high, band[0], **style)
+        legend.get_title().set_text(band_label(res.runs))
         curve.relim()
         curve.autoscale_view()
         heat.set_data(plot.state_grid(world, data["values"]))

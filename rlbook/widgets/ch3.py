@@ -30,8 +30,9 @@ from ..explore import EpsilonGreedy
 from ..figures import ch3 as figs
 from ..results import Comparison
 from ..run import run
+from ..stats import band_label
 from ..worlds import problems
-from .panel import LivePanel, _slider
+from .panel import LivePanel, _fill_band, _mean_band, _slider
 
 __all__ = [
     "discount_compute",
@@ -53,18 +54,22 @@ SMOOTH = 20  # trailing-mean window of the panels' learning curves (episodes)
 
 
 def _curve(steps, smooth=SMOOTH):
-    """Mean over runs of the trailing mean of ``steps`` (runs, episodes), and its standard error."""
+    """The episodes, the mean over runs of the trailing mean of ``steps`` (runs, episodes) and its
+    95 % t interval (low, high; None from fewer than 5 runs, ``panel._mean_band``)."""
     data = np.asarray(steps, dtype=np.float64)
     c = np.cumsum(data, axis=1)
     out = c.copy()
     out[:, smooth:] = c[:, smooth:] - c[:, :-smooth]
     data = out / np.minimum(np.arange(1, data.shape[1] + 1), smooth)
-    se = data.std(axis=0) / np.sqrt(data.shape[0]) if data.shape[0] > 1 else np.zeros(data.shape[1])
-    return np.arange(1, data.shape[1] + 1), data.mean(axis=0), se
+    return (np.arange(1, data.shape[1] + 1), *_mean_band(data))
 
 
-def _band(ax, x, mean, se, color):
-    return ax.fill_between(x, mean - se, mean + se, color=color, alpha=0.2, linewidth=0)
+def _band(ax, x, low, high, color, old=None):
+    return _fill_band(ax, x, low, high, old, color=color, alpha=0.2)
+
+
+def _legend_title(runs):
+    return f"trailing mean over {SMOOTH} episodes; {band_label(runs)}"
 
 
 def _arrows(ax, world, Q):
@@ -120,17 +125,15 @@ def discount_draw(fig, world, data):
     colours = ("tab:blue", "tab:orange")
     lines, bands = [], []
     for label, colour in zip(labels, colours):
-        x, mean, se = _curve(data["comparison"][label].steps)
+        x, mean, low, high = _curve(data["comparison"][label].steps)
         lines.append(curve.plot(x, mean, color=colour, label=label)[0])
-        bands.append(_band(curve, x, mean, se, colour))
+        bands.append(_band(curve, x, low, high, colour))
     curve.axhline(figs.SHORT_WAY, color="black", ls=":", lw=1, label="short way (13)")
     curve.set_yscale("log")
     curve.set_ylim(10, 3000)
     curve.set_xlabel("episode")
     curve.set_ylabel("steps per episode")
-    legend = curve.legend(
-        fontsize="small", title=f"trailing mean over {SMOOTH} episodes, band +-1 SE", title_fontsize="x-small"
-    )
+    legend = curve.legend(fontsize="small", title=_legend_title(data["runs"]), title_fontsize="x-small")
     mazes = []
     for k, label in enumerate(labels):
         ax = fig.add_subplot(grid[0, 1 + k])
@@ -150,14 +153,14 @@ def discount_draw(fig, world, data):
     def refresh(data):
         new = list(data["comparison"].names())
         for i, (label, line, colour) in enumerate(zip(new, lines, colours)):
-            x, mean, se = _curve(data["comparison"][label].steps)
+            x, mean, low, high = _curve(data["comparison"][label].steps)
             line.set_data(x, mean)
             line.set_label(label)
-            bands[i].remove()
-            bands[i] = _band(curve, x, mean, se, colour)
+            bands[i] = _band(curve, x, low, high, colour, bands[i])
         curve.set_xlim(1, len(x))
         for text, label in zip(legend.get_texts(), new):
             text.set_text(label)
+        legend.get_title().set_text(_legend_title(data["runs"]))
         for entry, label in zip(mazes, new):
             ax, heat, arrows = entry
             heat.set_data(plot.state_grid(world, data[label]["values"]))
@@ -284,27 +287,27 @@ def reward_compute(world, *, step=-1.0, wall=-1.0, gamma=0.99, alpha=0.2, epsilo
 
 def reward_draw(fig, world, data, reference):
     left, right = fig.subplots(1, 2, width_ratios=(1.2, 1))
-    x, mean, se = _curve(reference.steps)
+    x, mean, low, high = _curve(reference.steps)
     left.plot(x, mean, color="tab:green", label="standard reward (step -1, walls -1, gamma 0.99)")
-    _band(left, x, mean, se, "tab:green")
-    x, mean, se = _curve(data["result"].steps)
+    _band(left, x, low, high, "tab:green")
+    x, mean, low, high = _curve(data["result"].steps)
     (line,) = left.plot(x, mean, color="tab:purple", label="yours")
-    band = [_band(left, x, mean, se, "tab:purple")]
+    band = [_band(left, x, low, high, "tab:purple")]
     left.set_yscale("log")
     left.set_ylim(10, 5000)
     left.set_xlabel("episode")
     left.set_ylabel("steps per episode")
-    left.legend(fontsize="small", title=f"trailing mean over {SMOOTH} episodes, band +-1 SE", title_fontsize="x-small")
+    legend = left.legend(fontsize="small", title=_legend_title(data["result"].runs), title_fontsize="x-small")
     plot.maze(world, ax=right, values=data["values"], legend=False, colorbar_label="mean max_a Q(s,a)")
     heat = right.images[1]
     arrows = [_arrows(right, world, data["Q"])]
     right.set_title("your agent's values and greedy actions", fontsize="medium")
 
     def refresh(data):
-        x, mean, se = _curve(data["result"].steps)
+        x, mean, low, high = _curve(data["result"].steps)
         line.set_data(x, mean)
-        band[0].remove()
-        band[0] = _band(left, x, mean, se, "tab:purple")
+        band[0] = _band(left, x, low, high, "tab:purple", band[0])
+        legend.get_title().set_text(_legend_title(data["result"].runs))
         heat.set_data(plot.state_grid(world, data["values"]))
         heat.autoscale()
         arrows[0].remove()

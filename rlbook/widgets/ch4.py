@@ -30,7 +30,8 @@ from .. import figures, plot
 from ..explore import Boltzmann, EpsilonGreedy, MaxBoltzmann
 from ..greedy import first_best
 from ..run import run
-from .panel import LivePanel, _slider
+from ..stats import band_label
+from .panel import LivePanel, _fill_band, _interval_text, _mean_band, _slider
 
 __all__ = [
     "epsilon_compute",
@@ -75,10 +76,7 @@ def _baseline(problem, goal, parameter, value, episodes, runs, seed, max_steps):
 
 def _smoothed(res, record):
     x = res.curves()[record].astype(np.float64)
-    x = plot._moving_average(x, WINDOW)
-    mean = x.mean(axis=0)
-    se = x.std(axis=0) / np.sqrt(res.runs) if res.runs > 1 else np.zeros_like(mean)
-    return mean, se
+    return _mean_band(plot._moving_average(x, WINDOW))  # mean, low, high (None: too few runs)
 
 
 def _mean_q(res):
@@ -122,17 +120,17 @@ def _few_ticks(ax, log=True):
 
 
 class _Band:
-    """A mean line with a +-1 SE band that can be redrawn in place."""
+    """A mean line with its band (the 95 % t interval of the mean over the runs; none from fewer
+    than 5 runs) that can be redrawn in place."""
 
-    def __init__(self, ax, x, mean, se, **style):
+    def __init__(self, ax, x, mean, low, high, **style):
         self.ax, self.x, self.style = ax, x, style
         (self.line,) = ax.plot(x, mean, **style)
-        self.band = ax.fill_between(x, mean - se, mean + se, color=self.line.get_color(), alpha=0.22, lw=0)
+        self.band = _fill_band(ax, x, low, high, color=self.line.get_color(), alpha=0.22)
 
-    def update(self, mean, se):
+    def update(self, mean, low, high):
         self.line.set_data(self.x, mean)
-        self.band.remove()
-        self.band = self.ax.fill_between(self.x, mean - se, mean + se, color=self.line.get_color(), alpha=0.22, lw=0)
+        self.band = _fill_band(self.ax, self.x, low, high, self.band, color=self.line.get_color(), alpha=0.22)
 
 
 def _board(ax, world, Q, title, label):
@@ -187,7 +185,7 @@ def _sweep_line(sweeps, goal):
 
 
 def epsilon_draw(fig, data, sweeps=None):
-    """Left: steps per episode (trailing mean, +-1 SE) at this epsilon and of the greedy agent;
+    """Left: steps per episode (trailing mean, 95 % interval of the mean) at this epsilon and of the greedy agent;
     middle: the mean learned values and greedy arrows; right (with ``sweeps``): the full sweep's
     mean steps per episode against epsilon, a marker at the slider's epsilon."""
     ncols = 3 if sweeps else 2
@@ -203,7 +201,7 @@ def epsilon_draw(fig, data, sweeps=None):
     _few_ticks(curve)
     curve.set_xlabel("episode")
     curve.set_ylabel(f"steps per episode (log)\nmean of {res.runs} runs, trailing {WINDOW}-episode mean")
-    legend = curve.legend(fontsize="small", loc="upper right")
+    legend = curve.legend(fontsize="small", loc="upper right", title=band_label(res.runs), title_fontsize="x-small")
     world = _world("maze-15x15", data["goal"])
     refresh_board = _board(board, world, _mean_q(res), _board_title(data), "max_a Q(s, a), mean of the runs")
     marker = None
@@ -247,11 +245,11 @@ def _board_title(data):
 
 def _epsilon_status(data):
     res, base = data["result"], data["greedy"]
-    total, se = res.steps.sum(axis=1).mean(), res.steps.sum(axis=1).std() / np.sqrt(res.runs)
+    total = _interval_text(res.steps.sum(axis=1))
     last = min(20, res.episodes)
     cut = int(res.truncated.sum())
     return (
-        f"ε = {data['epsilon']:g}, goal reward {data['goal']:g}: {total:,.0f} ± {se:,.0f} steps in "
+        f"ε = {data['epsilon']:g}, goal reward {data['goal']:g}: {total} steps in "
         f"{res.episodes} episodes (greedy: {base.steps.sum(axis=1).mean():,.0f}); last {last} episodes "
         f"{res.steps[:, -last:].mean():.1f} steps each" + (f"; {cut} episodes cut at the step limit" if cut else "")
     )
@@ -274,7 +272,8 @@ def epsilon_panel(*, epsilon=0.05, goal=100.0, episodes=200, runs=8, seed=0, swe
         lambda fig, data: epsilon_draw(fig, data, sweeps),
         figsize=(11.5 if sweeps else 8.8, 3.7),
         status=_epsilon_status,
-        title=f"ε-greedy Q-learning on the 15x15 maze: {runs} runs of {episodes} episodes per move (band ±1 SE)",
+        title=f"ε-greedy Q-learning on the 15x15 maze: {runs} runs of {episodes} episodes per move "
+        f"({band_label(runs)})",
     )
 
 
@@ -310,7 +309,7 @@ def _hidden_board_title(data):
 
 
 def boltzmann_draw(fig, data, sweep=None):
-    """Left: reward per episode (trailing mean, +-1 SE); middle: mean values and greedy arrows;
+    """Left: reward per episode (trailing mean, 95 % interval of the mean); middle: mean values and greedy arrows;
     right (with ``sweep``, fig 4.8's): the share of runs whose greedy path goes to G against T."""
     ncols = 3 if sweep is not None else 2
     axes = fig.subplots(1, ncols, width_ratios=(1.0, 0.9, 0.8)[:ncols])
@@ -324,7 +323,7 @@ def boltzmann_draw(fig, data, sweep=None):
     _few_ticks(curve, log=False)
     curve.set_xlabel("episode")
     curve.set_ylabel(f"reward per episode\nmean of {res.runs} runs, trailing {WINDOW}-episode mean")
-    curve.legend(fontsize="small", loc="lower right")
+    curve.legend(fontsize="small", loc="lower right", title=band_label(res.runs), title_fontsize="x-small")
     refresh_board = _board(board, world, _mean_q(res), _hidden_board_title(data), "max_a Q(s, a), mean of runs")
     marker = None
     if sweep is not None:
@@ -367,7 +366,8 @@ def boltzmann_panel(*, T=10.0, episodes=300, runs=10, seed=0, sweep=None):
         lambda fig, data: boltzmann_draw(fig, data, sweep),
         figsize=(11.5 if sweep is not None else 8.4, 3.7),
         status=_boltzmann_status,
-        title=f"Boltzmann Q-learning on the hidden-goal task: {runs} runs of {episodes} episodes per move (band ±1 SE)",
+        title=f"Boltzmann Q-learning on the hidden-goal task: {runs} runs of {episodes} episodes per move "
+        f"({band_label(runs)})",
     )
 
 
@@ -390,7 +390,7 @@ def max_boltzmann_compute(*, epsilon=0.6, T=15.0, episodes=250, runs=8, seed=0):
 
 
 def max_boltzmann_draw(fig, data):
-    """Left: reward per episode of the three strategies (trailing mean, +-1 SE); right:
+    """Left: reward per episode of the three strategies (trailing mean, 95 % interval of the mean); right:
     Max-Boltzmann's mean values and greedy arrows."""
     curve, board = fig.subplots(1, 2, width_ratios=(1.25, 0.9))
     world = _world("hidden-goal", None)
@@ -407,7 +407,7 @@ def max_boltzmann_draw(fig, data):
     _few_ticks(curve, log=False)
     curve.set_xlabel("episode")
     curve.set_ylabel(f"reward per episode\nmean of {first.runs} runs, trailing {WINDOW}-episode mean")
-    curve.legend(fontsize="small", loc="lower right", ncol=2)
+    curve.legend(fontsize="small", loc="lower right", ncol=2, title=band_label(first.runs), title_fontsize="x-small")
     refresh_board = _board(board, world, _mean_q(first), _mb_title(data), "max_a Q(s, a), mean of runs")
 
     def refresh(data):
@@ -446,7 +446,8 @@ def max_boltzmann_panel(*, epsilon=0.6, T=15.0, episodes=250, runs=8, seed=0):
         max_boltzmann_draw,
         figsize=(9.6, 3.7),
         status=_mb_status,
-        title=f"Max-Boltzmann on the hidden-goal task: {runs} runs of {episodes} episodes per move (band ±1 SE)",
+        title=f"Max-Boltzmann on the hidden-goal task: {runs} runs of {episodes} episodes per move "
+        f"({band_label(runs)})",
     )
 
 

@@ -4,11 +4,13 @@
 ``on_off_panel(world, strategy="max-boltzmann")`` (epsilon, T and alpha) each re-run both learners
 from the same seeds, several runs averaged, on every slider move, and show:
 
-* left, the reward per episode and the falls off the cliff per episode (mean of the runs, ±1
-  standard error, trailing mean over 10 episodes);
+* left, the reward per episode and the falls off the cliff per episode (mean of the runs with the
+  95 % t interval of the mean as a band, none from fewer than 5 runs; trailing mean over 10
+  episodes);
 * right, one maze per learner: run 0's state values ``max_a Q(s, a)`` (one colour scale for both),
   its greedy actions, its greedy path (solid) and the path the learner converges to in
-  expectation (dashed, by dynamic programming: ``figures.behaviour_values``).
+  expectation (dashed, by dynamic programming: ``figures.behaviour_values``);
+* below, one legend: the learners' colours, the two paths' line styles and what the band is.
 
 What each slider moves: ``epsilon`` how often the agents explore, so the falls, the reward gap and
 SARSA's path (it moves away from the edge as epsilon grows); ``alpha`` how fast and how noisily
@@ -23,12 +25,15 @@ once and kept for the session (``_expected_path``): a slider move only re-runs t
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
 from .. import figures, plot
 from ..explore import EpsilonGreedy, MaxBoltzmann
+from ..stats import MIN_BAND_RUNS, band_label
 from ..worlds.mdp import greedy_path
-from .panel import LivePanel, _slider
+from .panel import LivePanel, _fill_band, _mean_band, _slider
 
 __all__ = ["ON_OFF_STRATEGIES", "on_off_compute", "on_off_draw", "on_off_status", "on_off_panel"]
 
@@ -73,7 +78,8 @@ def on_off_compute(
     """SARSA and Q-learning with the same strategy on ``world`` (``figures.on_off_comparison``).
 
     Returns a dict: ``comparison``; per learner (``"SARSA"``, ``"Q-learning"``) the curves
-    ``reward`` and ``falls`` (mean and standard error of the trailing mean over 10 episodes),
+    ``reward`` and ``falls`` (mean, low, high: the mean over the runs of the trailing mean over 10
+    episodes and its 95 % t interval; low and high None from fewer than 5 runs),
     ``values`` (run 0's max_a Q), ``policy`` (run 0's greedy actions), ``path`` (run 0's greedy path),
     ``expected`` (the greedy path of the learner's fixed point by DP), ``counts`` (greedy path
     lengths over the runs), ``total`` (mean total reward) and ``falls_total``.
@@ -87,8 +93,7 @@ def on_off_compute(
         f = figures.falls(world, res)
         curves = {}
         for key, values in (("reward", res.reward.astype(float)), ("falls", f)):
-            smooth = _smooth(values, WINDOW)
-            curves[key] = (smooth.mean(axis=0), smooth.std(axis=0) / np.sqrt(res.runs))
+            curves[key] = _mean_band(_smooth(values, WINDOW))
         data[name] = dict(
             curves=curves,
             values=_values(world, res.Q[0]),
@@ -133,10 +138,10 @@ def on_off_draw(fig, world, data):
     lines, bands = {}, {}
     for ax, key in ((reward_ax, "reward"), (falls_ax, "falls")):
         for name in NAMES:
-            mean, se = data[name]["curves"][key]
+            mean, low, high = data[name]["curves"][key]
             colour = figures.AGENT_COLOURS[name]
             (lines[name, key],) = ax.plot(x, mean, color=colour, lw=1.3, label=name)
-            bands[name, key] = ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.2, lw=0)
+            bands[name, key] = _fill_band(ax, x, low, high, color=colour, alpha=0.2)
         ax.grid(True, alpha=0.3)
     falls_ax.set_xlabel("episode")
     reward_ax.tick_params(labelbottom=False)
@@ -187,16 +192,37 @@ def on_off_draw(fig, world, data):
     bar.update_ticks()
     for name in NAMES[1:]:
         mazes[name][1].norm = mazes[NAMES[0]][1].norm
-    # No legends (text is most of a redraw): the panel's title says what the colours and lines are.
+    # One compact legend below the panels: the learners' colours, the maze paths' line styles and
+    # what the band is (or why there is none). Its handles never change, so a redraw only paints
+    # it, at a fixed place (loc="best" would search on every draw).
+    runs = data["comparison"][NAMES[0]].runs
+    handles = [lines[name, "reward"] for name in NAMES] + [
+        Line2D([], [], color="#555555", lw=2.4, label="run 0's greedy path"),
+        Line2D([], [], color="black", ls="--", lw=1.2, label="path of the DP fixed point"),
+        Patch(facecolor="#555555", alpha=0.25, lw=0, label=band_label(runs)),
+    ]
+    legend = fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=len(handles),
+        fontsize="small",
+        frameon=False,
+        handlelength=1.5,
+        columnspacing=1.2,
+    )
+    band_handle, band_text = legend.legend_handles[-1], legend.get_texts()[-1]
+    band_handle.set_visible(runs >= MIN_BAND_RUNS)
 
     def refresh(data):
         for ax, key in ((reward_ax, "reward"), (falls_ax, "falls")):
             for name in NAMES:
-                mean, se = data[name]["curves"][key]
+                mean, low, high = data[name]["curves"][key]
                 lines[name, key].set_ydata(mean)
-                bands[name, key].remove()
                 colour = figures.AGENT_COLOURS[name]
-                bands[name, key] = ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.2, lw=0)
+                bands[name, key] = _fill_band(ax, x, low, high, bands[name, key], color=colour, alpha=0.2)
+        runs = data["comparison"][NAMES[0]].runs
+        band_text.set_text(band_label(runs))
+        band_handle.set_visible(runs >= MIN_BAND_RUNS)
         lowest = min(float(data[n]["curves"]["reward"][0].min()) for n in NAMES)
         reward_ax.set_ylim(max(low_reward, lowest - 5), 5)
         notes[0].set_text(f"clipped below {low_reward:g} (lowest mean {lowest:,.0f})" if lowest < low_reward else "")
@@ -284,7 +310,7 @@ def on_off_panel(
         status=lambda data: on_off_status(world, data),
         title=f"SARSA (purple) against Q-learning (orange) on {world.name}, "
         f"{'Max-Boltzmann' if mb else 'epsilon-greedy'}, gamma={gamma:g}: {episodes} episodes, {runs} runs "
-        "(bands: ±1 standard error; solid path: run 0's greedy path; dashed: the path of the DP fixed point)",
+        f"({band_label(runs)}; solid path: run 0's greedy path; dashed: the path of the DP fixed point)",
     )
 
 

@@ -9,7 +9,8 @@ delayed-reward hill.
   CAD and the closest lambda.
 * ``hill_panel``: the sigmoidal ``lambda`` and ``theta`` sliders over SARSA(lambda, theta) and
   Q(lambda, theta) on the delayed-reward hill (figs 6.7-6.8). Left, the share of episodes ending
-  in the fuel (mean of the runs, ±1 SE, trailing mean over 10 episodes) against Q-learning,
+  in the fuel (mean of the runs with its 95 % t interval as a band, none from fewer than 5 runs;
+  trailing mean over 10 episodes) against Q-learning,
   SARSA(0.7) and Q(0.6); right, the credit the current trace gives the five pairs of the fuel
   route when the fuel is reached. The three reference learners run once per setting and are kept
   for the session (``_REFERENCES``): a slider move only re-runs the two sigmoidal learners.
@@ -25,7 +26,8 @@ import numpy as np
 from .. import figures
 from ..agents import credit
 from ..agents.traces import normalised_sigmoid_cad
-from .panel import LivePanel, _slider
+from ..stats import band_label
+from .panel import LivePanel, _fill_band, _mean_band, _slider
 
 __all__ = [
     "cad_compute",
@@ -138,7 +140,7 @@ def cad_panel(*, lam=0.9, sig_lam=-0.6, theta=3.0, n=20):
 
 # -- figs 6.7-6.8: the sigmoidal learners on the hill ------------------------------------------------
 HILL_REFERENCES = ("Q-learning", "SARSA(0.7)", "Q(0.6)")
-_REFERENCES: dict = {}  # (world, episodes, runs, seed) -> {name: fuel curve (mean, se), fuel share}
+_REFERENCES: dict = {}  # (world, episodes, runs, seed) -> {name: fuel curve (mean, low, high), fuel share}
 _COLOURS = {"SARSA(lambda, theta)": "tab:green", "Q(lambda, theta)": "tab:blue", "Q-learning": "black",
             "SARSA(0.7)": "tab:orange", "Q(0.6)": "tab:purple"}  # fmt: skip
 
@@ -147,7 +149,8 @@ def _fuel_curve(world, res):
     fuel = (res.reward == world.rewards.goal).astype(np.float64)
     smooth = figures.smoothed(fuel, WINDOW)
     return dict(
-        curve=(smooth.mean(axis=0), smooth.std(axis=0) / np.sqrt(res.runs)),
+        curve=_mean_band(smooth),
+        fuel=fuel,  # per run and episode: 1 where the episode ended in the fuel (what the curve averages)
         early=float(fuel[:, :20].mean()),
         late=float(fuel[:, 20:].mean()) if res.episodes > 20 else float("nan"),
         total=float(res.reward.sum(axis=1).mean()),
@@ -171,7 +174,9 @@ def _references(world, episodes, runs, seed):
 def hill_compute(world=None, *, lam=-10.0, theta=4.0, episodes=100, runs=100, seed=0) -> dict:
     """SARSA(lambda, theta) and Q(lambda, theta) on the hill (Max-Boltzmann 0.5, 15, alpha 0.2,
     gamma 1, the agents of ``figures.hill_agents``) and the cached reference learners. Per learner:
-    ``curve`` (mean and SE of the fuel share, trailing mean over 10 episodes), ``early`` and
+    ``curve`` (mean, low, high: the fuel share, trailing mean over 10 episodes, and its 95 % t
+    interval over the runs, None from fewer than 5), ``fuel`` (runs, episodes: 1 where an episode
+    ended in the fuel), ``early`` and
     ``late`` (the share of episodes 1-20 and after that ended in the fuel), ``total`` (the mean
     total reward); and ``credit``, what the current trace gives the fuel route's five pairs."""
     from ..run import run
@@ -195,16 +200,18 @@ def hill_draw(fig, data):
     x = np.arange(1, data["episodes"] + 1)
     lines, bands = {}, {}
     for name in _LEARNERS:
-        mean, se = data[name]["curve"]
+        mean, low, high = data[name]["curve"]
         live = name in ("SARSA(lambda, theta)", "Q(lambda, theta)")
         (lines[name],) = left.plot(x, mean, color=_COLOURS[name], lw=1.8 if live else 1.1,
                                    ls="-" if live else "--", label=name)  # fmt: skip
-        bands[name] = left.fill_between(x, mean - se, mean + se, color=_COLOURS[name], alpha=0.18, lw=0)
+        bands[name] = _fill_band(left, x, low, high, color=_COLOURS[name], alpha=0.18)
     left.set_xlabel("episode")
     left.set_ylabel(f"episodes ending in the fuel ({WINDOW}-ep. mean)")
     left.set_ylim(0, 1)
     left.grid(True, alpha=0.3)
-    left.legend(fontsize="x-small", loc="lower right", ncol=2)
+    legend = left.legend(
+        fontsize="x-small", loc="lower right", ncol=2, title=band_label(data["runs"]), title_fontsize="x-small"
+    )
     labels = ["slide 3", "slide 2", "slide 1", "junct.", "start"]
     lam_credit = figures.route_credit(5, lam=0.7)
     right.bar(np.arange(5) + 0.2, lam_credit, 0.4, color="tab:orange", alpha=0.6, label="TD(0.7) trace")
@@ -218,16 +225,15 @@ def hill_draw(fig, data):
 
     def refresh(data):
         for name in ("SARSA(lambda, theta)", "Q(lambda, theta)"):
-            mean, se = data[name]["curve"]
+            mean, low, high = data[name]["curve"]
             lines[name].set_ydata(mean)
-            bands[name].remove()
-            bands[name] = left.fill_between(x, mean - se, mean + se, color=_COLOURS[name], alpha=0.18, lw=0)
+            bands[name] = _fill_band(left, x, low, high, bands[name], color=_COLOURS[name], alpha=0.18)
         for bar, h in zip(bars, data["credit"]):
             bar.set_height(h)
+        legend.get_title().set_text(band_label(data["runs"]))
         right.set_title(f"the trace of TD({data['lam']:g}, {data['theta']:g})", fontsize="medium")
         left.set_title(
-            f"SARSA({data['lam']:g}, {data['theta']:g}), Q({data['lam']:g}, {data['theta']:g}); dashed: fixed; "
-            "bands ±1 SE",
+            f"SARSA({data['lam']:g}, {data['theta']:g}), Q({data['lam']:g}, {data['theta']:g}); dashed: fixed",
             fontsize="medium",
         )
 

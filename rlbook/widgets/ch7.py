@@ -3,7 +3,8 @@
 ``ps_panel()``: Prioritized Sweeping on the 10x10 maze of figs 7.2-7.3, with sliders for the
 number of reflections N and the threshold eta. It shows
 
-* left, the steps per episode (mean of the runs, ±1 standard error) against Q-learning on the same
+* left, the steps per episode (mean of the runs, with the 95 % t interval of the mean as a band,
+  none from fewer than 5 runs) against Q-learning on the same
   seeds (dashed: computed once per session, no slider moves it) and the shortest path;
 * right, run 0's queue after every real step, with the queue's capacity;
 * below, the totals: real steps, value updates per real step, how often the queue was empty.
@@ -28,7 +29,8 @@ from matplotlib.colors import LogNorm
 from matplotlib.ticker import FormatStrFormatter, LogLocator, MaxNLocator, NullLocator
 
 from .. import figures, plot
-from .panel import LivePanel, _slider
+from ..stats import band_label
+from .panel import LivePanel, _fill_band, _mean_band, _slider
 
 __all__ = [
     "ps_compute",
@@ -49,11 +51,6 @@ DYNA_CLIP = 800  # Sutton & Barto's fig 8.2 shows 0-800 steps per episode
 
 def _key(world, *settings):
     return (id(world), world.name, world.text, *settings)
-
-
-def _mean_se(data):
-    data = np.asarray(data, dtype=float)
-    return data.mean(axis=0), data.std(axis=0) / np.sqrt(max(1, data.shape[0]))
 
 
 # =============================================================================================
@@ -93,7 +90,8 @@ def ps_compute(
 ):
     """PS(``n_planning``) with threshold ``eta`` on ``world``, with the queue recorded per real step.
 
-    Returns a dict: ``result`` (the RunResult), ``steps`` (mean and standard error per episode),
+    Returns a dict: ``result`` (the RunResult), ``steps`` (mean, low, high per episode: the mean
+    over the runs and its 95 % t interval, low and high None from fewer than 5 runs),
     ``queue`` (run 0's queue after every real step), ``goal`` (run 0's first goal visit, in real
     steps), ``empty`` (share of all real steps that ended with an empty queue), ``total`` (real
     steps per run), ``per_step`` (value updates per real step), ``q_steps`` and ``q_total``
@@ -117,7 +115,7 @@ def ps_compute(
     counts = [res.step_series("queue_length", r) for r in range(res.runs)]
     return {
         "result": res,
-        "steps": _mean_se(res.steps),
+        "steps": _mean_band(res.steps),
         "queue": queue,
         "goal": int(res.steps[0, 0]),
         "empty": float(np.mean(np.concatenate(counts) == 0)),
@@ -137,9 +135,9 @@ def ps_draw(fig, world, data):
     curve, queue_ax = fig.subplots(1, 2, width_ratios=(1.0, 1.25))
     res = data["result"]
     x = np.arange(1, res.episodes + 1)
-    mean, se = data["steps"]
-    (line,) = curve.plot(x, mean, color="#1b9e77", lw=1.6, label="PS (mean, ±1 SE)")
-    band = [curve.fill_between(x, mean - se, mean + se, color="#1b9e77", alpha=0.25, lw=0)]
+    mean, low, high = data["steps"]
+    (line,) = curve.plot(x, mean, color="#1b9e77", lw=1.6, label="PS (mean of the runs)")
+    band = [_fill_band(curve, x, low, high, color="#1b9e77", alpha=0.25)]
     curve.plot(x, data["q_steps"], color="#666666", ls="--", lw=1.2, label="Q-learning (same seeds)")
     curve.axhline(data["shortest"], color="black", ls=":", lw=1, label=f"shortest path ({data['shortest']} steps)")
     curve.set_yscale("log")
@@ -152,7 +150,7 @@ def ps_draw(fig, world, data):
     curve.set_ylabel("steps per episode (log scale)")
     curve.set_title(f"steps per episode ({res.runs} runs)", fontsize="medium")
     curve.grid(True, alpha=0.3)
-    curve.legend(fontsize="small", loc="upper right")
+    legend = curve.legend(fontsize="small", loc="upper right", title=band_label(res.runs), title_fontsize="x-small")
 
     q = data["queue"]
     (qline,) = queue_ax.step(np.arange(1, q.size + 1), q, where="pre", color="#1b9e77", lw=0.8)
@@ -177,10 +175,10 @@ def ps_draw(fig, world, data):
     queue_ax.set_title(title(data), fontsize="medium")
 
     def refresh(data):
-        mean, se = data["steps"]
+        mean, low, high = data["steps"]
         line.set_ydata(mean)
-        band[0].remove()
-        band[0] = curve.fill_between(x, mean - se, mean + se, color="#1b9e77", alpha=0.25, lw=0)
+        band[0] = _fill_band(curve, x, low, high, band[0], color="#1b9e77", alpha=0.25)
+        legend.get_title().set_text(band_label(data["result"].runs))
         q = data["queue"]
         qline.set_data(np.arange(1, q.size + 1), q)
         goal.set_xdata([data["goal"], data["goal"]])
@@ -261,9 +259,10 @@ def _dyna_references(world, alpha, gamma, epsilon, episodes, runs, seed):
 
 
 def dyna_compute(world, *, n_planning=5, alpha=0.1, gamma=0.95, epsilon=0.1, episodes=50, runs=10, seed=0):
-    """Dyna-Q(``n_planning``) on ``world``: ``result``, ``steps`` (mean and standard error per
-    episode), ``values`` (run 0's max_a Q after two episodes), ``valued`` (how many states have a
-    value then), ``early`` (mean steps of episodes 2-10), ``settled`` (the episode from which the
+    """Dyna-Q(``n_planning``) on ``world``: ``result``, ``steps`` (mean, low, high per episode: the
+    mean over the runs and its 95 % t interval, low and high None from fewer than 5 runs),
+    ``values`` (run 0's max_a Q after two episodes), ``valued`` (how many states have a value then),
+    ``early`` (mean steps of episodes 2-10), ``settled`` (the episode from which the
     mean stays within 20 % of its last 10 episodes), ``references`` (n = 0, 5, 50)."""
     from ..run import run
 
@@ -273,7 +272,7 @@ def dyna_compute(world, *, n_planning=5, alpha=0.1, gamma=0.95, epsilon=0.1, epi
     mean = res.mean("steps")
     return {
         "result": res,
-        "steps": _mean_se(res.steps),
+        "steps": _mean_band(res.steps),
         "values": two,
         "valued": int(np.sum(two > 0)),
         "early": float(res.steps[:, 1:10].mean()),
@@ -302,9 +301,9 @@ def dyna_draw(fig, world, data):
             fontsize="x-small",
             color="#777777",
         )
-    mean, se = data["steps"]
-    (line,) = curve.plot(x, mean[1:], color="#d95f02", lw=1.8, label="Dyna-Q, this n (±1 SE)")
-    band = [curve.fill_between(x, (mean - se)[1:], (mean + se)[1:], color="#d95f02", alpha=0.25, lw=0)]
+    mean, low, high = data["steps"]
+    (line,) = curve.plot(x, mean[1:], color="#d95f02", lw=1.8, label="Dyna-Q, this n")
+    band = [_fill_band(curve, x, *_from_episode_2(low, high), color="#d95f02", alpha=0.25)]
     curve.plot([], [], color="#aaaaaa", label="n = 0, 5, 50 (Sutton & Barto)")
     curve.axhline(data["shortest"], color="black", ls=":", lw=1, label=f"shortest path ({data['shortest']})")
     curve.set_ylim(0, DYNA_CLIP)
@@ -312,7 +311,7 @@ def dyna_draw(fig, world, data):
     curve.set_xlabel("episode (from episode 2)")
     curve.set_ylabel(f"steps per episode (clipped at {DYNA_CLIP})")
     curve.grid(True, alpha=0.3)
-    curve.legend(fontsize="small", loc="upper right")
+    legend = curve.legend(fontsize="small", loc="upper right", title=band_label(res.runs), title_fontsize="x-small")
     curve.set_title(f"learning curve ({res.runs} runs)", fontsize="medium")
     curve.xaxis.set_major_locator(MaxNLocator(5))
     curve.yaxis.set_major_locator(MaxNLocator(4))
@@ -334,14 +333,19 @@ def dyna_draw(fig, world, data):
     board.set_title(title(data), fontsize="medium")
 
     def refresh(data):
-        mean, se = data["steps"]
+        mean, low, high = data["steps"]
         line.set_ydata(mean[1:])
-        band[0].remove()
-        band[0] = curve.fill_between(x, (mean - se)[1:], (mean + se)[1:], color="#d95f02", alpha=0.25, lw=0)
+        band[0] = _fill_band(curve, x, *_from_episode_2(low, high), band[0], color="#d95f02", alpha=0.25)
+        legend.get_title().set_text(band_label(data["result"].runs))
         heat.set_data(plot.state_grid(world, data["values"]))
         board.set_title(title(data), fontsize="medium")
 
     return refresh
+
+
+def _from_episode_2(low, high):
+    """The band's edges from episode 2 on (what the Dyna curve shows), or None, None: no band."""
+    return (None, None) if low is None else (low[1:], high[1:])
 
 
 def dyna_status(data) -> str:

@@ -7,9 +7,10 @@ per family (one-step, trace, sigmoidal, planning), which of its two members to s
 * middle, the accumulated reward;
 * right, the accumulated value updates, what the learning cost (log scale);
 
-each the mean of the runs with a band of ±1 standard error, one colour per family, and a status
-line with each agent's totals. What each control moves: the problem changes every curve and the
-axes; a family's dropdown replaces that family's curve (and its line in the status).
+each the mean of the runs with the 95 % t interval of the mean as a band (none from fewer than 5
+runs), one colour per family, and a status line with each agent's totals (with 95 % intervals).
+What each control moves: the problem changes every curve and the axes; a family's dropdown
+replaces that family's curve (and its line in the status).
 
 Every (problem, agent) is run once per session (``figures.closing_run``): the chapter's
 comparison has already run all of them at the panel's scale, so in a notebook run from the top no
@@ -22,7 +23,8 @@ import numpy as np
 from matplotlib.ticker import LogLocator, MaxNLocator, NullLocator
 
 from .. import figures, plot
-from .panel import LivePanel
+from ..stats import band_label
+from .panel import LivePanel, _fill_band, _interval_text, _mean_band
 
 __all__ = ["closing_compute", "closing_draw", "closing_status", "closing_panel"]
 
@@ -36,7 +38,8 @@ def closing_compute(*, problem="maze-15x15", runs=10, seed=0, **members):
 
     Returns a dict: ``problem``, ``world``, ``shortest``, and per family a dict with ``member``,
     ``result`` and the curves ``steps`` (trailing mean over 5 episodes), ``reward`` and ``updates``
-    (accumulated), each (mean, standard error)."""
+    (accumulated), each (mean, low, high): the mean over the runs and its 95 % t interval, low and
+    high None from fewer than 5 runs."""
     world = figures.closing_world(problem)
     data = {"problem": problem, "world": world, "shortest": figures.closing_shortest(problem), "families": {}}
     for family, options in figures.FAMILIES.items():
@@ -50,7 +53,7 @@ def closing_compute(*, problem="maze-15x15", runs=10, seed=0, **members):
             ("reward", np.cumsum(res.reward, axis=1)),
             ("updates", np.cumsum(res.updates, axis=1).astype(float)),
         ):
-            curves[key] = (values.mean(axis=0), values.std(axis=0) / np.sqrt(res.runs))
+            curves[key] = _mean_band(values)
         data["families"][family] = dict(member=member, result=res, curves=curves)
     return data
 
@@ -81,9 +84,8 @@ def closing_draw(fig, data):
     axes[2].set_yscale("log")
     axes[1].set_title("accumulated reward", fontsize="medium")
     axes[2].set_title("cost: accumulated value updates", fontsize="medium")
-    legend = axes[0].legend(
-        fontsize="x-small", loc="upper right", title=f"trailing mean over {SMOOTH} episodes", title_fontsize="x-small"
-    )
+    runs = next(iter(data["families"].values()))["result"].runs
+    legend = axes[0].legend(fontsize="x-small", loc="upper right", title=_legend_title(runs), title_fontsize="x-small")
     (shortest,) = axes[0].plot([], [], color="black", ls=":", lw=1)
     for ax in axes:
         _few_ticks(ax)
@@ -93,14 +95,13 @@ def closing_draw(fig, data):
             d = data["families"][family]
             x = np.arange(1, d["result"].episodes + 1)
             for ax, key in zip(axes, keys):
-                mean, se = d["curves"][key]
+                mean, low, high = d["curves"][key]
                 lines[family, key].set_data(x, mean)
-                if bands[family, key] is not None:
-                    bands[family, key].remove()
                 colour = figures.FAMILY_COLOURS[family]
-                bands[family, key] = ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.2, lw=0)
+                bands[family, key] = _fill_band(ax, x, low, high, bands[family, key], color=colour, alpha=0.2)
         for text, family in zip(legend.get_texts(), figures.FAMILY_COLOURS):
             text.set_text(f"{family}: {data['families'][family]['member']}")
+        legend.get_title().set_text(_legend_title(min(d["result"].runs for d in data["families"].values())))
         episodes = max(d["result"].episodes for d in data["families"].values())
         shortest.set_data([1, episodes], [data["shortest"]] * 2)
         for ax in axes:
@@ -121,14 +122,16 @@ def closing_draw(fig, data):
     return refresh
 
 
+def _legend_title(runs):
+    return f"trailing mean over {SMOOTH} episodes; {band_label(runs)}"
+
+
 def closing_status(data) -> str:
     parts = []
     for family, d in data["families"].items():
         res = d["result"]
-        reward = res.reward.sum(axis=1)
-        se = reward.std() / np.sqrt(res.runs)
         parts.append(
-            f"<b>{family}</b> {d['member']}: total reward {reward.mean():,.0f} ± {se:,.0f}, "
+            f"<b>{family}</b> {d['member']}: total reward {_interval_text(res.reward.sum(axis=1))}, "
             f"{res.steps.sum(axis=1).mean():,.0f} real steps, {res.updates.sum(axis=1).mean():,.0f} value updates"
         )
     return "<br>".join(parts)
@@ -159,7 +162,7 @@ def closing_panel(*, problem="maze-15x15", runs=10, seed=0, **members):
         lambda fig, data: closing_draw(fig, data),
         figsize=(12.0, 3.8),
         status=closing_status,
-        title=f"One agent of each family, side by side ({runs} runs, seed {seed}; bands ±1 standard error; "
+        title=f"One agent of each family, side by side ({runs} runs, seed {seed}; {band_label(runs)}; "
         "dotted: the shortest path)",
     )
 

@@ -25,11 +25,16 @@ The chapters' panels are built from these pieces in ``ch1.py``, ``ch2.py``, ...
 from __future__ import annotations
 
 import base64
+import functools
 import html
 import io
+import math
 import time
 
+import numpy as np
 from matplotlib.figure import Figure
+
+from ..stats import MIN_BAND_RUNS
 
 __all__ = ["LivePanel"]
 
@@ -148,6 +153,56 @@ def _embed_picture(view, figure, png):
     finally:
         view.syncing_data_url = syncing
     view._size = (figure.get_figwidth() * figure.dpi / ratio, figure.get_figheight() * figure.dpi / ratio)
+
+
+# -- the bands of the learning curves ----------------------------------------------------------------
+# Every panel's band is the 95 % t interval of the mean over the runs, the numbers of
+# ``rl.stats.band``: mean -/+ t(0.975, runs - 1) SD(ddof = 1) / sqrt(runs). From fewer than
+# ``rl.stats.MIN_BAND_RUNS`` runs no band is drawn and the label (``rl.stats.band_label``) says why.
+BAND_CONFIDENCE = 0.95
+
+
+@functools.cache
+def _half_width_factor(runs: int) -> float:
+    """t(0.975, runs - 1) / sqrt(runs): the 95 % half-width per unit SD. scipy's ``t.ppf`` is
+    computed once per number of runs (once per panel), not on every redraw."""
+    from scipy import stats
+
+    return float(stats.t.ppf(0.5 + BAND_CONFIDENCE / 2.0, runs - 1)) / math.sqrt(runs)
+
+
+def _mean_band(values):
+    """``(mean, low, high)`` over the runs of ``values`` (runs, points): the mean per point and its
+    95 % t interval, as ``rl.stats.band`` gives them; ``low`` and ``high`` are None (no band) with
+    fewer than ``MIN_BAND_RUNS`` runs."""
+    x = np.asarray(values, dtype=np.float64)
+    mean = x.mean(axis=0)
+    if x.shape[0] < MIN_BAND_RUNS:
+        return mean, None, None
+    half = _half_width_factor(x.shape[0]) * x.std(axis=0, ddof=1)
+    return mean, mean - half, mean + half
+
+
+def _fill_band(ax, x, low, high, old=None, **style):
+    """Replace the band ``old`` (a ``fill_between`` collection, or None) by the one between ``low``
+    and ``high``; None where there is no band (too few runs), so it disappears and comes back as
+    the runs cross ``MIN_BAND_RUNS``."""
+    if old is not None:
+        old.remove()
+    if low is None:
+        return None
+    return ax.fill_between(x, low, high, **({"lw": 0} | style))
+
+
+def _interval_text(values, fmt=",.0f") -> str:
+    """The mean of ``values`` (one number per run) and, from ``MIN_BAND_RUNS`` runs on, its 95 % t
+    interval: "1,234 (95 % interval 1,100 to 1,368)"."""
+    x = np.asarray(values, dtype=np.float64)
+    mean = float(x.mean())
+    if x.size < MIN_BAND_RUNS:
+        return f"{mean:{fmt}}"
+    half = _half_width_factor(x.size) * float(x.std(ddof=1))
+    return f"{mean:{fmt}} (95 % interval {mean - half:{fmt}} to {mean + half:{fmt}})"
 
 
 def _figure_view(figure):
