@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import ast
 import importlib.util
+import inspect
 import math
 import numbers
 from dataclasses import dataclass
@@ -216,6 +217,16 @@ class PartParam(Param):
 
 
 # -- parts -----------------------------------------------------------------------------------------
+class _Made:
+    """A part-valued default as a signature shows it: the factory's product, made when shown."""
+
+    def __init__(self, factory):
+        self.factory = factory
+
+    def __repr__(self):
+        return repr(self.factory())
+
+
 class Part:
     """Base class of learners and strategies: parameters from the declaration, nothing else."""
 
@@ -232,6 +243,18 @@ class Part:
                     params.pop(name, None)
                     params[name] = value
         cls._params = params
+        # The declared parameters as the constructor's signature: help(), inspect and tab completion
+        # show ``Sarsa(alpha=0.1, gamma=0.99, explore=EpsilonGreedy(epsilon=0.1), ...)``.
+        cls.__signature__ = inspect.Signature(
+            [
+                inspect.Parameter(
+                    n,
+                    inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                    default=_Made(p.default_factory) if isinstance(p, PartParam) else p.default,
+                )
+                for n, p in params.items()
+            ]
+        )
         # A named tuple class of its own per part: numba types a workspace by its class, and that
         # type is what selects the part's kernel at compile time. It is made here, with the class,
         # and lives on it (``Sarsa.Workspace``) so that pickle, and numba's on-disk cache, find it

@@ -91,3 +91,17 @@ def test_extra_records_are_saved_plotted_and_compared(tmp_path):
     assert changed != res
     assert res.mean("max_delta").shape == (5,)
     assert "updates" in res.curves() and "max_delta" in res.curves()
+
+
+def test_the_signature_is_the_declaration():
+    """help(), inspect and tab completion see the declared parameters, in order, with their defaults."""
+    import inspect
+
+    for entry in rl.registered("learner") + rl.registered("strategy"):
+        part = entry.part
+        sig = inspect.signature(part)
+        assert list(sig.parameters) == list(part.param_specs()), part.__name__
+        made = part()
+        for name, p in sig.parameters.items():
+            assert repr(p.default) == repr(getattr(made, name)), (part.__name__, name)
+    assert str(inspect.signature(rl.EpsilonGreedy)).startswith("(epsilon=0.1")
