@@ -499,11 +499,18 @@ def decided_comparison(fn, *, quiet=False) -> Report:
                 f"(rl.stats.runs_needed on the pilot): {more} runs than it justifies"
             )
 
-    def matches(i, _):
+    rerun = []  # the check's own run of the student's final runs, made once for both criteria
+
+    def final_difference():
         if not 2 <= runs <= e["max_runs"]:
             raise Fail(f"runs must lie between 2 and {e['max_runs']}, got {runs}")
-        final = early_learning_runs(runs, seed)
-        d = stats.difference(final["binary"], final["step -1"])
+        if not rerun:
+            final = early_learning_runs(runs, seed)
+            rerun.append(stats.difference(final["binary"], final["step -1"]))
+        return rerun[0]
+
+    def matches(i, _):
+        d = final_difference()
         want = (d.mean, d.low, d.high)
         if not all(_near(g, w, 1e-9) for g, w in zip(reported, want)):
             hint = " (that is mean(step -1) - mean(binary))" if _near(reported[0], -d.mean) else ""
@@ -514,10 +521,7 @@ def decided_comparison(fn, *, quiet=False) -> Report:
             )
 
     def decided(i, _):
-        if not 2 <= runs <= e["max_runs"]:
-            raise Fail(f"runs must lie between 2 and {e['max_runs']}, got {runs}")
-        final = early_learning_runs(runs, seed)
-        d = stats.difference(final["binary"], final["step -1"])
+        d = final_difference()
         if not d.excludes_zero:
             raise Fail(
                 f"on your {runs} runs from seed {seed} the interval is [{num(d.low)}, {num(d.high)}]: it includes 0, "

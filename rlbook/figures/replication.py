@@ -146,10 +146,7 @@ class Compared:
     @property
     def text(self) -> str:
         d = self.difference
-        return (
-            f"{self.a} − {self.b}, {self.metric}: {_num(d.mean)} [{_num(d.low)}, {_num(d.high)}] "
-            f"({d.n_a} vs {d.n_b} runs, {self.episodes})"
-        )
+        return _evidence_line(self.as_dict()) + f" ({d.n_a} vs {d.n_b} runs, {self.episodes})"
 
     def as_dict(self) -> dict:
         d = self.difference
@@ -180,11 +177,6 @@ class Exact:
 
     values: dict
     against: str = ""
-
-    @property
-    def text(self) -> str:
-        shown = ", ".join(f"{k} = {_num(v) if isinstance(v, float) else v}" for k, v in self.values.items())
-        return shown + (f" (against {self.against})" if self.against else "")
 
     def as_dict(self) -> dict:
         return {"type": "exact", "values": _plain(dict(self.values)), "against": self.against}
@@ -363,40 +355,20 @@ def scale_of(study: Study, data) -> dict:
 
 def entries(study: Study, rows, data) -> list:
     """The store's entries (plain dicts, JSON-ready) of one study's findings ``rows``."""
-    scale = scale_of(study, data)
-    described = study.describe(data)
-    out = []
-    for row in rows:
-        out.append(
-            {
-                "figure": ", ".join(study.figures),
-                "study": study.name,
-                "claim": row.finding,
-                "thesis": row.thesis,
-                "measured": row.measured,
-                "kind": row.kind,
-                "verdict": row.verdict.level,
-                "why": row.verdict.why,
-                "reading": row.reading,
-                "scale": described,
-                **scale,
-                "evidence": [e.as_dict() for e in row.evidence],
-            }
-        )
-    return out
+    head = {"figure": ", ".join(study.figures), "study": study.name}
+    return [head | _row_entry(row, study.describe(data), **scale_of(study, data)) for row in rows]
+
+
+def _evidence_line(e: dict) -> str:
+    """One item of evidence (its ``as_dict()``) in words, as the tables' evidence column shows it."""
+    if e["type"] == "difference":
+        return f"{e['a']} − {e['b']} ({e['metric']}): {_num(e['mean'])} [{_num(e['low'])}, {_num(e['high'])}]"
+    shown = ", ".join(f"{k} = {_num(v) if isinstance(v, float) else v}" for k, v in e["values"].items())
+    return shown + (f" (against {e['against']})" if e["against"] else "")
 
 
 def _evidence_text(entry) -> str:
-    parts = []
-    for e in entry["evidence"]:
-        if e["type"] == "difference":
-            parts.append(
-                f"{e['a']} − {e['b']} ({e['metric']}): {_num(e['mean'])} [{_num(e['low'])}, {_num(e['high'])}]"
-            )
-        else:
-            shown = ", ".join(f"{k} = {_num(v) if isinstance(v, float) else v}" for k, v in e["values"].items())
-            parts.append(shown + (f" (against {e['against']})" if e["against"] else ""))
-    return "; ".join(parts)
+    return "; ".join(_evidence_line(e) for e in entry["evidence"])
 
 
 class VerdictTable:
@@ -488,7 +460,8 @@ class VerdictTable:
     __repr__ = __str__
 
 
-def _row_entry(row: Finding, scale: str) -> dict:
+def _row_entry(row: Finding, scale: str, **counts) -> dict:
+    """A finding as a store entry (JSON-ready); ``counts``: its runs and episodes, when known."""
     return {
         "claim": row.finding,
         "thesis": row.thesis,
@@ -498,6 +471,7 @@ def _row_entry(row: Finding, scale: str) -> dict:
         "why": row.verdict.why,
         "reading": row.reading,
         "scale": scale,
+        **counts,
         "evidence": [e.as_dict() for e in row.evidence],
     }
 
