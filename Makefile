@@ -21,7 +21,7 @@ export MPLBACKEND := Agg
 # What lint and format look at (notebooks are excluded in pyproject.toml's [tool.ruff]).
 LINTED := rlbook tests benchmarks
 # The packages constraints.txt pins: everything that changes results, outputs or the tooling.
-PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest pytest-xdist tqdm scipy ruff selenium gymnasium hypothesis dask distributed
+PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest pytest-timeout pytest-xdist tqdm scipy ruff selenium gymnasium hypothesis dask distributed
 
 .PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean browser bundle
 
