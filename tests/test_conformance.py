@@ -69,8 +69,13 @@ def both_backends(world, agent, episodes, runs, seed, step_cap=0):
         Q[:] = agent.initial_q(mdp.n_states, mdp.n_actions, mdp.terminal)
         records = new_records(runs, episodes, agent, step_cap)
         lw, ew = agent.workspace(mdp), agent.explore.workspace(mdp)
+        ew_now = agent.explore.workspace(mdp)
+        if backend == "numba":
+            from rlbook.fast.explore import for_kernel
+
+            ew, ew_now = for_kernel(ew), for_kernel(ew_now)
         control = new_control(1)
-        args = (tables, agent.workspace(mdp), lw, agent.explore.workspace(mdp), ew, Q, streams, records, control, 0)
+        args = (tables, agent.workspace(mdp), lw, ew_now, ew, Q, streams, records, control, 0)
         if backend == "reference":
             # The reference loop gives its Generators back through a hook: record their final states.
             finals = {}

@@ -10,8 +10,10 @@ from rlbook.fast import loop
 
 def _signatures_of(kernel, agent, world):
     """The run loop's signatures whose learner and strategy workspaces are this agent's."""
+    from rlbook.fast.explore import for_kernel
+
     mdp = world.to_mdp()
-    names = (type(agent.workspace(mdp)).__name__, type(agent.explore.workspace(mdp)).__name__)
+    names = (type(agent.workspace(mdp)).__name__, type(for_kernel(agent.explore.workspace(mdp))).__name__)
     return [sig for sig in kernel.signatures if all(n in str(sig) for n in names)]
 
 
@@ -40,16 +42,23 @@ def test_a_learner_is_compiled_once_per_type_signature(make):
     assert len(loop.run_runs.overloads) == compiled
 
 
-def test_the_loop_compiles_for_new_types_only():
+def test_the_built_in_strategies_share_one_loop_per_learner():
     world = rl.problems.load("sutton-cliff")
     rl.run(world, rl.QLearning(alpha=0.5), episodes=1, backend="numba")
     n = len(loop.run_runs.overloads)
-    rl.run(world, rl.QLearning(alpha=0.5, explore=rl.Uniform()), episodes=1, backend="numba")
-    # A new strategy is a new workspace type: exactly one more signature, and only the first time.
-    assert len(loop.run_runs.overloads) in (n, n + 1)
-    m = len(loop.run_runs.overloads)
-    rl.run(world, rl.QLearning(alpha=0.3, explore=rl.Uniform()), episodes=1, backend="numba")
-    assert len(loop.run_runs.overloads) == m
+    # Every built-in strategy reaches the loop as the same ``Builtin`` type: nothing compiles again.
+    for strategy in (
+        rl.Greedy(),
+        rl.Uniform(),
+        rl.Boltzmann(0.5),
+        rl.MaxBoltzmann(0.1, 0.5),
+        rl.FrequencyBased(),
+        rl.RecencyBased(),
+        rl.ErrorBased(),
+        rl.EpsilonGreedy(0.3, decay=0.99),
+    ):
+        rl.run(world, rl.QLearning(alpha=0.5, explore=strategy), episodes=2, backend="numba")
+    assert len(loop.run_runs.overloads) == n
 
 
 def test_the_kernels_release_the_gil():

@@ -1,23 +1,27 @@
-"""The warm-up (`python -m rlbook.fast.warm`, run by `make lab`): one task per learner x strategy
-pair with kernels, and the DP sweeps, over a process pool."""
+"""The warm-up (`python -m rlbook.fast.warm`, run by `make lab`): one task per learner with kernels
+(its loop serves every built-in strategy), and the DP sweeps, over a process pool."""
 
 from __future__ import annotations
 
 import pytest
 
+import rlbook as rl
 from rlbook.parts import registered
 
 warm = pytest.importorskip("rlbook.fast.warm")
 
 
-def test_the_tasks_are_every_pair_with_kernels_once_then_dp():
+def test_the_tasks_are_every_learner_with_kernels_once_then_dp():
+    from rlbook.fast.explore import _kinds
+
     work = warm.tasks()
     learners = {e.part for e in registered("learner") if e.has_kernel and e.part.__module__.startswith("rlbook.")}
     strategies = {e.part for e in registered("strategy") if e.has_kernel and e.part.__module__.startswith("rlbook.")}
+    assert strategies <= set(_kinds())  # every strategy of rlbook's is in the shared table
     assert work[-1] == (None, None)
-    pairs = work[:-1]
-    assert len(pairs) == len(set(pairs)) == len(learners) * len(strategies)
-    assert {learner for learner, _ in pairs} == learners and {s for _, s in pairs} == strategies
+    loops = work[:-1]
+    assert len(loops) == len(set(loops)) == len(learners) == 8
+    assert {learner for learner, _ in loops} == learners and {s for _, s in loops} == {rl.EpsilonGreedy}
 
 
 def test_jobs_come_from_the_argument_or_the_environment(monkeypatch):

@@ -1,8 +1,9 @@
 """Numba twin of ``rlbook/agents/loop.py``: the one run loop every learner shares.
 
-``run_runs`` is compiled once per (learner, strategy) pair: the learner's episode kernel and the
-strategy's select kernel are found from their workspaces' classes at compile time (``episode``
-and ``restore`` below, ``rlbook/fast/explore.py``) and inlined, so the loop runs with no dispatch.
+``run_runs`` is compiled once per learner: the learner's episode kernel is found from its
+workspace's class at compile time (``episode`` and ``restore`` below) and inlined. The built-in
+strategies arrive as one shared workspace type and are told apart by a switch on their kind
+(``Builtin`` in ``rlbook/fast/explore.py``); any other strategy gets a loop of its own.
 
 It is compiled with ``_nrt=False`` (no reference counting): it allocates nothing, and the arrays
 it is given stay alive for the call, held by the Python caller. Otherwise each inlined helper that

@@ -5,10 +5,11 @@ cached on disk (``rlbook/fast/__init__.py``); a stamp in the cache folder, which
 package's sources, records that this folder is warm, so later starts skip the work. Without numba
 there is nothing to compile: it says so and exits 0 (the chapters then run on the reference backend).
 
-The work is one task per learner x strategy pair (each compiles that pair's run loop) and one for
-the DP sweeps. The tasks run on a process pool over the cores (``RLBOOK_WARM_JOBS``, default all;
-1 compiles in this process), all writing to the one on-disk cache, which numba writes through
-temporary files and renames. A bar counts the pairs done and estimates the time left from them.
+The work is one task per learner (each compiles that learner's run loop, which serves every
+built-in strategy) and one for the DP sweeps. The tasks run on a process pool over the cores
+(``RLBOOK_WARM_JOBS``, default all; 1 compiles in this process), all writing to the one on-disk
+cache, which numba writes through temporary files and renames. A bar counts the loops compiled and
+estimates the time left from them.
 """
 
 from __future__ import annotations
@@ -24,18 +25,26 @@ STAMP = Path(CACHE_DIR) / "warm.stamp" if NUMBA else None
 
 
 def tasks() -> list:
-    """``(learner, strategy)`` classes for every registered pair of rlbook's own parts that have
-    kernels, then ``(None, None)``: the DP sweeps."""
+    """``(learner, strategy)`` classes, one per compiled run loop, then ``(None, None)``: the DP sweeps.
+
+    The built-in strategies share one loop per learner (``Builtin`` in ``rlbook/fast/explore.py``),
+    so each learner needs one task, with any built-in strategy; a strategy of rlbook's with its own
+    workspace type would need one per learner."""
+    from ..explore import EpsilonGreedy
     from ..parts import registered
+    from .explore import _kinds
 
     def own(kind):
         return [e.part for e in registered(kind) if e.has_kernel and e.part.__module__.startswith("rlbook.")]
 
-    return [(learner, strategy) for learner in own("learner") for strategy in own("strategy")] + [(None, None)]
+    separate = [s for s in own("strategy") if s not in _kinds()]
+    return [(learner, strategy) for learner in own("learner") for strategy in [EpsilonGreedy, *separate]] + [
+        (None, None)
+    ]
 
 
 def compile_task(learner, strategy) -> None:
-    """Compile (or load) one pair's run loop on a tiny world; ``(None, None)``: the DP sweeps."""
+    """Compile (or load) one learner's run loop (with ``strategy``) on a tiny world; ``(None, None)``: the DP sweeps."""
     import numpy as np
 
     from .. import dp
@@ -60,9 +69,9 @@ def _jobs(jobs) -> int:
 
 
 def warm(jobs=None, progress=False) -> float:
-    """Compile (or load) the run loop for every registered learner with every registered strategy
-    that have kernels, and the DP sweeps, on ``jobs`` processes (default: ``RLBOOK_WARM_JOBS`` or
-    every core); ``progress``: a bar of the pairs done. Returns the seconds it took."""
+    """Compile (or load) the run loop of every registered learner that has kernels (one serves every
+    built-in strategy), and the DP sweeps, on ``jobs`` processes (default: ``RLBOOK_WARM_JOBS`` or
+    every core); ``progress``: a bar of the loops done. Returns the seconds it took."""
     t0 = time.perf_counter()
     work = tasks()
     jobs = min(_jobs(jobs), len(work))
