@@ -274,7 +274,7 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
         from .fast import loop
         from .fast.explore import for_kernel
 
-        kernel = loop.run_runs_uncached if _uses_outside_kernels(agent) else loop.run_runs
+        kernel = loop.run_runs_uncached if _uses_outside_kernels(agent) else loop.run_runs_for(type(agent))
         explore0 = for_kernel(explore0)  # the built-in strategies share one compiled loop per learner
         args = [
             (world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, w)

@@ -98,7 +98,9 @@ def both_backends(world, agent, episodes, runs, seed, step_cap=0):
         else:
             from rlbook.run import _uses_outside_kernels
 
-            kernel = fast_loop.run_runs_uncached if _uses_outside_kernels(agent) else fast_loop.run_runs
+            kernel = (
+                fast_loop.run_runs_uncached if _uses_outside_kernels(agent) else fast_loop.run_runs_for(type(agent))
+            )
             kernel(*args)
         out[backend] = (records, Q, streams)
     return out

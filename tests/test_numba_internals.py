@@ -284,7 +284,7 @@ def test_namedtuple_argument_round_trips_through_the_disk_cache(tmp_path):
 # -- the source-keyed cache folder (rlbook/fast/__init__.py) -------------------------------------
 
 
-def test_kernel_cache_paths_are_keyed_by_the_source_hash():
+def test_rlbook_kernels_are_cached_under_the_hash_of_what_they_depend_on():
     import importlib
     import pkgutil
 
@@ -292,6 +292,7 @@ def test_kernel_cache_paths_are_keyed_by_the_source_hash():
     from numba.core.dispatcher import Dispatcher
 
     import rlbook.fast as fast
+    from rlbook.fast import cache
 
     assert len(fast.SOURCE_HASH) == 16 and Path(fast.CACHE_DIR).name == fast.SOURCE_HASH
     assert numba.config.CACHE_DIR == os.environ["NUMBA_CACHE_DIR"] == fast.CACHE_DIR
@@ -300,10 +301,77 @@ def test_kernel_cache_paths_are_keyed_by_the_source_hash():
         module = importlib.import_module(info.name)
         for name, obj in vars(module).items():
             if isinstance(obj, Dispatcher) and not isinstance(obj._cache, NullCache):
-                cached[f"{info.name}.{name}"] = Path(obj.stats.cache_path)
-    assert cached, "found no cached kernel in rlbook.fast"
-    elsewhere = {name: str(path) for name, path in cached.items() if not path.is_relative_to(fast.CACHE_DIR)}
-    assert not elsewhere, f"kernels cached outside the source-keyed folder {fast.CACHE_DIR}: {elsewhere}"
+                cached[f"{info.name}.{name}"] = (Path(obj.stats.cache_path), obj.py_func.__code__.co_filename)
+    assert len(cached) > 10, f"found too few cached kernels in rlbook.fast: {sorted(cached)}"
+    wrong = {
+        name: str(path)
+        for name, (path, file) in cached.items()
+        if path != fast.cache_base() / "modules" / cache.closure_hash((str(Path(file).resolve()),))
+    }
+    assert not wrong, f"kernels not cached under the hash of their own file's closure: {wrong}"
+
+
+def test_each_loop_depends_on_its_own_learner_and_no_chapter_code():
+    import rlbook as rl
+    from rlbook.fast import cache, loop
+
+    root = cache.PACKAGE_ROOT
+
+    def files(learner):
+        return {p.relative_to(root).as_posix() for p in cache.closure(loop.run_runs_for(learner).py_func.cache_roots)}
+
+    one_step, traces, planning = files(rl.Sarsa), files(rl.SarsaLambda), files(rl.DynaQ)
+    shared = {"fast/loop.py", "fast/core.py", "fast/explore.py", "fast/greedy.py", "explore.py", "parts.py"}
+    assert shared <= one_step & traces & planning
+    assert "fast/onestep.py" in one_step and "fast/traces.py" in traces and "fast/planning.py" in planning
+    assert "fast/traces.py" not in one_step | planning and "fast/onestep.py" not in traces | planning
+    for closure in (one_step, traces, planning):
+        assert not {f for f in closure if f.split("/")[0] in ("figures", "widgets", "check", "plot.py")}, closure
+    assert files(rl.Sarsa) == files(rl.QLearning)  # one module, one key
+
+
+def test_a_relative_import_resolves_to_the_module_or_the_package(tmp_path):
+    from rlbook.fast import cache
+
+    core = cache.PACKAGE_ROOT / "fast" / "core.py"
+    found = {p.relative_to(cache.PACKAGE_ROOT).as_posix() for p in cache.imported_files(core)}
+    assert "agents/core.py" in found  # from ..agents.core import ...
+    assert "fast/__init__.py" not in found and "agents/__init__.py" not in found
+
+
+EDIT_CHILD = """
+import json, rlbook as rl
+from rlbook.fast import loop
+world = rl.GridWorld.from_text("S.\\n.G")
+out = {}
+for learner in (rl.Sarsa, rl.SarsaLambda):
+    rl.run(world, learner(), episodes=2, backend="numba", progress=False)
+    stats = loop.run_runs_for(learner).stats
+    out[learner.__name__] = [sum(stats.cache_hits.values()), sum(stats.cache_misses.values())]
+print(json.dumps(out))
+"""
+
+
+def test_an_edit_recompiles_only_the_kernels_that_depend_on_it(tmp_path):
+    copy = tmp_path / "rlbook"
+    shutil.copytree(ROOT / "rlbook", copy, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(tmp_path), MPLBACKEND="Agg")
+    env.pop("RLBOOK_PROGRESS", None)
+
+    def run():
+        proc = subprocess.run(
+            [sys.executable, "-c", EDIT_CHILD], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=400
+        )
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        return json.loads(proc.stdout.strip().splitlines()[-1])
+
+    assert run() == {"Sarsa": [0, 1], "SarsaLambda": [0, 1]}  # cold: both compile
+    with open(copy / "fast" / "traces.py", "a") as f:
+        f.write("# an edit\n")
+    assert run() == {"Sarsa": [1, 0], "SarsaLambda": [0, 1]}  # only the trace learner's loop compiles again
+    with open(copy / "figures" / "ch2.py", "a") as f:
+        f.write("# an edit\n")
+    assert run() == {"Sarsa": [1, 0], "SarsaLambda": [1, 0]}  # a chapter module: nothing compiles
 
 
 def test_cache_files_land_in_the_hashed_folder(tmp_path):

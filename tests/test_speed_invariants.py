@@ -29,23 +29,24 @@ def _signatures_of(kernel, agent, world):
 def test_a_learner_is_compiled_once_per_type_signature(make):
     world = rl.problems.load("maze-15x15")
     rl.run(world, make(0.5), episodes=2, runs=2, backend="numba")
-    before = _signatures_of(loop.run_runs, make(0.5), world)
+    kernel = loop.run_runs_for(type(make(0.5)))
+    before = _signatures_of(kernel, make(0.5), world)
     # Earlier tests may have compiled this pair for other table types (read-only or not): each
     # type signature is there once, and this world's is among them.
     assert before and len({str(sig) for sig in before}) == len(before), before
-    compiled = len(loop.run_runs.overloads)
+    compiled = len(kernel.overloads)
     # Other parameter values, more runs and episodes, several threads, another world of the same
     # table types: the same machine code, nothing compiled again.
     rl.run(world, make(0.1), episodes=3, runs=5, seed=4, backend="numba", n_jobs=-1)
     rl.run(rl.problems.load("sutton-cliff"), make(0.2), episodes=2, runs=1, backend="numba")
-    assert _signatures_of(loop.run_runs, make(0.5), world) == before
-    assert len(loop.run_runs.overloads) == compiled
+    assert _signatures_of(kernel, make(0.5), world) == before
+    assert len(kernel.overloads) == compiled
 
 
 def test_the_built_in_strategies_share_one_loop_per_learner():
     world = rl.problems.load("sutton-cliff")
     rl.run(world, rl.QLearning(alpha=0.5), episodes=1, backend="numba")
-    n = len(loop.run_runs.overloads)
+    n = len(loop.run_runs_for(rl.QLearning).overloads)
     # Every built-in strategy reaches the loop as the same ``Builtin`` type: nothing compiles again.
     for strategy in (
         rl.Greedy(),
@@ -58,12 +59,12 @@ def test_the_built_in_strategies_share_one_loop_per_learner():
         rl.EpsilonGreedy(0.3, decay=0.99),
     ):
         rl.run(world, rl.QLearning(alpha=0.5, explore=strategy), episodes=2, backend="numba")
-    assert len(loop.run_runs.overloads) == n
+    assert len(loop.run_runs_for(rl.QLearning).overloads) == n
 
 
 def test_the_kernels_release_the_gil():
     # Two worker threads can only run at once if the compiled loop lets go of the GIL.
-    assert loop.run_runs.targetoptions.get("nogil") is True
+    assert loop.run_runs_for(rl.SarsaLambda).targetoptions.get("nogil") is True
     assert loop.run_runs_uncached.targetoptions.get("nogil") is True
 
 

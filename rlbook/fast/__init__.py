@@ -18,19 +18,22 @@ The run loop is compiled with ``_nrt=False`` (no reference counting): it allocat
 numba's per-step reference counting of the arrays passed to inlined helpers otherwise doubled the
 cost of a step. A kernel inlined into it must not allocate.
 
-The on-disk cache is keyed by the package's sources. numba checks only the file that defines a
-cached function, but the kernels inline helpers from other files (``core.py``, ``explore.py``),
-so after a pull an edited helper could still run from a stale cached kernel. Importing this
-package (which Python does before any ``rlbook.fast`` submodule) therefore hashes the sources a
-kernel can depend on (``KERNEL_SOURCES``: path and bytes, sorted by path) with numba's version,
-and points numba at
-``<base>/<hash>``: ``base`` is ``$NUMBA_CACHE_DIR`` when set (the Makefile sets ``.numba_cache``),
-else ``$XDG_CACHE_HOME/rlbook-numba`` or ``~/.cache/rlbook-numba``. Any change to any source file
-is a new folder and a full recompile; old folders are not deleted (``make clean`` removes the
-Makefile's cache, the other one may be deleted by hand at any time). Both ``numba.config.CACHE_DIR``
+The on-disk cache is keyed by module (``rlbook/fast/cache.py``). numba checks only the file that
+defines a cached function, but the kernels inline helpers from other files and the run loop inlines
+a learner's episode, so a stale kernel could survive an edit. Each of rlbook's cached functions is
+therefore filed under ``<base>/modules/<hash>``, the hash of the files it can depend on (its file,
+or for a learner's loop the loop, the learner's module and its kernel's, and all they import from
+rlbook), and that hash is the stamp numba checks. An edit recompiles the kernels whose files it
+touches and no others; editing a chapter module, a plot or a test recompiles nothing. ``base`` is
+``$NUMBA_CACHE_DIR`` when set (the Makefile sets ``.numba_cache``), else ``$XDG_CACHE_HOME/rlbook-numba``
+or ``~/.cache/rlbook-numba``. Old folders are not deleted (``make clean`` removes the Makefile's
+cache; the other may be deleted by hand at any time).
+
+Functions decorated with ``cache=True`` outside the package keep numba's own rules, in
+``<base>/<SOURCE_HASH>``: a hash of all the kernel sources (``KERNEL_SOURCES``) with numba's version,
+which also names the warm-up's stamp (``rlbook/fast/warm.py``). Both ``numba.config.CACHE_DIR``
 (read when a function is decorated) and the environment variable (numba's compiler reloads its
-config from the environment, and child processes inherit it) are set; functions decorated with
-``cache=True`` elsewhere after this import are cached in the same folder.
+config from the environment, and child processes inherit it) point there.
 
 Without numba (a browser's Python has none) this package still imports, so that ``rl.register``
 can find a kernel's module, but sets nothing up: ``NUMBA`` is False and ``SOURCE_HASH`` and
@@ -108,6 +111,9 @@ if NUMBA:
     CACHE_DIR = str(cache_base() / SOURCE_HASH)
     os.environ["NUMBA_CACHE_DIR"] = CACHE_DIR
     _numba_config.CACHE_DIR = CACHE_DIR
+    from . import cache as _cache  # rlbook's own kernels: keyed by the files each depends on
+
+    _cache.install(cache_base())
 else:  # nothing is compiled, so nothing is cached; leave the environment alone
     SOURCE_HASH = CACHE_DIR = None
 

@@ -23,7 +23,10 @@ loop would keep running an edited kernel's old code.
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
+import types
 
 from numba import njit
 from numba.extending import overload
@@ -165,5 +168,20 @@ def _ticks_to_seconds(times, done, start, c_start):
         times[e] *= scale
 
 
-run_runs = njit(cache=True, nogil=True, _nrt=False)(_run_runs)
+@functools.cache
+def run_runs_for(learner_class):
+    """The run loop compiled for one learner, on the disk cache under the files it depends on: this
+    file, the learner's module and its kernel's module, with what they import
+    (``rlbook/fast/cache.py``). Editing one learner's kernel then recompiles that learner's loop only."""
+    from ..parts import entry
+
+    kernel = entry(learner_class).kernel_function("episode")
+    kernel = getattr(kernel, "py_func", kernel)
+    loop = types.FunctionType(_run_runs.__code__, _run_runs.__globals__, _run_runs.__name__)
+    loop.__qualname__ = _run_runs.__qualname__
+    loop.cache_roots = (__file__, inspect.getfile(learner_class), inspect.getfile(kernel))
+    loop.cache_name = learner_class.__name__
+    return njit(cache=True, nogil=True, _nrt=False)(loop)
+
+
 run_runs_uncached = njit(cache=False, nogil=True, _nrt=False)(_run_runs)
