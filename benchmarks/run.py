@@ -18,6 +18,7 @@ import json
 import os
 import platform
 import random
+import resource
 import shutil
 import statistics
 import subprocess
@@ -644,12 +645,29 @@ def run_child(code, env=None):
     return json.loads(proc.stdout.strip().splitlines()[-1]) | {"process": wall}
 
 
+def _warm_up(jobs, cache, edit=None):
+    """CPU seconds (this child and its workers, user + system) and wall seconds of
+    ``python -m rlbook.fast.warm`` on ``jobs`` processes with the cache folder ``cache``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache, RLBOOK_WARM_JOBS=str(jobs))
+    subprocess.run([sys.executable, "-m", "rlbook.fast.warm"], env=env, cwd=ROOT, check=True, capture_output=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"cpu": cpu, "wall": wall, "jobs": jobs}
+
+
 def section_compile():
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         cold = run_child(STARTUP, env)
         cached = run_child(STARTUP, env)
-    return {"cold": cold, "cached": cached}
+    with tempfile.TemporaryDirectory() as cache:
+        warm_one = _warm_up(1, cache)  # every kernel, cold, in one process: the CPU it costs
+    with tempfile.TemporaryDirectory() as cache:
+        warm_all = _warm_up(os.cpu_count() or 1, cache)  # as `make lab` runs it: over the cores
+    return {"cold": cold, "cached": cached, "warm_one": warm_one, "warm_all": warm_all}
 
 
 # -- (5) memory ------------------------------------------------------------------------------------
@@ -913,6 +931,15 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds, m
         )
         add("")
         add(
+            "The trade-off of compiling once per learner (issue 18): the eight built-in strategies reach the "
+            "loop as one named tuple and a switch on their kind picks the code at each action, so a learner's "
+            "loop serves them all. Kept inline in the step (`forceinline`), the switch costs a predicted "
+            "branch: against the tree before the change, the same 4 x 500 x 2000 Q-learning call timed in "
+            "alternated pairs of whole processes (8 pairs, 2026-12-22) took 1.01x the time (median, pairs "
+            "0.83-1.32). Left a call, it passed the whole tuple at every step and ran at 0.2-0.3x the C program."
+        )
+        add("")
+        add(
             "Where the rest goes: the C program hard-codes the 4x12 grid and uses xorshift128+; the kernel "
             "reads the general outcome tables (any world, slip, start distribution), draws NumPy's PCG64 "
             "stream (bit-identical to the reference backend), records five numbers and a clock reading per "
@@ -960,6 +987,15 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds, m
             f"| {label} | {t['import']:.2f} s | {t['learners']:.2f} s | {t['dp']:.2f} s | {t['total']:.2f} s | "
             f"{t['process']:.2f} s |"
         )
+    add("")
+    w1, wa = compile_["warm_one"], compile_["warm_all"]
+    add(
+        f"The whole warm-up (`python -m rlbook.fast.warm`, what `make lab` runs first: every learner's run "
+        f"loop, one per learner for all eight built-in strategies, and the DP sweeps), cold: "
+        f"{w1['cpu']:.0f} CPU s in one process ({w1['wall']:.0f} s wall); on {wa['jobs']} processes "
+        f"{wa['wall']:.0f} s wall ({wa['cpu']:.0f} CPU s). Before the strategies shared one loop per "
+        f"learner (issue 18), 65 learner x strategy loops compiled: about 570 CPU s."
+    )
     add("")
 
     add("## 5. Peak memory")

@@ -1,5 +1,8 @@
+import signal
 import sys
 from pathlib import Path
+
+import pytest
 
 # Let the tests import their shared helpers module.
 sys.path.insert(0, str(Path(__file__).parent))
@@ -45,3 +48,15 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name not in SPREAD:
             item.add_marker(pytest.mark.xdist_group(item.path.name))
+
+
+@pytest.fixture
+def sigint_raises():
+    """SIGINT raises KeyboardInterrupt during the test, as in a terminal or a Jupyter kernel, even when
+    the run started with SIGINT ignored (nohup, `make test &`): Python then installs no handler, and
+    ``_thread.interrupt_main`` does nothing."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -25,7 +25,10 @@ from rlbook.dp import NonConvergenceWarning
 LOOP = "S#G"
 
 CHILD = textwrap.dedent("""
-    import sys, time
+    import signal, sys, time
+    # A run started with SIGINT ignored (nohup, `make test &` in a script) hands that on to this child,
+    # and Python then installs no KeyboardInterrupt handler. A terminal or a Jupyter kernel does: so here.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     import numpy as np
     import rlbook as rl
 

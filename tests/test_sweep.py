@@ -300,7 +300,7 @@ class Stalled(Executor):
 
 
 @pytest.mark.parametrize("stop", [_thread.interrupt_main, STOP_REQUESTED.set], ids=["ctrl-c", "stop-button"])
-def test_a_stop_cancels_the_points_not_started(stop):
+def test_a_stop_cancels_the_points_not_started(stop, sigint_raises):
     """Ctrl-C (or the Simulator's Stop button) raises KeyboardInterrupt and cancels every pending point."""
     executor = Stalled()
     timer = threading.Timer(0.3, stop)
