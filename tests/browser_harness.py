@@ -61,6 +61,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def _end_with_the_test_run():
+    """In the server's process, before it starts: on Linux, ask the kernel to SIGTERM it when the
+    process that started it dies, however that dies (a time limit's exit, SIGKILL, a closed
+    terminal). The server is in a session of its own, so nothing else would stop it, and SIGTERM
+    makes it shut its kernels down too."""
+    import ctypes
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # not Linux: __exit__ still stops it after a normal end
+
+
 class Lab:
     """A JupyterLab server on a free localhost port, serving a temporary copy of some notebooks.
 
@@ -133,6 +146,7 @@ class Lab:
             stdout=self.log,
             stderr=subprocess.STDOUT,
             start_new_session=True,
+            preexec_fn=_end_with_the_test_run if sys.platform.startswith("linux") else None,
         )
         try:
             self._wait_until_up()
