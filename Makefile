@@ -49,7 +49,7 @@ $(WORK)/.copied:
 	touch $@
 
 warm: $(STAMP)
-	@$(BIN)/python -m rlbook.fast.warm
+	@$(BIN)/python -m rlbook.warmup
 
 lab: $(STAMP) $(WORK)/.copied warm
 	env -u MPLBACKEND $(BIN)/jupyter lab $(ROOT_FLAG) $(WORK)/

@@ -647,11 +647,11 @@ def run_child(code, env=None):
 
 def _warm_up(jobs, cache, edit=None):
     """CPU seconds (this child and its workers, user + system) and wall seconds of
-    ``python -m rlbook.fast.warm`` on ``jobs`` processes with the cache folder ``cache``."""
+    ``python -m rlbook.warmup`` on ``jobs`` processes with the cache folder ``cache``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     env = dict(os.environ, NUMBA_CACHE_DIR=cache, RLBOOK_WARM_JOBS=str(jobs))
-    subprocess.run([sys.executable, "-m", "rlbook.fast.warm"], env=env, cwd=ROOT, check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "rlbook.warmup"], env=env, cwd=ROOT, check=True, capture_output=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -990,7 +990,7 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds, m
     add("")
     w1, wa = compile_["warm_one"], compile_["warm_all"]
     add(
-        f"The whole warm-up (`python -m rlbook.fast.warm`, what `make lab` runs first: every learner's run "
+        f"The whole warm-up (`python -m rlbook.warmup`, what `make lab` runs first: every learner's run "
         f"loop, one per learner for all eight built-in strategies, and the DP sweeps), cold: "
         f"{w1['cpu']:.0f} CPU s in one process ({w1['wall']:.0f} s wall); on {wa['jobs']} processes "
         f"{wa['wall']:.0f} s wall ({wa['cpu']:.0f} CPU s). Before the strategies shared one loop per "

@@ -46,8 +46,9 @@ from .worlds.mdp import greedy_path
 
 __version__ = "0.1.0"
 
-# Modules that pull in matplotlib or numba load on first use, so `import rlbook` stays quick.
-_LAZY = ("plot", "widgets", "figures", "fast", "check")
+# Modules that pull in matplotlib or numba load on first use, so `import rlbook` stays quick (and
+# rl.testing, the parts' conformance checks, which only a part's author needs).
+_LAZY = ("plot", "widgets", "figures", "fast", "check", "testing")
 
 __all__ = [
     # worlds

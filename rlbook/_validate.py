@@ -12,6 +12,8 @@ import numbers
 
 import numpy as np
 
+MAX_STEPS = 2**62  # the bound on max_steps (an episode's length): far beyond any run, safe from overflow
+
 
 def _describe_interval(low, high, low_open, high_open) -> str:
     left = "(" if low_open else "["

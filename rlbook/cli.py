@@ -225,7 +225,7 @@ def _lab(args) -> int:
         return 0
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}  # Agg would hide every figure
     if not args.no_warm:  # as make lab: compile the kernels once, so the first lesson does not wait
-        status = subprocess.call([sys.executable, "-m", "rlbook.fast.warm"], env=env)
+        status = subprocess.call([sys.executable, "-m", "rlbook.warmup"], env=env)
         if status:
             raise ValueError(f"compiling the kernels failed (exit {status}); rlbook lab --no-warm skips it")
     return subprocess.call(command, env=env)

@@ -5,7 +5,7 @@ Each check gives one line, ``ok`` with what it found or ``fix:`` with what to do
 * Python, and the versions of the packages the course is tested with (``constraints.txt`` in a
   checkout; the ranges of the installed package's metadata otherwise);
 * numba: importable (else the chapters run on the slower reference backend), its cache folder
-  writable, and warm (the kernels compiled once, by ``python -m rlbook.fast.warm``);
+  writable, and warm (the kernels compiled once, by ``python -m rlbook.warmup``);
 * ipywidgets and its JupyterLab front end (``jupyterlab_widgets``, of the version ipywidgets asks
   for), ipympl and its front-end extension (``jupyter-matplotlib``, of the version ipympl speaks);
 * the matplotlib backend a notebook draws with (inline or ipympl; ``MPLBACKEND=Agg`` draws nothing).
@@ -123,7 +123,7 @@ def numba_importable() -> bool:
 def numba_cache() -> tuple:
     """``(the cache folder the kernels use, whether it holds the warm stamp)``."""
     from .fast import CACHE_DIR
-    from .fast.warm import STAMP
+    from .warmup import STAMP
 
     return Path(CACHE_DIR), STAMP.exists()
 
@@ -274,7 +274,7 @@ def check_numba() -> list:
                 "numba cache",
                 False,
                 f"{folder} is cold: the first run of each lesson compiles for a minute; "
-                "run python -m rlbook.fast.warm once",
+                "run python -m rlbook.warmup once",
             )
         )
     else:

@@ -71,7 +71,7 @@ from ._validate import check_choice, check_int, check_real
 from .greedy import TIE_TOL, first_best
 from .scale import note_reference_backend, numba_available
 from .workers import call_stoppable, new_control
-from .worlds.mdp import MDP
+from .worlds.mdp import as_mdp, policy_matrix  # checks at the door, shared with the learners (as dp.* too)
 
 __all__ = [
     "DPResult",
@@ -144,58 +144,6 @@ class AverageRewardResult(DPResult):
 # ---------------------------------------------------------------------------------------------
 # Input checks
 # ---------------------------------------------------------------------------------------------
-def as_mdp(world) -> MDP:
-    """Accept an MDP or anything with ``.to_mdp()`` (a GridWorld)."""
-    if hasattr(world, "to_mdp") and not isinstance(world, MDP):
-        world = world.to_mdp()
-    if not isinstance(world, MDP):
-        raise TypeError(f"mdp must be an rlbook MDP or have a .to_mdp() method, got {type(world).__name__}")
-    return world
-
-
-def policy_matrix(policy, n_states: int, n_actions: int) -> np.ndarray:
-    """Check ``policy`` and return it as an (S, A) matrix of action probabilities pi(a|s).
-
-    ``policy`` is either (S,) integer actions (a deterministic policy) or an (S, A) array whose
-    rows are probability distributions.
-    """
-    try:
-        arr = np.asarray(policy)
-    except Exception:
-        raise TypeError(f"policy must be an array, got {type(policy).__name__}") from None
-    if arr.ndim == 1:
-        if arr.shape != (n_states,):
-            raise ValueError(
-                f"policy must have shape ({n_states},) (one action per state) or "
-                f"({n_states}, {n_actions}) (action probabilities), got shape {arr.shape}"
-            )
-        if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
-            raise TypeError(f"policy of shape ({n_states},) must hold integer actions, got dtype {arr.dtype}")
-        if arr.min() < 0 or arr.max() >= n_actions:
-            bad = arr[(arr < 0) | (arr >= n_actions)][0]
-            raise ValueError(f"policy actions must be integers in [0, {n_actions - 1}], got {bad}")
-        pi = np.zeros((n_states, n_actions))
-        pi[np.arange(n_states), arr] = 1.0
-        return pi
-    if arr.ndim == 2:
-        if arr.shape != (n_states, n_actions):
-            raise ValueError(
-                f"policy must have shape ({n_states},) or ({n_states}, {n_actions}), got shape {arr.shape}"
-            )
-        try:
-            pi = np.array(arr, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise TypeError(f"policy must hold numbers, got dtype {arr.dtype}") from None
-        if not np.all(np.isfinite(pi)) or np.any(pi < 0):
-            raise ValueError("policy must hold probabilities >= 0 (finite), got a negative or non-finite entry")
-        sums = pi.sum(axis=1)
-        bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-9)
-        if bad.size:
-            raise ValueError(f"policy[{bad[0]}, :] must sum to 1 (a distribution over actions), got {sums[bad[0]]!r}")
-        return pi
-    raise ValueError(f"policy must have shape ({n_states},) or ({n_states}, {n_actions}), got shape {arr.shape}")
-
-
 def _check_values(name, V, n_states) -> np.ndarray:
     try:
         arr = np.array(V, dtype=np.float64)

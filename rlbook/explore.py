@@ -27,6 +27,9 @@ The order of random draws (the contract both backends keep):
 choice of ``a2`` in ``s2`` cannot see the step into ``s2``). It receives ``change``, how much the
 step moved Q(s, a). Schedules (``decay``) read ``ctx.episode``, the run's global episode index.
 
+Every built-in strategy also registers a ``policy`` function: its action probabilities in a state,
+written into an array, drawing nothing (what Expected SARSA's target needs).
+
 Adding a strategy: a ``Strategy`` subclass with its parameters declared, a ``select`` function
 below, its twin in ``rlbook/fast/explore.py``, and the ``@register(select=...)`` line. The
 conformance suite (``tests/test_conformance.py``) then tests it with every learner.
@@ -45,7 +48,8 @@ from .parts import Int, Part, Real, entry, register
 
 class Strategy(Part):
     """Base class of the exploration strategies. ``DRAWS``: the possible numbers of random draws
-    of one ``select`` on a Q row without ties (the conformance suite counts them)."""
+    of one ``select`` on a Q row without ties; ``rl.testing.check_part`` checks that every select
+    draws one of them and that each of them occurs."""
 
     example = "rl.EpsilonGreedy(0.1)"
     DRAWS: tuple = ()
@@ -83,6 +87,16 @@ def observe(explore, s, a, r, s2, change, ctx) -> None:
     fn = _function(explore, "observe")
     if fn is not None:
         fn(explore, s, a, r, s2, change, ctx)
+
+
+def policy(explore, Q, s, ctx, out) -> None:
+    """The strategy's action probabilities in state ``s``, written into ``out`` (one per action):
+    what ``select`` would choose with, as the strategy stands now, drawing nothing. Expected
+    SARSA's target and the DP view of a behaviour policy read them."""
+    fn = _function(explore, "policy")
+    if fn is None:
+        raise TypeError(f"{type(explore).part.__name__} registers no policy (its action probabilities)")
+    fn(explore, Q, s, ctx, out)
 
 
 # -- schedules -------------------------------------------------------------------------------------
@@ -147,6 +161,63 @@ def max_boltzmann_select(explore, Q, s, rng, ctx) -> int:
     return greedy_action(Q[s], rng)
 
 
+# -- their action probabilities (the ``policy`` role) -------------------------------------------------
+def greedy_probabilities(Q_s, mass, out) -> None:
+    """Add ``mass`` to the best actions of one row, shared equally among exact ties, as
+    ``greedy_action`` breaks them."""
+    best = max(Q_s)
+    n_best = 0
+    for a in range(len(Q_s)):
+        if Q_s[a] == best:
+            n_best += 1
+    for a in range(len(Q_s)):
+        if Q_s[a] == best:
+            out[a] += mass / n_best
+
+
+def boltzmann_probabilities(Q_s, T, mass, out) -> None:
+    """Add ``mass`` times the Boltzmann probabilities of one row, the weights of ``boltzmann_action``."""
+    best = max(Q_s)
+    total = 0.0
+    for a in range(len(Q_s)):
+        total += math.exp((Q_s[a] - best) / T)
+    for a in range(len(Q_s)):
+        out[a] += mass * (math.exp((Q_s[a] - best) / T) / total)
+
+
+def _fill(out, value) -> None:
+    for a in range(len(out)):
+        out[a] = value
+
+
+def greedy_policy(explore, Q, s, ctx, out) -> None:
+    _fill(out, 0.0)
+    greedy_probabilities(Q[s], 1.0, out)
+
+
+def uniform_policy(explore, Q, s, ctx, out) -> None:
+    _fill(out, 1.0 / len(out))
+
+
+def epsilon_greedy_policy(explore, Q, s, ctx, out) -> None:
+    epsilon = annealed(explore.epsilon, explore.decay, explore.floor, ctx.episode)
+    _fill(out, epsilon / len(out))
+    greedy_probabilities(Q[s], 1.0 - epsilon, out)
+
+
+def boltzmann_policy(explore, Q, s, ctx, out) -> None:
+    T = annealed(explore.T, explore.decay, explore.floor, ctx.episode)
+    _fill(out, 0.0)
+    boltzmann_probabilities(Q[s], T, 1.0, out)
+
+
+def max_boltzmann_policy(explore, Q, s, ctx, out) -> None:
+    epsilon = annealed(explore.epsilon, explore.decay, explore.floor, ctx.episode)
+    _fill(out, 0.0)
+    boltzmann_probabilities(Q[s], explore.T, epsilon, out)
+    greedy_probabilities(Q[s], 1.0 - epsilon, out)
+
+
 # -- directed strategies (thesis sec. 4.5, after Thrun 1992 and Wiering 1999) -----------------------
 # Each keeps an exploration value table, learnt like Q-learning with the value overwritten:
 #     Q_exp(s, a) <- R_exp(s, a) + gamma_exp * max_b Q_exp(s', b)
@@ -157,6 +228,11 @@ def directed_select(explore, Q, s, rng, ctx) -> int:
     if ctx.episode < explore.explore_episodes:
         return greedy_action(explore.Q_exp[s], rng)
     return greedy_action(Q[s], rng)
+
+
+def directed_policy(explore, Q, s, ctx, out) -> None:
+    _fill(out, 0.0)
+    greedy_probabilities(explore.Q_exp[s] if ctx.episode < explore.explore_episodes else Q[s], 1.0, out)
 
 
 def _learn_exploration_value(explore, s, a, r_exp, s2) -> None:
@@ -182,21 +258,21 @@ def _decay():
     return Real(1.0, 0.0, 1.0, low_open=True, doc="annealing: the value of episode k is value * decay**k (1: constant)")
 
 
-@register(select=greedy_select)
+@register(select=greedy_select, policy=greedy_policy)
 class Greedy(Strategy):
     """Always the best action by the current Q (random among ties): pure exploitation."""
 
     DRAWS = (0,)
 
 
-@register(select=uniform_select)
+@register(select=uniform_select, policy=uniform_policy)
 class Uniform(Strategy):
     """Every action equally likely, whatever Q says: pure exploration."""
 
     DRAWS = (1,)
 
 
-@register(select=epsilon_greedy_select)
+@register(select=epsilon_greedy_select, policy=epsilon_greedy_policy)
 class EpsilonGreedy(Strategy):
     """With probability ``epsilon`` a uniformly random action, otherwise the greedy one.
     ``decay`` < 1 anneals epsilon over the run's episodes, down to ``floor``."""
@@ -207,7 +283,7 @@ class EpsilonGreedy(Strategy):
     DRAWS = (1, 2)
 
 
-@register(select=boltzmann_select)
+@register(select=boltzmann_select, policy=boltzmann_policy)
 class Boltzmann(Strategy):
     """Boltzmann-Gibbs (softmax) selection, P(a|s) proportional to exp(Q(s, a) / T): a high
     temperature ``T`` explores evenly, a low one is nearly greedy. ``decay`` anneals T to ``floor``."""
@@ -222,7 +298,7 @@ class Boltzmann(Strategy):
         return {"weights": np.zeros(mdp.n_actions)}
 
 
-@register(select=max_boltzmann_select)
+@register(select=max_boltzmann_select, policy=max_boltzmann_policy)
 class MaxBoltzmann(Strategy):
     """With probability ``epsilon`` a Boltzmann(T) choice, otherwise the greedy one (the thesis's
     Max-Boltzmann, sec. 4.4). ``decay`` anneals epsilon to ``floor``."""
@@ -247,7 +323,7 @@ class _Directed(Strategy):
     DRAWS = (0, 1)
 
 
-@register(select=directed_select, observe=frequency_observe)
+@register(select=directed_select, observe=frequency_observe, policy=directed_policy)
 class FrequencyBased(_Directed):
     """Directed exploration by counts: R_exp(s, a) = -n(s, a) / c, so the least tried pairs (and the
     paths towards them, through gamma_exp) look best (thesis eq. 4.1)."""
@@ -258,7 +334,7 @@ class FrequencyBased(_Directed):
         return {"Q_exp": np.zeros((mdp.n_states, mdp.n_actions)), "count": np.zeros((mdp.n_states, mdp.n_actions))}
 
 
-@register(select=directed_select, observe=recency_observe)
+@register(select=directed_select, observe=recency_observe, policy=directed_policy)
 class RecencyBased(_Directed):
     """Directed exploration by recency: R_exp(s, a) = -t / c with t the run's step counter, so the
     least recently tried pair looks best."""
@@ -269,7 +345,7 @@ class RecencyBased(_Directed):
         return {"Q_exp": np.zeros((mdp.n_states, mdp.n_actions)), "clock": np.zeros(1, dtype=np.int64)}
 
 
-@register(select=directed_select, observe=error_observe)
+@register(select=directed_select, observe=error_observe, policy=directed_policy)
 class ErrorBased(_Directed):
     """Directed exploration by learning progress: R_exp(s, a) = (Q_new(s, a) - Q_old(s, a)) / c, the
     change the real step made to its own Q value (whatever the learner), so pairs whose values

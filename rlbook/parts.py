@@ -368,14 +368,19 @@ class Entry:
 REGISTRY: dict[type, Entry] = {}
 
 # The functions each role provides: required ones first, then optional ones.
-ROLES = {"learner": (("episode",), ()), "strategy": (("select",), ("observe",))}
+# A learner's optional functions are the pieces its episode asks for: ``one_step_episode``
+# (rlbook/agents/onestep.py) asks for a ``target`` or an ``update``.
+ROLES = {
+    "learner": (("episode",), ("target", "update")),
+    "strategy": (("select",), ("observe", "policy")),
+}
 
 
 def register(*, kernel="auto", **functions):
     """Class decorator: register a part with its reference functions and its kernel.
 
     ``kernel``: the kernel function name(s) in the mirrored ``rlbook.fast`` module (a string for the
-    one required function, e.g. ``"sarsa_episode"``, or a dict of role function -> name), or
+    one required function, e.g. ``"dyna_q_episode"``, or a dict of role function -> name), or
     ``"module:name"``, or compiled function objects; ``"auto"`` takes the reference functions'
     own names; ``None`` registers a reference-only part.
     """
@@ -396,6 +401,13 @@ def register(*, kernel="auto", **functions):
         for key, fn in functions.items():
             if not callable(fn):
                 raise TypeError(f"register({cls.__name__}): {key} must be a function, got {fn!r}")
+        # An episode that is a shared skeleton names the pieces it needs (one of them at least).
+        needs = getattr(functions.get("episode"), "needs_one_of", ())
+        if needs and not any(f in functions for f in needs):
+            raise TypeError(
+                f"register({cls.__name__}): its episode, {functions['episode'].__name__}, needs "
+                f"{' or '.join(needs)}= as well (the piece it asks the learner for)"
+            )
         REGISTRY[cls] = Entry(cls, role, dict(functions), _resolve_kernel(cls, kernel, functions))
         return cls
 
@@ -405,7 +417,8 @@ def register(*, kernel="auto", **functions):
 def entry(part) -> Entry:
     """The registry entry of a part (instance or class), or a TypeError that says how to register."""
     cls = part if isinstance(part, type) else type(part)
-    found = REGISTRY.get(cls)
+    # A subclass of a registered part inherits its registration (the nearest registered class).
+    found = next((REGISTRY[c] for c in cls.__mro__ if c in REGISTRY), None)
     if found is None:
         raise TypeError(
             f"{cls.__name__} is not registered: decorate the class with "
@@ -438,6 +451,13 @@ def _resolve_kernel(cls, kernel, functions):
         module = module or _mirror_module(functions[key])
         _check_defined(cls, module, name)
         resolved[key] = (module, name)
+    uncovered = [key for key in functions if key not in resolved]
+    if uncovered:
+        raise TypeError(
+            f"register({cls.__name__}): kernel= gives no kernel for {', '.join(map(repr, uncovered))}; "
+            "give one for every function registered (a dict of role -> kernel), or kernel=None to run "
+            "on the reference backend only"
+        )
     return resolved
 
 

@@ -28,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._validate import check_choice, check_int
+from ._validate import MAX_STEPS, check_choice, check_int
 from .agents.base import Learner
 from .agents.loop import Records, raise_if_diverged, run_runs
 from .parts import entry, kernel_missing
@@ -37,7 +37,6 @@ from .scale import note_reference_backend, numba_available
 from .workers import new_control, progress, run_workers
 
 BACKENDS = ("auto", "numba", "reference")
-MAX_STEPS = 2**62  # the bound on an episode's length: far beyond any run, safe from overflow
 MAX_RECORD_BYTES = 4 * 2**30  # the records of one call (runs x episodes, or the per-step buffers)
 DEFAULT_STEP_CAP = 100_000  # per-step records kept per run when step_records=True
 
@@ -224,8 +223,11 @@ def new_records(runs, episodes, agent, step_cap) -> Records:
 
 
 def _uses_outside_kernels(agent) -> bool:
-    """Whether a part's kernel lives outside the package (then the run loop is not cached)."""
+    """Whether a part or its kernel lives outside the package (then the run loop is not cached:
+    the cache watches the package's files only)."""
     for part in agent.parts():
+        if not type(part).__module__.startswith("rlbook."):
+            return True
         for ref in entry(part).kernel.values():
             module = ref[0] if isinstance(ref, tuple) else getattr(ref, "__module__", "")
             if not module.startswith("rlbook."):
@@ -320,10 +322,50 @@ def _compile(kernel, args):
     """Compile (or load from the on-disk cache) the loop for these argument types, in this thread.
     Compilation cannot be interrupted anyway; doing it here keeps it out of the progress bar."""
     from numba import typeof
+    from numba.core.errors import TypingError
 
     signature = tuple(typeof(a) for a in args)
     if signature not in kernel.overloads:
-        kernel.compile(signature)
+        try:
+            kernel.compile(signature)
+        except TypingError as error:
+            raise _kernel_error(error, args) from None
+
+
+# numba's words when code compiled without reference counting (``_nrt=False``) makes an array.
+_ALLOCATES = "Only accept returning of array passed into the function as argument"
+
+
+def _kernel_error(error, args) -> Exception:
+    """numba's 50-line TypingError in one paragraph that says what to change; numba's own text
+    stays on ``.numba_message``."""
+    import re
+
+    text = str(error)
+    places = [
+        (len(indent), f"{file}, line {line}")
+        for indent, file, line in re.findall(r'(?m)^(\s*)File "([^"]+)", line (\d+):', text)
+        if "site-packages" not in file and "rlbook/fast/" not in file
+    ]
+    where = f" (at {max(places)[1]})" if places else ""
+    parts = ", ".join(type(ws).part.__name__ for ws in (args[1], args[3]) if hasattr(type(ws), "part"))
+    if _ALLOCATES in text:
+        message = (
+            f"a numba kernel of {parts or 'this agent'} allocates an array{where}. The run loop is compiled "
+            "without numba's reference counting, so that no step pays for it, and nothing may be allocated "
+            "inside it: declare the array in the part's ARRAYS and arrays(mdp), and each run gets it, "
+            "allocated once, in its workspace. Or run with backend='reference'."
+        )
+    else:
+        last = [line.strip() for line in text.splitlines() if line.strip()][-12:]
+        message = (
+            f"numba could not compile the run loop for {parts or 'this agent'}{where}: a kernel uses something "
+            "numba cannot type, or a role's kernel does not take the arguments its reference takes "
+            f"(rlbook/parts.py lists the roles). numba's last words: {' | '.join(last[:4])}"
+        )
+    exc = TypeError(message)
+    exc.numba_message = text
+    return exc
 
 
 class _Callback:

@@ -2,7 +2,12 @@ import signal
 import sys
 from pathlib import Path
 
+import matplotlib
 import pytest
+
+# Every test draws off screen, with or without `make test`'s MPLBACKEND=Agg; set before any test
+# module imports pyplot.
+matplotlib.use("Agg")
 
 # Let the tests import their shared helpers module.
 sys.path.insert(0, str(Path(__file__).parent))
@@ -48,6 +53,16 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name not in SPREAD:
             item.add_marker(pytest.mark.xdist_group(item.path.name))
+
+
+@pytest.fixture
+def close_figures():
+    """Closes every figure a test leaves open. A module whose tests draw asks for it once, with
+    ``pytestmark = pytest.mark.usefixtures("close_figures")``."""
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
 
 
 @pytest.fixture

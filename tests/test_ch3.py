@@ -7,26 +7,19 @@ import math
 from pathlib import Path
 
 import matplotlib
+import nbformat
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import nbformat  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-import rlbook as rl  # noqa: E402
-from rlbook import check, figures  # noqa: E402
-from rlbook.figures import ch3, replication  # noqa: E402
-from rlbook.widgets import ch3 as panels  # noqa: E402
+import rlbook as rl
+from rlbook import check, figures
+from rlbook.figures import ch3, replication
+from rlbook.widgets import ch3 as panels
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-@pytest.fixture(autouse=True)
-def _close_figures():
-    yield
-    plt.close("all")
+pytestmark = pytest.mark.usefixtures("close_figures")  # tests/conftest.py
 
 
 # -- fig 3.1: every DP agent finds an optimal policy ------------------------------------------------

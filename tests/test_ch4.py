@@ -13,7 +13,6 @@ import pytest
 import rlbook as rl
 from rlbook import check, figures, widgets
 
-matplotlib.use("Agg")
 ROOT = Path(__file__).resolve().parent.parent
 
 

@@ -3,23 +3,14 @@ seeded tests at a modest scale; the values each learner converges to, by dynamic
 hand-checkable toy; the exercise's checks (accepting the solution, rejecting named mistakes); the
 live panels (every slider changes what is drawn or said); the figure recipes."""
 
-import matplotlib
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
+import rlbook as rl
+from rlbook import check, figures, widgets
+from rlbook.results import RunResult
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-import rlbook as rl  # noqa: E402
-from rlbook import check, figures, widgets  # noqa: E402
-from rlbook.results import RunResult  # noqa: E402
-
-
-@pytest.fixture(autouse=True)
-def _close_figures():
-    yield
-    plt.close("all")
+pytestmark = pytest.mark.usefixtures("close_figures")  # tests/conftest.py
 
 
 @pytest.fixture(scope="module")
@@ -192,9 +183,23 @@ def test_toy_episode_gives_the_hand_computed_updates():
 
 
 def test_the_two_learners_differ_in_their_target_line():
-    diff = "\n".join(figures.onestep_difference())
-    assert "-        delta = r + gamma * Q[s2][a2] - Q[s][a]" in diff
-    assert "+        delta = r + gamma * max_value(Q[s2]) - Q[s][a]" in diff
+    diff = figures.onestep_difference()
+    changed = [line for line in diff if line[:1] in "+-" and line[:3] not in ("+++", "---")]
+    assert "-    return r + learner.gamma * Q[s2][a2]" in changed
+    assert "+    return r + learner.gamma * max_value(Q[s2])" in changed
+    assert {"-Sarsa.TARGET_READS_NEXT_ACTION = True", "+QLearning.TARGET_READS_NEXT_ACTION = False"} <= set(changed)
+    # Nothing else but the two functions' names and docstrings.
+    assert len(changed) == 8, changed
+
+
+def test_a_one_step_learner_needs_a_target_or_an_update():
+    from rlbook.agents.onestep import OneStepLearner, one_step_episode
+
+    class Targetless(OneStepLearner):
+        pass
+
+    with pytest.raises(TypeError, match="needs target or update"):
+        rl.register(episode=one_step_episode, kernel=None)(Targetless)
 
 
 # -- the exercise's checks ----------------------------------------------------------------------------

@@ -6,26 +6,18 @@ the heavy references are computed once); the figure recipes."""
 import importlib
 from pathlib import Path
 
-import matplotlib
+import nbformat
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import nbformat  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-import rlbook as rl  # noqa: E402
-from rlbook import check, figures, widgets  # noqa: E402
-from rlbook.agents import credit  # noqa: E402
+import rlbook as rl
+from rlbook import check, figures, widgets
+from rlbook.agents import credit
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-@pytest.fixture(autouse=True)
-def _close_figures():
-    yield
-    plt.close("all")
+pytestmark = pytest.mark.usefixtures("close_figures")  # tests/conftest.py
 
 
 @pytest.fixture(scope="module")

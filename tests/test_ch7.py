@@ -4,7 +4,6 @@ panels (every control changes what is on screen, one recompute per move, a stati
 
 from pathlib import Path
 
-import matplotlib
 import nbformat
 import numpy as np
 import pytest
@@ -13,7 +12,6 @@ import rlbook as rl
 from rlbook import check, figures, widgets
 from rlbook.check import ch7 as check7
 
-matplotlib.use("Agg")
 ROOT = Path(__file__).resolve().parent.parent
 
 

@@ -107,7 +107,7 @@ def test_lab_starts_jupyterlab_there_without_mplbackend(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["lab", "--no-browser"]) == 0
     (warm, warm_env), (lab, lab_env) = calls
-    assert warm == [sys.executable, "-m", "rlbook.fast.warm"]  # compiled first, as make lab does
+    assert warm == [sys.executable, "-m", "rlbook.warmup"]  # compiled first, as make lab does
     assert lab[:4] == [sys.executable, "-m", "jupyterlab", cli.DEFAULT_LAB] and "--no-browser" in lab
     assert "MPLBACKEND" not in lab_env and "MPLBACKEND" not in warm_env
     assert (tmp_path / cli.DEFAULT_LAB / "exercises" / EXERCISES[0]).is_file()
@@ -244,7 +244,7 @@ def test_binder_installs_the_package_with_the_pins_and_warms_the_cache():
     assert subprocess.run(["bash", "-n", str(post)], capture_output=True).returncode == 0
     commands = [line.strip() for line in post.read_text().splitlines() if line.strip() and not line.startswith("#")]
     assert "python -m pip install --no-cache-dir -c constraints.txt ." in commands
-    assert commands[-1] == "python -m rlbook.fast.warm"
+    assert commands[-1] == "python -m rlbook.warmup"
     requirements = (ROOT / "binder" / "requirements.txt").read_text().splitlines()
     constraint = [line.split()[1] for line in requirements if line.startswith("-c ")]
     assert [(ROOT / "binder" / c).resolve() for c in constraint] == [ROOT / "constraints.txt"]

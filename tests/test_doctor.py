@@ -78,7 +78,7 @@ def test_missing_numba_says_the_chapters_still_run(healthy, monkeypatch, capsys)
 
 def test_a_cold_cache_asks_for_warm_and_an_unwritable_one_for_another_folder(healthy, tmp_path, monkeypatch):
     (healthy["cache"] / "warm.stamp").unlink()
-    assert "python -m rlbook.fast.warm" in line(doc.doctor(), "numba cache")
+    assert "python -m rlbook.warmup" in line(doc.doctor(), "numba cache")
     blocker = tmp_path / "a-file"
     blocker.write_text("")
     monkeypatch.setattr(doc, "numba_cache", lambda: (blocker / "cache", False))  # cannot be made under a file

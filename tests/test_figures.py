@@ -5,23 +5,14 @@ primitives the recipes use are tested in their own layer (test_dp.py, test_world
 
 import math
 
-import matplotlib
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
+import rlbook as rl
+from rlbook import figures
+from rlbook.worlds import problems
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-import rlbook as rl  # noqa: E402
-from rlbook import figures  # noqa: E402
-from rlbook.worlds import problems  # noqa: E402
-
-
-@pytest.fixture(autouse=True)
-def _close_figures():
-    yield
-    plt.close("all")
+pytestmark = pytest.mark.usefixtures("close_figures")  # tests/conftest.py
 
 
 @pytest.fixture(scope="module")

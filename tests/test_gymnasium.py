@@ -1,4 +1,4 @@
-"""Gymnasium interop (rlbook/worlds/gymnasium.py): tables in both directions, checked against
+"""Gymnasium interop (rlbook/worlds/gymnasium.py, gym_env.py): tables in both directions, checked against
 independent oracles: a numpy value iteration over Gymnasium's own transition table, rlbook's own
 copy of the cliff, Gymnasium's environment checker, and sampling frequencies.
 
@@ -15,8 +15,7 @@ import numpy as np
 import pytest
 
 import rlbook as rl
-from rlbook.worlds import MDP, GridWorld, examples, problems
-from rlbook.worlds import gymnasium as interop
+from rlbook.worlds import MDP, GridWorld, examples, gym_env, problems
 
 TABLES = ("next_state", "prob", "reward", "n_outcomes", "terminal", "start", "cum_prob")
 
@@ -65,7 +64,7 @@ def test_import_rlbook_does_not_import_gymnasium():
 
 def test_without_gymnasium_the_error_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "gymnasium", None)  # makes `import gymnasium` fail
-    monkeypatch.setattr(interop, "_ENV_CLASS", [])
+    monkeypatch.setattr(gym_env, "_ENV_CLASS", [])
     with pytest.raises(ImportError, match=r"pip install rlbook\[gym\]"):
         rl.from_gymnasium(object())
     with pytest.raises(ImportError, match=r"pip install rlbook\[gym\]"):

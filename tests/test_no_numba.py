@@ -223,8 +223,9 @@ def test_explicit_numba_is_refused_clearly(no_numba, call):
     assert "pip install numba" in message and "backend='reference'" in message
 
 
-def test_make_warm_has_nothing_to_do(hidden):
-    done = _run([sys.executable, "-m", "rlbook.fast.warm"], hidden, timeout=60)
+@pytest.mark.parametrize("module", ["rlbook.warmup", "rlbook.fast.warm"])  # the command, and its first name
+def test_make_warm_has_nothing_to_do(hidden, module):
+    done = _run([sys.executable, "-m", module], hidden, timeout=60)
     assert done.stdout.strip().startswith("numba missing: nothing to warm")
 
 

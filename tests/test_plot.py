@@ -1,25 +1,18 @@
 """Plots: they draw what they are given (counted in the returned artists), without pyplot state."""
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.collections import PolyCollection
+from matplotlib.quiver import Quiver
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from matplotlib.collections import PolyCollection  # noqa: E402
-from matplotlib.quiver import Quiver  # noqa: E402
-
-from rlbook import plot, stats  # noqa: E402
-from rlbook.worlds import GridWorld, problems  # noqa: E402
+from rlbook import plot, stats
+from rlbook.worlds import GridWorld, problems
 
 SMALL = "S.#\n.oG\n.AC"  # 8 states, 2 of them terminal (G = 4, A = 6)
 
 
-@pytest.fixture(autouse=True)
-def _close_figures():
-    yield
-    plt.close("all")
+pytestmark = pytest.mark.usefixtures("close_figures")  # tests/conftest.py
 
 
 @pytest.fixture

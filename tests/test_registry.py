@@ -56,6 +56,39 @@ def test_unregistered_parts_and_bad_registrations_are_refused():
         rl.register(select=my_select)(int)
 
 
+def test_a_subclass_of_a_registered_part_inherits_its_registration():
+    class MySarsa(rl.Sarsa):
+        """SARSA under another name."""
+
+    class MyGreedy(rl.EpsilonGreedy):
+        pass
+
+    world = rl.problems.load("sutton-cliff", max_steps=300)
+    mine = MySarsa(alpha=0.4, explore=MyGreedy(0.2))
+    theirs = rl.Sarsa(alpha=0.4, explore=rl.EpsilonGreedy(0.2))
+    for backend in ("reference", "numba"):
+        a = rl.run(world, mine, episodes=8, runs=2, seed=5, backend=backend, progress=False)
+        b = rl.run(world, theirs, episodes=8, runs=2, seed=5, backend=backend, progress=False)
+        np.testing.assert_array_equal(a.Q, b.Q)
+        np.testing.assert_array_equal(a.steps, b.steps)
+    assert "MySarsa" not in [e.name for e in registered()]  # inherited, not registered twice
+
+
+def test_a_one_step_learner_is_a_target_and_its_twin():
+    """toy_parts.MixedTarget gives only a target (and its kernel); the shared episode does the
+    rest, on both backends alike. Its first update from a Q table of zeros is hand-derivable:
+    on the cliff a step costs -1 (or -100 into the cliff), so Q(start, a) = alpha * r exactly."""
+    world = rl.problems.load("sutton-cliff", max_steps=200)
+    agent = toy_parts.MixedTarget(alpha=0.5, gamma=0.9, explore=rl.EpsilonGreedy(0.1))
+    ref = rl.run(world, agent, episodes=12, runs=2, seed=2, backend="reference", progress=False)
+    fast = rl.run(world, agent, episodes=12, runs=2, seed=2, backend="numba", progress=False)
+    np.testing.assert_array_equal(ref.Q, fast.Q)
+    np.testing.assert_array_equal(ref.reward, fast.reward)
+    one = rl.run(world, agent, episodes=1, runs=1, seed=2, max_steps=1, backend="reference", progress=False)
+    moved = one.Q[0][one.Q[0] != 0]
+    assert moved.tolist() in ([-0.5], [-50.0])
+
+
 def test_extra_records_per_episode_and_per_step():
     world = rl.problems.load("sutton-cliff", max_steps=100)
     agent = toy_parts.VisitQ(explore=rl.EpsilonGreedy(0.2))
@@ -105,3 +138,47 @@ def test_the_signature_is_the_declaration():
         for name, p in sig.parameters.items():
             assert repr(p.default) == repr(getattr(made, name)), (part.__name__, name)
     assert str(inspect.signature(rl.EpsilonGreedy)).startswith("(epsilon=0.1")
+
+
+# -- friendly refusals --------------------------------------------------------------------------------
+def _alloc_target(learner, explore, Q, r, s2, a2, ctx):
+    return r + learner.gamma * max(Q[s2])
+
+
+def test_a_kernel_that_allocates_gets_a_short_message_that_says_what_to_change():
+    from numba import njit
+
+    from rlbook.agents.onestep import OneStepLearner, one_step_episode
+    from rlbook.fast import onestep as fast_onestep
+
+    @njit(inline="always")
+    def allocating_target(learner, explore, Q, r, s2, a2, ctx):
+        row = np.zeros(Q.shape[1])  # not allowed inside the run loop
+        row[:] = Q[s2]
+        return r + learner.gamma * row.max()
+
+    @rl.register(
+        episode=one_step_episode,
+        target=_alloc_target,
+        kernel={"episode": fast_onestep.one_step_episode, "target": allocating_target},
+    )
+    class Allocating(OneStepLearner):
+        pass
+
+    world = rl.problems.load("sutton-cliff")
+    with pytest.raises(TypeError) as caught:
+        rl.run(world, Allocating(), episodes=1, backend="numba", progress=False)
+    message = str(caught.value)
+    assert "Allocating allocates an array (at " in message and "test_registry.py, line" in message
+    assert "ARRAYS and arrays(mdp)" in message and len(message.splitlines()) == 1
+    assert "Only accept returning of array" in caught.value.numba_message
+
+
+def test_a_kernel_dict_must_cover_every_registered_function():
+    from rlbook.agents.onestep import OneStepLearner, one_step_episode
+    from rlbook.fast import onestep as fast_onestep
+
+    with pytest.raises(TypeError, match=r"kernel= gives no kernel for 'target'"):
+        rl.register(episode=one_step_episode, target=_alloc_target, kernel={"episode": fast_onestep.one_step_episode})(
+            type("HalfKernel", (OneStepLearner,), {})
+        )

@@ -111,13 +111,20 @@ def test_rewards_slip_library_and_random_mazes():
 
 # -- agents and runs -------------------------------------------------------------------------------
 def test_the_learners_are_offered_grouped_as_the_thesis_gui_did():
-    groups = learner_groups()
-    assert groups["dynamic programming"] == ["PolicyIteration", "ValueIteration"]
-    assert groups["one-step"] == ["Sarsa", "QLearning"]
-    assert groups["trace"] == ["SarsaLambda", "QLambda", "SarsaLambdaTheta", "QLambdaTheta"]
-    assert groups["model-based"] == ["DynaQ", "PrioritizedSweeping"]
-    every = {e.name for e in rl.registered("learner")}
-    assert every <= {n for names in groups.values() for n in names}
+    """DP first, then every registered learner once, in the thesis GUI's group of the module that
+    defines it (any other module: "other"), in the registry's order: a new learner needs no edit here."""
+    family = {"onestep": "one-step", "traces": "trace", "planning": "model-based"}
+    expected = {"dynamic programming": ["PolicyIteration", "ValueIteration"]}
+    for group in ("one-step", "trace", "model-based", "other"):
+        names = [
+            e.name
+            for e in rl.registered("learner")
+            if family.get(e.part.__module__.removeprefix("rlbook.agents."), "other") == group
+        ]
+        if names:
+            expected[group] = names
+    assert expected.keys() >= {"one-step", "trace", "model-based"}  # the thesis's three families are there
+    assert learner_groups() == expected
 
 
 def test_the_form_is_built_from_the_declared_parameters():

@@ -1,14 +1,16 @@
-"""The warm-up (`python -m rlbook.fast.warm`, run by `make lab`): one task per learner with kernels
-(its loop serves every built-in strategy), and the DP sweeps, over a process pool."""
+"""The warm-up (`python -m rlbook.warmup`, run by `make lab`; `python -m rlbook.fast.warm` is its
+first name): one task per learner with kernels (its loop serves every built-in strategy), and the
+DP sweeps, over a process pool."""
 
 from __future__ import annotations
 
 import pytest
 
 import rlbook as rl
+from rlbook import warmup as warm
 from rlbook.parts import registered
 
-warm = pytest.importorskip("rlbook.fast.warm")
+pytest.importorskip("numba")  # the tasks read the kernels' table of strategies
 
 
 def test_the_tasks_are_every_learner_with_kernels_once_then_dp():

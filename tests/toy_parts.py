@@ -5,6 +5,8 @@ conformance suite then tests them like every built-in part.
 
 * ``LeastTried``: take the action tried least often in this state (its own per-run count table),
   ties broken by one draw. It observes every real step (the sum of |change| per pair).
+* ``MixedTarget``: a one-step learner written as a new one would be, a target function and its
+  twin: half SARSA's target, half Q-learning's (it reads the next action, so it looks ahead).
 * ``VisitQ``: Q-learning with the step size 1 / (visits of (s, a)) ** beta (its own per-run visit
   table), recording per episode the largest |delta| and the episode index it was given (the run's global
   index, which schedules read) and, per step, the state.
@@ -19,6 +21,7 @@ from rlbook.explore import observe, select
 from rlbook.fast import core as fast_core
 from rlbook.fast import explore as fast_explore
 from rlbook.fast import greedy as fast_greedy
+from rlbook.fast import onestep as fast_onestep
 from rlbook.greedy import max_value
 
 
@@ -177,3 +180,24 @@ class VisitQ(rl.Learner):
 
     def arrays(self, mdp):
         return {"visits": np.zeros((mdp.n_states, mdp.n_actions))}
+
+
+# -- a one-step learner: only its target ---------------------------------------------------------------
+def mixed_target(learner, explore, Q, r, s2, a2, ctx):
+    return r + learner.gamma * 0.5 * (Q[s2][a2] + max_value(Q[s2]))
+
+
+@njit(inline="always")
+def mixed_target_kernel(learner, explore, Q, r, s2, a2, ctx):
+    return r + learner.gamma * 0.5 * (Q[s2, a2] + fast_greedy.max_value(Q[s2]))
+
+
+@rl.register(
+    episode=rl.agents.onestep.one_step_episode,
+    target=mixed_target,
+    kernel={"episode": fast_onestep.one_step_episode, "target": mixed_target_kernel},
+)
+class MixedTarget(rl.agents.onestep.OneStepLearner):
+    """Bootstraps from the mean of SARSA's and Q-learning's next values."""
+
+    TARGET_READS_NEXT_ACTION = True

@@ -45,6 +45,9 @@ class Learner(Part):
     )
 
     ARRAYS = ("visits",)
+    # Whether the numba run loop inlines the episode (rlbook/fast/loop.py): worth it only where a
+    # step costs about as much as a call's arguments, the one-step learners.
+    INLINE_EPISODE = False
     EPISODE_RECORDS: tuple = ()
     STEP_RECORDS: tuple = ()
 
@@ -52,7 +55,7 @@ class Learner(Part):
     def expected_draws(steps, truncated, updates) -> int:
         """The documented draws of one run on a deterministic world with one start state, given its
         per-episode records, when every ``select`` draws once: one select per step.
-        Learners that draw more (planning) override it; the conformance suite counts."""
+        Learners that draw more (planning) override it; ``rl.testing.check_part`` counts."""
         return int(np.sum(steps))
 
     def arrays(self, mdp) -> dict:

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validate import check_int, check_real
-from ..dp import as_mdp, policy_matrix
+from ..worlds.mdp import as_mdp, policy_matrix
 from .core import sample_outcome, sample_start
 
 __all__ = ["PredictionResult", "td0", "monte_carlo", "td0_batch", "mc_batch"]

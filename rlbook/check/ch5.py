@@ -183,92 +183,47 @@ def q_learning_update(fn, *, quiet=False) -> Report:
 _CLASSES: dict = {}
 
 
-def _sarsa_episode(update):
-    """The library's SARSA episode (``rlbook.agents.onestep.sarsa_episode``) around ``update``."""
-    from ..agents.core import sample_outcome, sample_start, step_size, stop_requested
-    from ..explore import observe, select
+def _student_update(update, peek):
+    """The library's one-step ``update`` piece (``rlbook.agents.onestep.target_update``) made of the
+    student's ``update(Q, s, a, r, s2, a2, done, alpha, gamma)``, which returns the new Q[s][a].
 
-    def episode(world, learner, explore, Q, rng, ctx):
-        next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
-        s = sample_start(world, rng)
-        a = select(explore, Q, s, rng, ctx)
-        total, updates = 0.0, 0
-        for t in range(world.max_steps):
-            if stop_requested(ctx, t):
-                break
-            k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
-            s2, r = next_state[s][a][k], reward[s][a][k]
-            total += r
-            alpha = step_size(learner, s, a)
-            done = terminal[s2]
-            a2 = None if done else select(explore, Q, s2, rng, ctx)
-            old = Q[s][a]
-            Q[s][a] = float(update(Q, s, a, r, s2, a2, done, alpha, learner.gamma))
-            updates += 1
-            observe(explore, s, a, r, s2, Q[s][a] - old, ctx)
-            if done:
-                return t + 1, total, updates, False
-            s, a = s2, a2
-        return world.max_steps, total, updates, True
+    ``peek``: Q-learning chooses its next action after the update, from the updated table, so at
+    the update it has none yet. The student's function still sees one (a correct Q-learning update
+    ignores it): the choice the strategy would make now, drawn from a copy of the random stream, so
+    that the run's own draws stay where the library makes them."""
+    from ..agents.onestep import NO_ACTION
+    from ..explore import select
 
-    return episode
+    def piece(learner, explore, Q, s, a, r, s2, a2, done, alpha, rng, ctx):
+        if done:
+            shown = None
+        elif peek:
+            shown = select(explore, Q, s2, copy.deepcopy(rng), ctx)
+        else:
+            shown = None if a2 == NO_ACTION else a2
+        old = Q[s][a]
+        Q[s][a] = float(update(Q, s, a, r, s2, shown, done, alpha, learner.gamma))
+        return Q[s][a] - old
 
-
-def _q_learning_episode(update):
-    """The library's Q-learning episode around ``update``, which also sees the next action (a
-    correct Q-learning update ignores it)."""
-    from ..agents.core import sample_outcome, sample_start, step_size, stop_requested
-    from ..explore import observe, select
-
-    def episode(world, learner, explore, Q, rng, ctx):
-        next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
-        s = sample_start(world, rng)
-        a = select(explore, Q, s, rng, ctx)
-        total, updates = 0.0, 0
-        for t in range(world.max_steps):
-            if stop_requested(ctx, t):
-                break
-            k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
-            s2, r = next_state[s][a][k], reward[s][a][k]
-            total += r
-            alpha = step_size(learner, s, a)
-            done = terminal[s2]
-            # Q-learning chooses its next action after the update (``qlearning_episode``). That
-            # choice reads only Q[s2], which the update of (s, a) changes only when s2 == s: then
-            # the update is shown a peek (the same choice on a copy of the stream) and the real
-            # choice follows the update. The draws stay where the library makes them.
-            if done:
-                a2 = None
-            elif s2 != s:
-                a2 = select(explore, Q, s2, rng, ctx)
-            else:
-                a2 = select(explore, Q, s2, copy.deepcopy(rng), ctx)
-            old = Q[s][a]
-            Q[s][a] = float(update(Q, s, a, r, s2, a2, done, alpha, learner.gamma))
-            updates += 1
-            observe(explore, s, a, r, s2, Q[s][a] - old, ctx)
-            if done:
-                return t + 1, total, updates, False
-            if s2 == s:
-                a2 = select(explore, Q, s2, rng, ctx)
-            s, a = s2, a2
-        return world.max_steps, total, updates, True
-
-    return episode
+    return piece
 
 
 def student_learners(sarsa_update, q_learning_update):
-    """Two learner classes, ``YourSarsa`` and ``YourQLearning`` (reference backend only), whose
-    episodes are the library's loops around the student's two update functions."""
-    from ..agents.base import Learner
+    """Two learner classes, ``YourSarsa`` and ``YourQLearning`` (reference backend only): the
+    library's one-step episode (``rlbook.agents.onestep.one_step_episode``, the same one rl.Sarsa
+    and rl.QLearning run) with the student's update functions plugged in as its update."""
+    from ..agents.onestep import OneStepLearner, one_step_episode
     from ..parts import register
 
     if not _CLASSES:
-        _CLASSES["sarsa"] = type("YourSarsa", (Learner,), {"__doc__": "SARSA with your update."})
-        _CLASSES["q"] = type("YourQLearning", (Learner,), {"__doc__": "Q-learning with your update."})
-    sarsa = register(episode=_sarsa_episode(sarsa_update), kernel=None)(_CLASSES["sarsa"])
-    q = register(episode=_q_learning_episode(q_learning_update), kernel=None)(_CLASSES["q"])
-    return sarsa, q
+        doc = "{} with your update: the library's one-step episode around it."
+        _CLASSES["sarsa"] = type("YourSarsa", (OneStepLearner,), {"__doc__": doc.format("SARSA")})
+        _CLASSES["sarsa"].TARGET_READS_NEXT_ACTION = True
+        _CLASSES["q"] = type("YourQLearning", (OneStepLearner,), {"__doc__": doc.format("Q-learning")})
+    pieces = {"sarsa": _student_update(sarsa_update, False), "q": _student_update(q_learning_update, True)}
+    return tuple(
+        register(episode=one_step_episode, update=pieces[kind], kernel=None)(_CLASSES[kind]) for kind in ("sarsa", "q")
+    )
 
 
 def on_off_episodes(sarsa_update, q_learning_update, *, quiet=False) -> Report:

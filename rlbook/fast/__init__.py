@@ -31,7 +31,7 @@ cache; the other may be deleted by hand at any time).
 
 Functions decorated with ``cache=True`` outside the package keep numba's own rules, in
 ``<base>/<SOURCE_HASH>``: a hash of all the kernel sources (``KERNEL_SOURCES``) with numba's version,
-which also names the warm-up's stamp (``rlbook/fast/warm.py``). Both ``numba.config.CACHE_DIR``
+which also names the warm-up's stamp (``rlbook/warmup.py``). Both ``numba.config.CACHE_DIR``
 (read when a function is decorated) and the environment variable (numba's compiler reloads its
 config from the environment, and child processes inherit it) point there.
 

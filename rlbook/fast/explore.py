@@ -109,6 +109,77 @@ def error_observe(explore, s, a, r, s2, change, ctx):
     _learn_exploration_value(explore, s, a, change / explore.c, s2)
 
 
+# -- their action probabilities (the ``policy`` role) -------------------------------------------------
+@njit(cache=True, nogil=True, inline="always")
+def greedy_probabilities(Q_s, mass, out):
+    best = max_value(Q_s)
+    n_best = 0
+    for a in range(Q_s.shape[0]):
+        if Q_s[a] == best:
+            n_best += 1
+    for a in range(Q_s.shape[0]):
+        if Q_s[a] == best:
+            out[a] += mass / n_best
+
+
+@njit(cache=True, nogil=True, inline="always")
+def boltzmann_probabilities(Q_s, T, mass, out):
+    best = max_value(Q_s)
+    total = 0.0
+    for a in range(Q_s.shape[0]):
+        total += math.exp((Q_s[a] - best) / T)
+    for a in range(Q_s.shape[0]):
+        out[a] += mass * (math.exp((Q_s[a] - best) / T) / total)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _fill(out, value):
+    for a in range(out.shape[0]):
+        out[a] = value
+
+
+@njit(cache=True, nogil=True, inline="always")
+def greedy_policy(explore, Q, s, ctx, out):
+    _fill(out, 0.0)
+    greedy_probabilities(Q[s], 1.0, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def uniform_policy(explore, Q, s, ctx, out):
+    _fill(out, 1.0 / out.shape[0])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def epsilon_greedy_policy(explore, Q, s, ctx, out):
+    epsilon = annealed(explore.epsilon, explore.decay, explore.floor, ctx.episode)
+    _fill(out, epsilon / out.shape[0])
+    greedy_probabilities(Q[s], 1.0 - epsilon, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def boltzmann_policy(explore, Q, s, ctx, out):
+    T = annealed(explore.T, explore.decay, explore.floor, ctx.episode)
+    _fill(out, 0.0)
+    boltzmann_probabilities(Q[s], T, 1.0, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def max_boltzmann_policy(explore, Q, s, ctx, out):
+    epsilon = annealed(explore.epsilon, explore.decay, explore.floor, ctx.episode)
+    _fill(out, 0.0)
+    boltzmann_probabilities(Q[s], explore.T, epsilon, out)
+    greedy_probabilities(Q[s], 1.0 - epsilon, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def directed_policy(explore, Q, s, ctx, out):
+    _fill(out, 0.0)
+    if ctx.episode < explore.explore_episodes:
+        greedy_probabilities(explore.Q_exp[s], 1.0, out)
+    else:
+        greedy_probabilities(Q[s], 1.0, out)
+
+
 # -- the generic calls ------------------------------------------------------------------------------
 def select(explore, Q, s, rng, ctx):
     """Compiled code only: the strategy's action (see rlbook.explore.select)."""
@@ -118,6 +189,11 @@ def select(explore, Q, s, rng, ctx):
 def observe(explore, s, a, r, s2, change, ctx):
     """Compiled code only: let the strategy learn from one real step (see rlbook.explore.observe)."""
     raise NotImplementedError("rlbook.fast.explore.observe is called from compiled kernels only")
+
+
+def policy(explore, Q, s, ctx, out):
+    """Compiled code only: the strategy's action probabilities (see rlbook.explore.policy)."""
+    raise NotImplementedError("rlbook.fast.explore.policy is called from compiled kernels only")
 
 
 def _is_builtin(workspace_type) -> bool:
@@ -146,6 +222,16 @@ def _observe(explore, s, a, r, s2, change, ctx):
 
     def impl(explore, s, a, r, s2, change, ctx):
         fn(explore, s, a, r, s2, change, ctx)
+
+    return impl
+
+
+@overload(policy, inline="never", jit_options={"forceinline": True})
+def _policy(explore, Q, s, ctx, out):
+    fn = builtin_policy if _is_builtin(explore) else kernel_of(explore, "policy")
+
+    def impl(explore, Q, s, ctx, out):
+        fn(explore, Q, s, ctx, out)
 
     return impl
 
@@ -268,3 +354,21 @@ def builtin_observe(explore, s, a, r, s2, change, ctx):
     else:
         r_exp = change / explore.c
     _learn_exploration_value_call(explore.Q_exp, explore.gamma_exp, s, a, r_exp, s2)
+
+
+@njit(cache=True, nogil=True)
+def builtin_policy(explore, Q, s, ctx, out):
+    """The built-in strategies' ``policy`` kernels above, one branch per kind."""
+    kind = explore.kind
+    if kind == GREEDY:
+        greedy_policy(explore, Q, s, ctx, out)
+    elif kind == UNIFORM:
+        uniform_policy(explore, Q, s, ctx, out)
+    elif kind == EPSILON_GREEDY:
+        epsilon_greedy_policy(explore, Q, s, ctx, out)
+    elif kind == BOLTZMANN:
+        boltzmann_policy(explore, Q, s, ctx, out)
+    elif kind == MAX_BOLTZMANN:
+        max_boltzmann_policy(explore, Q, s, ctx, out)
+    else:
+        directed_policy(explore, Q, s, ctx, out)

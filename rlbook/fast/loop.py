@@ -48,14 +48,15 @@ def restore(workspace, pristine):
 
 
 def _inline_episode(expr, caller_info, callee_info):
-    """Whether numba inlines this learner's episode into the loop: the one-step learners' only.
+    """Whether numba inlines this learner's episode into the loop: the learner's ``INLINE_EPISODE``
+    (the one-step learners set it).
 
     Left to LLVM, the episode stayed a call that passed its ~120 words of arguments on the stack at
     every episode: a tenth of a cliff-walk episode of 20 steps. The other learners' steps cost far
     more than that, and numba's IR inliner fails on the trace kernels (an unsupported op-code).
     """
-    fn = kernel_of(callee_info.signature.args[1], "episode")
-    return getattr(getattr(fn, "py_func", fn), "__module__", "") == "rlbook.fast.onestep"
+    part = callee_info.signature.args[1].instance_class.part
+    return bool(getattr(part, "INLINE_EPISODE", False))
 
 
 @overload(episode, inline=_inline_episode)

@@ -613,13 +613,18 @@ def toy_episode(agent, Q=None, *, seed=TOY_SEED, world=None) -> tuple:
 
 
 def onestep_difference() -> list:
-    """The lines in which the reference SARSA and Q-learning episodes differ (a unified diff of
-    their sources, as ``difflib`` writes it)."""
+    """Everything in which the reference SARSA and Q-learning differ: their targets and their
+    ``TARGET_READS_NEXT_ACTION`` flags (a unified diff, as ``difflib`` writes it); both run
+    ``one_step_episode``."""
     from ..agents import onestep
 
-    a = inspect.getsource(onestep.sarsa_episode).splitlines()
-    b = inspect.getsource(onestep.qlearning_episode).splitlines()
-    return list(difflib.unified_diff(a, b, "sarsa_episode", "qlearning_episode", n=1, lineterm=""))
+    def learner(target, cls):
+        flag = f"{cls.__name__}.TARGET_READS_NEXT_ACTION = {cls.TARGET_READS_NEXT_ACTION}"
+        return inspect.getsource(target).splitlines() + ["", flag]
+
+    a = learner(onestep.sarsa_target, onestep.Sarsa)
+    b = learner(onestep.qlearning_target, onestep.QLearning)
+    return list(difflib.unified_diff(a, b, "SARSA", "Q-learning", n=1, lineterm=""))
 
 
 # =============================================================================================

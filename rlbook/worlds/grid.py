@@ -102,8 +102,9 @@ import textwrap
 
 import numpy as np
 
-from .._validate import check_choice, check_distribution, check_int, check_real
+from .._validate import MAX_STEPS, check_choice, check_distribution, check_int, check_real
 from . import graph
+from .gym_env import to_gymnasium
 from .mdp import DEFAULT_MAX_STEPS, MDP
 from .rewards import Rewards
 
@@ -387,7 +388,7 @@ class GridWorld:
         )
         self.slip = slip_probabilities(slip)
         self.rewards = Rewards.of(rewards)
-        self.max_steps = check_int("max_steps", max_steps, 1, 2**62)
+        self.max_steps = check_int("max_steps", max_steps, 1, MAX_STEPS)
         if name is not None and not isinstance(name, str):
             raise TypeError(f"name must be a string or None, got {name!r}")
         self.name = "gridworld" if name is None else name
@@ -761,9 +762,16 @@ class GridWorld:
     def to_gymnasium(self, **kwargs):
         """This world as a Gymnasium environment (needs ``pip install rlbook[gym]``); ``kwargs``
         (``render_mode``, ``max_steps``) go to :func:`rlbook.worlds.gymnasium.to_gymnasium`."""
-        from .gymnasium import to_gymnasium
-
         return to_gymnasium(self, **kwargs)
+
+    def state_text(self, state, action=None) -> str:
+        """The map with the agent drawn as ``@`` in ``state``, and the ``action`` that led there on a
+        line below: how a Gymnasium environment of this world renders (``render_mode="ansi"``)."""
+        row, col = self.cell_of(state)
+        lines = ["".join(cells) for cells in self.cells]
+        lines[row] = lines[row][:col] + "@" + lines[row][col + 1 :]
+        text = "\n".join(lines) + "\n"
+        return text + ("" if action is None else f"  ({self.action_names[action]})\n")
 
 
 def _merge_outcomes(nxt, prob, rew):

@@ -21,11 +21,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import check_distribution, check_int
+from .._validate import MAX_STEPS, check_distribution, check_int
 from ..greedy import first_best
+from .gym_env import to_gymnasium
 
 DEFAULT_MAX_STEPS = 10_000
-MAX_STEPS = 2**62  # the bound on max_steps: far beyond any run, safe from overflow
 MAX_DENSE_BYTES = 2**30  # the most memory dense() may ask for
 
 
@@ -233,9 +233,14 @@ class MDP:
     def to_gymnasium(self, **kwargs):
         """This MDP as a Gymnasium environment (needs ``pip install rlbook[gym]``); ``kwargs``
         (``render_mode``, ``max_steps``) go to :func:`rlbook.worlds.gymnasium.to_gymnasium`."""
-        from .gymnasium import to_gymnasium
-
         return to_gymnasium(self, **kwargs)
+
+    def state_text(self, state, action=None) -> str:
+        """One line naming ``state`` (and the ``action`` that led there): how a Gymnasium
+        environment of this MDP renders (``render_mode="ansi"``)."""
+        names = self.state_names
+        text = f"{self.name}: state {state}" + (f" ({names[state]})" if names else "")
+        return text + ("" if action is None else f" after action {action}") + "\n"
 
     def expected_reward(self) -> np.ndarray:
         """``r(s, a)``: the mean immediate reward of each state-action pair, shape ``(S, A)``."""
@@ -276,6 +281,58 @@ def _start_distribution(start, n_states):
         dist[s] = 1.0
         return dist
     return check_distribution("start", start, n_states).copy()
+
+
+def as_mdp(world) -> MDP:
+    """Accept an MDP or anything with ``.to_mdp()`` (a GridWorld)."""
+    if hasattr(world, "to_mdp") and not isinstance(world, MDP):
+        world = world.to_mdp()
+    if not isinstance(world, MDP):
+        raise TypeError(f"mdp must be an rlbook MDP or have a .to_mdp() method, got {type(world).__name__}")
+    return world
+
+
+def policy_matrix(policy, n_states: int, n_actions: int) -> np.ndarray:
+    """Check ``policy`` and return it as an (S, A) matrix of action probabilities pi(a|s).
+
+    ``policy`` is either (S,) integer actions (a deterministic policy) or an (S, A) array whose
+    rows are probability distributions.
+    """
+    try:
+        arr = np.asarray(policy)
+    except Exception:
+        raise TypeError(f"policy must be an array, got {type(policy).__name__}") from None
+    if arr.ndim == 1:
+        if arr.shape != (n_states,):
+            raise ValueError(
+                f"policy must have shape ({n_states},) (one action per state) or "
+                f"({n_states}, {n_actions}) (action probabilities), got shape {arr.shape}"
+            )
+        if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
+            raise TypeError(f"policy of shape ({n_states},) must hold integer actions, got dtype {arr.dtype}")
+        if arr.min() < 0 or arr.max() >= n_actions:
+            bad = arr[(arr < 0) | (arr >= n_actions)][0]
+            raise ValueError(f"policy actions must be integers in [0, {n_actions - 1}], got {bad}")
+        pi = np.zeros((n_states, n_actions))
+        pi[np.arange(n_states), arr] = 1.0
+        return pi
+    if arr.ndim == 2:
+        if arr.shape != (n_states, n_actions):
+            raise ValueError(
+                f"policy must have shape ({n_states},) or ({n_states}, {n_actions}), got shape {arr.shape}"
+            )
+        try:
+            pi = np.array(arr, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"policy must hold numbers, got dtype {arr.dtype}") from None
+        if not np.all(np.isfinite(pi)) or np.any(pi < 0):
+            raise ValueError("policy must hold probabilities >= 0 (finite), got a negative or non-finite entry")
+        sums = pi.sum(axis=1)
+        bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-9)
+        if bad.size:
+            raise ValueError(f"policy[{bad[0]}, :] must sum to 1 (a distribution over actions), got {sums[bad[0]]!r}")
+        return pi
+    raise ValueError(f"policy must have shape ({n_states},) or ({n_states}, {n_actions}), got shape {arr.shape}")
 
 
 def policy_path(world, policy, *, start=None, max_steps=None) -> list:
