@@ -2,7 +2,8 @@
 #   make lab    start JupyterLab on your working copy of the chapters and exercises (work/)
 #   make test   every unit test and every notebook, then lint (what CI runs)
 # Also: make reset-work (fresh copies, your edits backed up), make author (the tested originals),
-# make exercises (exercises/ from solutions/), make bench [RECORD=1], make execute, make format.
+# make exercises (exercises/ from solutions/), make bench [RECORD=1], make execute, make format,
+# make site (the course as an offline web site in _build/site/).
 #
 # Versions: the install uses constraints.txt, the exact versions of the packages the stored
 # notebook outputs and the kernels' results were produced and tested with. `make constraints`
@@ -12,18 +13,25 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-# Compiled kernels are cached under .numba_cache/<hash of rlbook's sources> (rlbook/fast/__init__.py).
+# Compiled kernels are cached under .numba_cache/ (rlbook/fast/__init__.py), the folder rlbook picks by
+# itself when run from this checkout: make, the rlbook command and the notebooks share one cache.
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
-# Bit-identical exp in both backends: numba must call the C library's, not Intel's SVML (DESIGN.md).
+# Bit-identical exp in both backends: numba must call the C library's, not Intel's SVML (rlbook/scale.py).
 export NUMBA_DISABLE_INTEL_SVML := 1
 export MPLBACKEND := Agg
 
 # What lint and format look at (notebooks are excluded in pyproject.toml's [tool.ruff]).
-LINTED := rlbook tests benchmarks
+LINTED := rlbook tests benchmarks site
+# The site's side (make site): Sphinx, myst-nb, the book theme and what they pull in.
+SITE_PINNED := sphinx docutils myst-nb myst-parser markdown-it-py mdit-py-plugins mdurl jupyter-cache sqlalchemy tabulate \
+	sphinx-book-theme pydata-sphinx-theme accessible-pygments alabaster imagesize roman-numerals snowballstemmer \
+	sphinxcontrib-applehelp sphinxcontrib-devhelp sphinxcontrib-htmlhelp sphinxcontrib-jsmath sphinxcontrib-qthelp \
+	sphinxcontrib-serializinghtml
 # The packages constraints.txt pins: everything that changes results, outputs or the tooling.
-PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest pytest-timeout pytest-xdist tqdm scipy ruff selenium gymnasium hypothesis dask distributed
+PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest pytest-timeout pytest-xdist tqdm scipy ruff selenium gymnasium hypothesis dask distributed \
+	$(SITE_PINNED)
 
-.PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean browser bundle
+.PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean browser bundle site
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -37,7 +45,7 @@ $(STAMP): pyproject.toml constraints.txt | $(BIN)/python
 # Jupyter refuses to run as root unless told; containers often are root.
 ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 
-# A student's work never dirties the course (DESIGN.md principle 10): `make lab` opens copies of
+# A student's work never dirties the course: `make lab` opens copies of
 # chapters/ and exercises/ in work/ (git-ignored), made once; `make reset-work` moves the current
 # copies to work-backups/<date-time>/ (never deleted) and makes fresh ones; `make author` opens the
 # tested originals.
@@ -106,6 +114,17 @@ exercises: $(STAMP)
 bundle: $(STAMP)
 	$(BIN)/rlbook bundle rlbook-course.zip
 
+# The course as a web site that needs no network: the committed notebooks with their stored outputs,
+# never executed (Sphinx + myst-nb, site/conf.py), and the browser scripts (widgets, MathJax) as local
+# copies installed from the npm registry by package.json/package-lock.json into node_modules/
+# (git-ignored). Open _build/site/index.html; tests/test_site.py checks it in Chromium.
+node_modules/.installed: package.json package-lock.json
+	npm ci --no-audit --no-fund --ignore-scripts
+	touch $@
+
+site: $(STAMP) node_modules/.installed
+	$(BIN)/python site/build.py _build/site
+
 # Both checks always run; the target fails if either finds something.
 lint: $(STAMP)
 	@status=0; \
@@ -141,8 +160,8 @@ constraints: | $(BIN)/python
 	mv constraints.txt.new constraints.txt
 	rm -f $(VENV)/resolve.json
 
-# Removes the venv and every compiled kernel: all hashed cache folders, the Makefile's
-# (.numba_cache/<hash>) and the per-user one that runs outside make use (~/.cache/rlbook-numba).
+# Removes the venv and every compiled kernel: all hashed cache folders, the checkout's
+# (.numba_cache/) and the per-user one an installed wheel uses (~/.cache/rlbook-numba).
 clean:
 	rm -rf $(VENV) $(NUMBA_CACHE_DIR) "$${XDG_CACHE_HOME:-$$HOME/.cache}/rlbook-numba"
 # (clean never touches work/ or work-backups/: they hold a student's notebooks.)

@@ -11,7 +11,7 @@ from importlib import import_module
 from . import stats  # intervals and tests on scipy.stats (imported on first use)
 from .agents.base import Learner
 from .agents.loop import DivergenceError
-from .agents.onestep import QLearning, Sarsa
+from .agents.onestep import DoubleQLearning, ExpectedSarsa, QLearning, Sarsa
 from .agents.planning import DynaQ, PrioritizedSweeping
 from .agents.prediction import mc_batch, monte_carlo, td0, td0_batch
 from .agents.traces import QLambda, QLambdaTheta, SarsaLambda, SarsaLambdaTheta
@@ -77,6 +77,8 @@ __all__ = [
     "Learner",
     "Sarsa",
     "QLearning",
+    "ExpectedSarsa",
+    "DoubleQLearning",
     "Strategy",
     "Greedy",
     "Uniform",

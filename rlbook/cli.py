@@ -83,15 +83,20 @@ def writable_folder(path, what="output folder") -> Path:
 
 
 def writable_file(path, suffixes=None) -> Path:
-    """``path`` as a file that can be written: its folder exists and is writable, it is not a folder."""
+    """``path`` as a file that can be written: its folder exists (made if missing, as
+    :func:`writable_folder` makes one) and is writable, it is not a folder."""
     path = Path(path)
     if suffixes and path.suffix.lower() not in suffixes:
         raise ValueError(f"cannot write {path}: the name must end in {' or '.join(suffixes)}")
     if path.is_dir():
         raise ValueError(f"cannot write {path}: it is a folder, and a file is expected")
     parent = path.parent
-    if not parent.is_dir():
-        raise ValueError(f"cannot write {path}: the folder {parent} does not exist")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:  # a file in the way (FileExistsError, NotADirectoryError), no permission
+        blocker = next((p for p in (parent, *parent.parents) if p.exists() and not p.is_dir()), None)
+        reason = f"{blocker} is a file, not a folder" if blocker is not None else _reason(err)
+        raise ValueError(f"cannot write {path}: {reason}") from None
     if path.exists() and not os.access(path, os.W_OK):
         raise ValueError(f"cannot write {path}: permission denied")
     try:  # a real probe: os.access says yes to root even where nothing can be made (/proc)
@@ -311,7 +316,7 @@ def _parser() -> argparse.ArgumentParser:
     figs.set_defaults(run=_figures)
     fig = sub.add_parser("figure", help="draw a thesis figure to a PNG file")
     fig.add_argument("id", help='a figure number such as "2.8"')
-    fig.add_argument("--out", "-o", help="output file (default fig-<id>.png)")
+    fig.add_argument("--out", "-o", help="output file (default fig-<id>.png; a missing folder is made)")
     fig.set_defaults(run=_figure)
     bundle = sub.add_parser("bundle", help="write a student bundle (a zip without solutions)")
     bundle.add_argument("out", metavar="OUT.zip")

@@ -399,15 +399,21 @@ def _stuck_states(mdp, pi=None) -> int:
     return int(np.count_nonzero((dist < 0) & ~mdp.terminal))
 
 
-def _warn_not_converged(what, mdp, pi, *, gamma, sweeps, last_change, residual, cap_name, cap):
-    """Say why a solver hit its cap: gamma = 1 with states that never terminate, or plain slowness."""
+def _warn_not_converged(what, mdp, pi, *, gamma, sweeps, last_change, residual, cap_name, cap, stopped=None):
+    """Say why a solver hit its cap: gamma = 1 with states that never terminate, or plain slowness.
+    ``stopped`` replaces the opening "stopped after ... sweeps (cap) without converging"."""
     stuck = _stuck_states(mdp, pi) if gamma == 1.0 and mdp.terminal.any() else 0
     if stuck:
         whose = "the policy" if pi is not None else "any policy"
+        # When no policy at all can terminate from them, a better policy is no way out.
+        if pi is not None and _stuck_states(mdp) < stuck:
+            way_out = "a policy that terminates"
+        else:
+            way_out = "a world in which every state can reach a terminal (wall no cell off)"
         cause = (
             f"with gamma = 1, {whose} never reaches a terminal state from {stuck} state(s), so their "
             f"undiscounted values grow without bound (the last sweep changed a value by {last_change:.3g}). "
-            f"Use gamma < 1, or a policy that terminates"
+            f"Use gamma < 1, or {way_out}"
         )
     elif gamma == 1.0:
         cause = (
@@ -419,11 +425,9 @@ def _warn_not_converged(what, mdp, pi, *, gamma, sweeps, last_change, residual, 
             f"the last sweep still changed a value by {last_change:.3g} (residual {residual:g}); "
             f"raise {cap_name} or the residual"
         )
-    warnings.warn(
-        f"{what} stopped after {sweeps} sweeps ({cap_name}={cap}) without converging: {cause}.",
-        NonConvergenceWarning,
-        stacklevel=3,
-    )
+    if stopped is None:
+        stopped = f"stopped after {sweeps} sweeps ({cap_name}={cap}) without converging"
+    warnings.warn(f"{what} {stopped}: {cause}.", NonConvergenceWarning, stacklevel=3)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -538,6 +542,12 @@ def policy_iteration(
     values may still be moving while the policy holds, which is why the thesis waited for the
     values too. ``policy0`` defaults to action 0 everywhere.
 
+    With ``gamma=1`` a policy that never reaches a terminal from some state (a walled-off cell)
+    has no finite values there, so no evaluation of it converges. Policy iteration then stops,
+    ``converged=False``, with a NonConvergenceWarning that says so, as value iteration does at
+    ``max_sweeps``: once the improvement keeps such a policy after it has been evaluated for
+    ``max_sweeps`` sweeps in all.
+
     ``history`` (one entry per iteration): ``sweeps``, ``updates`` (state values written),
     ``value_changes`` (updates that moved a value by more than ``change_threshold``, default
     ``residual``; the thesis used 0.1), ``max_change`` (the residual of the last sweep),
@@ -569,7 +579,9 @@ def policy_iteration(
     if record_policies:
         log["policy"] = []
     converged = False
-    for _ in range(max_iterations):
+    diverged = None  # (iteration, sweeps) when the stable policy's evaluation cannot converge
+    spent = 0  # sweeps spent evaluating the current policy, over the iterations that kept it
+    for iteration in range(1, max_iterations + 1):
         t0 = time.thread_time()
         # Policy evaluation: V <- V^pi (up to the residual, or after eval_sweeps sweeps).
         pi = policy_matrix(policy, S, A)
@@ -596,8 +608,34 @@ def policy_iteration(
         if changes == 0 and eval_converged:
             converged = True
             break
+        # The early stop value_iteration makes at max_sweeps: the policy is stable and has been
+        # evaluated for max_sweeps sweeps without meeting the residual, with gamma = 1, and it
+        # never terminates from some states (a walled-off cell). Its values there grow without
+        # bound, so every further iteration would only repeat the same evaluation.
+        spent = spent + sweeps
+        if changes == 0 and gamma == 1.0 and spent >= max_sweeps and _stuck_states(mdp, pi):
+            diverged = (iteration, spent)
+            break
+        if changes:
+            spent = 0
     history = {key: np.array(values) for key, values in log.items()}
-    if not converged:
+    if diverged is not None:
+        _warn_not_converged(
+            "policy_iteration",
+            mdp,
+            pi,
+            gamma=gamma,
+            sweeps=diverged[1],
+            last_change=max_change,
+            residual=residual,
+            cap_name="max_sweeps",
+            cap=max_sweeps,
+            stopped=(
+                f"stopped at iteration {diverged[0]} without converging: the policy is stable, but "
+                f"{diverged[1]} sweeps (max_sweeps={max_sweeps}) of its evaluation did not meet the residual"
+            ),
+        )
+    elif not converged:
         still = (
             "the policy still changed"
             if changes

@@ -329,6 +329,7 @@ class FrequencyBased(_Directed):
     paths towards them, through gamma_exp) look best (thesis eq. 4.1)."""
 
     ARRAYS = ("Q_exp", "count")
+    FINAL_STATE = ("Q_exp", "count")
 
     def arrays(self, mdp):
         return {"Q_exp": np.zeros((mdp.n_states, mdp.n_actions)), "count": np.zeros((mdp.n_states, mdp.n_actions))}
@@ -340,6 +341,7 @@ class RecencyBased(_Directed):
     least recently tried pair looks best."""
 
     ARRAYS = ("Q_exp", "clock")
+    FINAL_STATE = ("Q_exp",)
 
     def arrays(self, mdp):
         return {"Q_exp": np.zeros((mdp.n_states, mdp.n_actions)), "clock": np.zeros(1, dtype=np.int64)}
@@ -352,6 +354,7 @@ class ErrorBased(_Directed):
     still rise look best."""
 
     ARRAYS = ("Q_exp",)
+    FINAL_STATE = ("Q_exp",)
 
     def arrays(self, mdp):
         return {"Q_exp": np.zeros((mdp.n_states, mdp.n_actions))}

@@ -46,6 +46,16 @@ def greedy_action(Q_s, rng) -> int:
     raise AssertionError("unreachable: a maximum always exists")
 
 
+def first_best_action(Q_s) -> int:
+    """The lowest-index best action of one row: the rule for *reading* a table inside a learner's
+    target (Double Q-learning's inner argmax), where a random tie-break would add a draw."""
+    best, first = Q_s[0], 0
+    for a in range(1, len(Q_s)):
+        if Q_s[a] > best:
+            best, first = Q_s[a], a
+    return first
+
+
 def max_value(Q_s) -> float:
     """max_b Q(s, b) of one row."""
     return max(Q_s)

@@ -232,6 +232,9 @@ class Part:
 
     example = ""
     ARRAYS: tuple = ()  # names of the per-run arrays that ``arrays(mdp)`` returns
+    # The arrays among them that a run's result keeps as they stand at each run's end
+    # (``RunResult.final_state``, name -> (runs, ...)): a model, the last traces, exploration values.
+    FINAL_STATE: tuple = ()
     _params: dict = {}
 
     def __init_subclass__(cls, **kwargs):
@@ -425,6 +428,24 @@ def entry(part) -> Entry:
             f"@rl.register(...) giving its reference function(s) (see rlbook/parts.py)"
         )
     return found
+
+
+def missing_roles(learner_cls, strategy_cls) -> list:
+    """The strategy roles a learner needs (its ``STRATEGY_ROLES``, e.g. Expected SARSA's ``policy``)
+    that the strategy does not register."""
+    have = entry(strategy_cls).reference
+    return [role for role in getattr(learner_cls, "STRATEGY_ROLES", ()) if role not in have]
+
+
+def check_roles(agent) -> None:
+    """Refuse, by name, a learner paired with a strategy that lacks a role the learner needs."""
+    missing = missing_roles(type(agent), type(agent.explore))
+    if missing:
+        raise TypeError(
+            f"{type(agent).__name__} needs its strategy's {' and '.join(missing)} (the action probabilities in "
+            f"a state, for policy), which {type(agent.explore).__name__} does not register: use a built-in "
+            f"strategy, or register {', '.join(f'{m}=...' for m in missing)} for it"
+        )
 
 
 def registered(role: str | None = None) -> list[Entry]:

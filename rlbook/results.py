@@ -4,7 +4,10 @@ Every record is an array of shape ``(runs, episodes)``; ``Q`` has shape
 ``(runs, n_states, n_actions)``. A learner's extra series come in two dicts: ``episode_records``
 (name -> ``(runs, episodes)``, e.g. planning updates) and, when the run asked for them,
 ``step_records`` (name -> ``(values (runs, cap), count (runs,), cut (runs,))``: run ``r``'s series
-is ``values[r, :count[r]]``, and ``cut[r]`` says the cap stopped it). ``save`` writes one ``.npz``
+is ``values[r, :count[r]]``, and ``cut[r]`` says the cap stopped it). ``final_state`` (name ->
+``(runs, ...)``) holds the arrays the learner and its strategy declare in ``FINAL_STATE`` as they
+stood at each run's end: Double Q-learning's two tables, a planner's model, the last traces, a
+directed strategy's exploration values. ``save`` writes one ``.npz``
 file (arrays stored bit for bit, the metadata as JSON inside it; never pickle), atomically, so a
 failed save leaves the old file intact, and ``load`` reads it back equal to the last bit, or
 refuses a truncated or foreign file with a ValueError. The archive is written by ``archive_bytes``
@@ -51,6 +54,7 @@ class RunResult:
     extra: dict = field(default_factory=dict)
     episode_records: dict = field(default_factory=dict)
     step_records: dict = field(default_factory=dict)
+    final_state: dict = field(default_factory=dict)
 
     @property
     def runs(self) -> int:
@@ -129,7 +133,9 @@ class RunResult:
         }
 
     def plot(self, label: str | None = None, **kwargs):
-        """The thesis's six learning-curve panels (Appendix A) for this agent."""
+        """The thesis's six learning-curve panels (Appendix A) for this agent; returns the Figure.
+
+        Shown or saved as :meth:`Comparison.plot`'s (``fig.savefig(...)``, ``plt.show()``)."""
         from .plot import learning_curves
 
         return learning_curves({label or self.agent: self.curves()}, **kwargs)
@@ -155,6 +161,7 @@ class RunResult:
         arrays = {f"episode/{n}": v for n, v in self.episode_records.items()}
         for n, (values, count, cut) in self.step_records.items():
             arrays |= {f"step/{n}/values": values, f"step/{n}/count": count, f"step/{n}/cut": cut}
+        arrays |= {f"final/{n}": v for n, v in self.final_state.items()}
         return arrays
 
     def _payload(self, prefix=""):
@@ -164,6 +171,7 @@ class RunResult:
             "extra": self.extra,
             "episode_records": list(self.episode_records),
             "step_records": list(self.step_records),
+            "final_state": list(self.final_state),
         }
         return arrays, meta
 
@@ -180,6 +188,7 @@ class RunResult:
             extra=meta.get("extra", {}),
             episode_records=episode,
             step_records=step,
+            final_state={n: arrays[f"{prefix}final/{n}"] for n in meta.get("final_state", [])},
         )
 
     def save(self, path) -> Path:
@@ -272,7 +281,19 @@ class Comparison:
         return difference(*totals, confidence=confidence, method=method, seed=seed, better=better)
 
     def plot(self, **kwargs):
-        """The thesis's six learning-curve panels with one line per agent."""
+        """The thesis's six learning-curve panels with one line per agent; returns the matplotlib Figure.
+
+        In a notebook the figure shows by itself (end the cell with ``plt.show()`` or a ``;`` so it
+        is not shown twice). In a script nothing appears until you save or show it::
+
+            fig = cmp.plot()
+            fig.savefig("curves.png", dpi=120)  # a file, with any backend
+
+            import matplotlib.pyplot as plt
+            plt.show()                           # a window (needs a GUI backend, not Agg)
+
+        ``kwargs`` go to :func:`rlbook.plot.learning_curves` (``panels``, ``spread``, ``smooth``, ...).
+        """
         from .plot import learning_curves
 
         return learning_curves({name: res.curves() for name, res in self.results.items()}, **kwargs)

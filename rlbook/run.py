@@ -30,8 +30,8 @@ import numpy as np
 
 from ._validate import MAX_STEPS, check_choice, check_int
 from .agents.base import Learner
-from .agents.loop import Records, raise_if_diverged, run_runs
-from .parts import entry, kernel_missing
+from .agents.loop import Records, final_storage, raise_if_diverged, run_runs
+from .parts import check_roles, entry, kernel_missing
 from .results import Comparison, RunResult
 from .scale import note_reference_backend, numba_available
 from .workers import new_control, progress, run_workers
@@ -86,6 +86,7 @@ def _check_common(episodes, runs, seed, backend, n_jobs, max_steps, step_records
 def choose_backend(agent, backend: str) -> str:
     """The backend a call runs on: ``"auto"`` takes numba when numba imports and every part has a
     kernel; without numba it takes the reference (and says so once per process)."""
+    check_roles(agent)
     missing = kernel_missing(agent.parts())
     if backend == "auto":
         if missing:
@@ -269,15 +270,27 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
     def copy(ws):  # each worker its own workspace, restored from the pristine one at every run start
         return type(ws)(*(a.copy() if isinstance(a, np.ndarray) else a for a in ws))
 
+    if backend != "reference":
+        from .fast.explore import for_kernel
+
+        explore0 = for_kernel(explore0)  # the built-in strategies share one compiled loop per learner
+    learner_names, explore_names = type(agent).FINAL_STATE, type(agent.explore).FINAL_STATE
+    if set(learner_names) & set(explore_names):
+        raise ValueError(
+            f"{agent!r}: the learner and its strategy both keep {sorted(set(learner_names) & set(explore_names))}"
+        )
+    records = records._replace(
+        learner_final=final_storage(learner0, learner_names, runs),
+        explore_final=final_storage(explore0, explore_names, runs),
+    )
+
     if backend == "reference":
         tick = bar.start().update if bar is not None else None
         run_runs(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, 0, tick)
     else:
         from .fast import loop
-        from .fast.explore import for_kernel
 
         kernel = loop.run_runs_uncached if _uses_outside_kernels(agent) else loop.run_runs_for(type(agent))
-        explore0 = for_kernel(explore0)  # the built-in strategies share one compiled loop per learner
         args = [
             (world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, w)
             for w in range(workers)
@@ -315,6 +328,10 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
         backend=backend,
         episode_records=episode_records,
         step_records=step_records,
+        final_state={
+            **{n: getattr(records.learner_final, n) for n in learner_names},
+            **{n: getattr(records.explore_final, n) for n in explore_names},
+        },
     )
 
 

@@ -24,9 +24,10 @@ The checks (``checks_for(part)`` lists them, cheap ones first):
 * ``terminal`` (with each partner): terminal values stay exactly 0 on both backends, while episodes
   did reach a terminal state and some other value moved from ``q0``.
 * ``backends`` (with each partner): the reference and the numba kernel give identical records, extra
-  records, Q tables and final random-stream states, on a cliff walk, a slippery maze and a random
-  MDP, over several parameter sets and seeds; the public ``rl.run`` gives the same numbers. A part
-  registered with ``kernel=None`` runs on the reference only (the check then only runs it).
+  records, Q tables, the parts' kept ``FINAL_STATE`` arrays and final random-stream states, on a
+  cliff walk, a slippery maze and a random MDP, over several parameter sets and seeds; the public
+  ``rl.run`` gives the same numbers. A part registered with ``kernel=None`` runs on the reference
+  only (the check then only runs it).
 * ``invariance`` (with each partner): run ``r``'s numbers do not depend on how many runs were asked
   for, on ``n_jobs`` (worker threads), or on running the runs in chunks of separate loop calls.
 
@@ -43,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parts import Bool, Choice, Int, PartParam, Real, entry, registered
+from .parts import Bool, Choice, Int, PartParam, Real, entry, missing_roles, registered
 
 __all__ = ["Check", "check_part", "checks_for", "parametrize_with_checks", "random_mdp", "WORLDS"]
 
@@ -148,7 +149,13 @@ def _has_kernels(agent) -> bool:
 
 
 def _builtin(role) -> list[type]:
-    return [e.part for e in registered(role) if e.part.__module__.startswith("rlbook.")]
+    """rlbook's own parts of one role; not the classes ``rlbook.check`` registers around a student's
+    code while it grades (those come and go with the exercises a process has checked)."""
+    return [e.part for e in registered(role) if _own(e.part)]
+
+
+def _own(part) -> bool:
+    return part.__module__.startswith("rlbook.") and not part.__module__.startswith("rlbook.check")
 
 
 def _namespace(part) -> dict:
@@ -209,6 +216,15 @@ def _loop(mdp, agent, backend, streams, episodes, step_cap=0):
     records = new_records(runs, episodes, agent, step_cap)
     lw, lw0 = agent.workspace(mdp), agent.workspace(mdp)
     ew, ew0 = agent.explore.workspace(mdp), agent.explore.workspace(mdp)
+    kept_ew = ew0
+    if backend != "reference":
+        from .fast.explore import for_kernel
+
+        kept_ew = for_kernel(ew0)
+    records = records._replace(
+        learner_final=reference_loop.final_storage(lw0, type(agent).FINAL_STATE, runs),
+        explore_final=reference_loop.final_storage(kept_ew, type(agent.explore).FINAL_STATE, runs),
+    )
     control = new_control(1)
     if backend == "reference":
         with _generators() as made:
@@ -226,11 +242,29 @@ def _loop(mdp, agent, backend, streams, episodes, step_cap=0):
     return records, Q, streams
 
 
-def _same_records(a, b, what):
-    """Records (of ``_loop``) equal field by field, CPU time aside."""
+_FINAL = ("learner_final", "explore_final")
+
+
+def _kept(records, rows=slice(None)) -> dict:
+    """The final-state arrays a loop kept (name -> rows of them), learner's and strategy's."""
+    return {
+        n: a[rows]
+        for field in _FINAL
+        for n, a in zip(getattr(records, field)._fields, getattr(records, field))
+        if isinstance(a, np.ndarray) and a.shape[0] > 0
+    }
+
+
+def _same_records(a, b, what, rows=slice(None)):
+    """Records (of ``_loop``) equal field by field, CPU time aside, the kept final state included;
+    ``rows``: the runs of ``b`` that ``a`` holds."""
     for field in a._fields:
-        if field != "cpu_time":
-            np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=f"{what}: {field}")
+        if field not in ("cpu_time", *_FINAL):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field)[rows], err_msg=f"{what}: {field}")
+    kept_a, kept_b = _kept(a), _kept(b, rows)
+    assert list(kept_a) == list(kept_b), f"{what}: final state {list(kept_a)} vs {list(kept_b)}"
+    for name in kept_a:
+        np.testing.assert_array_equal(kept_a[name], kept_b[name], err_msg=f"{what}: final state {name}")
 
 
 def _same_results(a, b, what, fields=("steps", "reward", "updates", "truncated", "Q")):
@@ -243,6 +277,9 @@ def _same_results(a, b, what, fields=("steps", "reward", "updates", "truncated",
     for name in a.step_records:
         for k, (x, y) in enumerate(zip(a.step_records[name], b.step_records[name])):
             np.testing.assert_array_equal(x, y, err_msg=f"{what}: step series {name} [{k}]")
+    assert list(a.final_state) == list(b.final_state), f"{what}: final state"
+    for name in a.final_state:
+        np.testing.assert_array_equal(a.final_state[name], b.final_state[name], err_msg=f"{what}: final {name}")
 
 
 # -- the checks ----------------------------------------------------------------------------------------
@@ -448,6 +485,12 @@ def check_invariance(part, partner):
                     five.episode_records[name][:runs],
                     err_msg=f"{where}: runs={runs}: {name}",
                 )
+            for name in five.final_state:
+                np.testing.assert_array_equal(
+                    fewer.final_state[name],
+                    five.final_state[name][:runs],
+                    err_msg=f"{where}: runs={runs}: final {name}",
+                )
         for n_jobs in (2, 3, -1):
             _same_results(go(5, n_jobs), five, f"{where}: n_jobs={n_jobs} vs 1")
         # Chunks: runs 0-1 and 2-4 as two separate loop calls give the rows of one call of 5.
@@ -455,13 +498,7 @@ def check_invariance(part, partner):
         whole = _loop(mdp, agent, backend, streams, EPISODES, STEP_CAP)
         for lo, hi in ((0, 2), (2, 5)):
             rec, Q, st = _loop(mdp, agent, backend, streams[lo:hi], EPISODES, STEP_CAP)
-            for field in rec._fields:
-                if field != "cpu_time":
-                    np.testing.assert_array_equal(
-                        getattr(rec, field),
-                        getattr(whole[0], field)[lo:hi],
-                        err_msg=f"{where}: runs {lo}-{hi - 1} alone: {field}",
-                    )
+            _same_records(rec, whole[0], f"{where}: runs {lo}-{hi - 1} alone", slice(lo, hi))
             np.testing.assert_array_equal(Q, whole[1][lo:hi], err_msg=f"{where}: runs {lo}-{hi - 1} alone: Q")
             np.testing.assert_array_equal(st, whole[2][lo:hi], err_msg=f"{where}: runs {lo}-{hi - 1} alone: streams")
         np.testing.assert_array_equal(whole[1], five.Q, err_msg=f"{where}: the loop differs from rl.run")
@@ -516,6 +553,10 @@ def checks_for(part, partners=None) -> list[Check]:
     for p in partners:
         if entry(p).role == role:
             raise TypeError(f"partners of the {role} {_cls(part).__name__} must be of the other role, got {p.__name__}")
+    # A learner that needs a strategy role (Expected SARSA: policy) pairs only with strategies
+    # that have it; rl.run refuses the others by name (rlbook/parts.py, check_roles).
+    cls = _cls(part)
+    partners = [p for p in partners if not (missing_roles(cls, p) if role == "learner" else missing_roles(p, cls))]
     checks = []
     for name, (_, paired) in CHECKS.items():
         checks += [Check(name, p) for p in partners] if paired else [Check(name)]

@@ -430,7 +430,7 @@ def test_a_stored_panel_shows_its_picture_trusted_or_not(lab, driver):
 # -- the Simulator app (chapters/A-simulator.ipynb) -----------------------------------------------
 
 SIMULATOR = "A-simulator.ipynb"
-STOP_SECONDS = 1.0
+STOP_SECONDS = 2.0  # a click, a comm message, the stop flag, a poll and a redraw; on a loaded 2-core machine
 
 
 def simulator_cells(notebook) -> list[int]:

@@ -1,5 +1,7 @@
 """The rlbook command."""
 
+import pytest
+
 import rlbook as rl
 from rlbook.cli import main
 
@@ -28,10 +30,42 @@ def test_figure_writes_a_png(tmp_path, capsys):
     assert "2.8" in capsys.readouterr().err
 
 
-def test_figure_to_a_missing_folder_is_a_message_not_a_traceback(tmp_path, capsys):
-    assert main(["figure", "2.8", "--out", str(tmp_path / "missing" / "x.png")]) == 2
+@pytest.mark.timeout(300)
+def test_figure_makes_a_missing_folder_as_figures_does(tmp_path, capsys):
+    out = tmp_path / "new" / "dir" / "x.png"
+    assert main(["figure", "2.8", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert capsys.readouterr().out.strip() == str(out)
+    # A folder that cannot be made (a file is in the way) is still one line, not a traceback.
+    (tmp_path / "a-file").write_text("not a folder")
+    assert main(["figure", "2.8", "--out", str(tmp_path / "a-file" / "x.png")]) == 2
     err = capsys.readouterr().err
-    assert "cannot write" in err and "does not exist" in err and "Traceback" not in err
+    assert "cannot write" in err and "a-file" in err and "Traceback" not in err
+
+
+# The commands that need no kernel and no plot (and --help) import neither numba nor matplotlib:
+# under load numba alone took 6 s to import (issue 21). Run as the console entry runs main.
+LIGHT_CHILD = """
+import sys
+from rlbook.cli import main
+try:
+    status = main(sys.argv[1:])
+except SystemExit as stop:
+    status = stop.code
+print(status, " ".join(m for m in ("numba", "matplotlib") if m in sys.modules))
+"""
+
+
+@pytest.mark.timeout(180)
+@pytest.mark.parametrize("argv", [["--help"], ["problems"], ["show", "sutton-cliff"], ["figure", "--help"]])
+def test_light_commands_do_not_import_numba(argv):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", LIGHT_CHILD, *argv], capture_output=True, text=True, timeout=150)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = proc.stdout.strip().splitlines()[-1].split()
+    assert last == ["0"], f"rlbook {' '.join(argv)} imported {last[1:]}"
 
 
 def test_help_is_plain_text_and_figures_are_listed(capsys):
@@ -47,8 +81,6 @@ def test_help_is_plain_text_and_figures_are_listed(capsys):
 
 # -- the whole replication -------------------------------------------------------------------------
 import os  # noqa: E402
-
-import pytest  # noqa: E402
 
 from rlbook import cli  # noqa: E402
 
@@ -105,7 +137,7 @@ def test_figures_without_options_still_lists(capsys):
         (["figure", "2.8", "-o", "/proc/x.png"], ["cannot write /proc/x.png"]),
         (["figure", "2.8", "-o", "{tmp}"], ["it is a folder"]),
         (["bundle", "{tmp}/b.txt"], ["must end in .zip"]),
-        (["bundle", "{tmp}/missing/b.zip"], ["does not exist"]),
+        (["bundle", "{tmp}/a-file/b.zip"], ["cannot write", "a-file"]),
         (["verdicts", "{tmp}/missing", "-o", "{tmp}/s.csv"], ["folder must be a folder of verdict exports"]),
         (["verdicts", "{tmp}"], ["required: -o/--out"]),
         (["no-such-command"], ["invalid choice", "--help"]),

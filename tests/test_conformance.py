@@ -21,7 +21,8 @@ pytestmark = pytest.mark.timeout(600)  # a check is seconds; a cold compile of a
 SUITE = [
     e.part
     for e in rl.registered()
-    if e.part.__module__.startswith("rlbook.") or e.part.__module__ == toy_parts.__name__
+    if (e.part.__module__.startswith("rlbook.") and not e.part.__module__.startswith("rlbook.check"))
+    or e.part.__module__ == toy_parts.__name__
 ]
 STRATEGIES = [p for p in SUITE if rl.parts.entry(p).role == "strategy"]
 

@@ -162,6 +162,37 @@ def test_gamma_one_episodic_evaluation_converges_and_improper_policy_is_capped()
     pi = policy_iteration(mdp, gamma=1.0)
     assert pi.converged and list(pi.policy[:3]) == [0, 0, 0]
 
+    # From an improper start (stay put in 0 and 1) policy iteration still finds the proper policy:
+    # the diverging evaluation is what makes the improvement leave the self-loops.
+    fixed = policy_iteration(mdp, gamma=1.0, policy0=np.array([1, 1, 0, 0]), max_sweeps=50)
+    assert fixed.converged and list(fixed.policy[:3]) == [0, 0, 0]
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("backend", ["reference", "numba"])
+def test_policy_iteration_stops_early_on_a_walled_off_cell_at_gamma_one(backend):
+    # The top-right cell can reach no goal (issue 21): with gamma = 1 its value diverges under any
+    # policy. value_iteration stops at max_sweeps with a warning naming gamma; policy iteration ran
+    # max_iterations evaluations of max_sweeps sweeps each (minutes) and blamed max_iterations.
+    from rlbook.worlds.grid import GridWorld
+
+    world = GridWorld("S...#.\n.##.#.\n...#.#\n.....G")
+    with pytest.warns(NonConvergenceWarning, match=r"with gamma = 1, the policy never reaches a terminal state"):
+        res = policy_iteration(world, gamma=1.0, max_sweeps=500, max_iterations=200, backend=backend)
+    assert not res.converged
+    assert res.iterations < 20  # the policy is stable after a few iterations; it stops there
+    assert res.history["policy_changes"][-1] == 0 and res.history["sweeps"][-1] == 500
+    # The reachable part is solved: a shortest path from the start, each step -1 but the last (+1).
+    steps = len(world.shortest_path()) - 1
+    assert res.V[world.state_of(0, 0)] == -(steps - 1) + 1
+    with pytest.warns(NonConvergenceWarning, match=r"gamma < 1"):
+        other = policy_iteration(
+            world, gamma=1.0, max_sweeps=500, backend="numba" if backend == "reference" else "reference"
+        )
+    np.testing.assert_array_equal(other.V, res.V)
+    np.testing.assert_array_equal(other.policy, res.policy)
+    assert other.iterations == res.iterations
+
 
 def test_terminal_states_keep_value_zero():
     mdp = random_mdp(4, n_states=5, n_terminal=2)

@@ -407,3 +407,25 @@ def test_the_guarantees_name_tests_that_exist():
             source = (ROOT / "tests" / file).read_text()
             assert re.search(rf"^def {test}\(", source, re.M), f"{file}::{test} does not exist"
     assert "constraints.txt" in section and "Linux x86-64" in section
+
+
+@pytest.mark.timeout(60)
+def test_the_makefile_names_only_files_that_exist():
+    # issue 21: its comments cited a DESIGN.md that is not in the repository.
+    text = (ROOT / "Makefile").read_text()
+    named = set(re.findall(r"(?<![\w/.-])((?:[\w-]+/)*[\w-]+\.(?:md|py|cfg|toml|txt|json))\b", text))
+    written = {"requirements.txt", "work/BENCHMARKS.md"}  # what its rules write
+    missing = sorted(n for n in named - written if not (ROOT / n).exists())
+    assert not missing, f"the Makefile names files that are not in the repository: {missing}"
+
+
+@pytest.mark.timeout(60)
+def test_the_readme_names_the_browser_prerequisite_and_an_honest_test_time():
+    # issue 21: without Chromium the browser test is skipped, and the README never said so, nor
+    # mentioned `make browser`; its fresh-clone time (10.4-11.2 min) did not hold (21 min under load).
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    browser_rule = (ROOT / "Makefile").read_text().split("\nbrowser:", 1)[1].split("\n\n", 1)[0]
+    assert "apt-get install -y chromium chromium-driver" in browser_rule  # what the README promises
+    assert "`chromium` and `chromium-driver`" in readme and "`make browser` installs them" in readme
+    assert "10.4-11.2" not in readme
+    assert "depends on the machine" in readme and "about 20-25 minutes" in readme

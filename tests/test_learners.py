@@ -11,7 +11,7 @@ import rlbook as rl
 RECORDS = ("steps", "reward", "updates", "truncated", "Q")
 
 STRATEGIES = [rl.Greedy(), rl.Uniform(), rl.EpsilonGreedy(0.1), rl.EpsilonGreedy(0.6)]
-AGENTS = [rl.Sarsa, rl.QLearning]
+AGENTS = [rl.Sarsa, rl.QLearning, rl.ExpectedSarsa]
 
 
 def assert_same(a, b):
@@ -96,3 +96,78 @@ def test_cliff_sarsa_safe_qlearning_optimal():
     assert np.median(q_paths) == 13  # along the edge: the shortest path
     assert np.median(sarsa_paths) > 13
     assert np.mean(sarsa_paths) > np.mean(q_paths)
+
+
+# -- Expected SARSA -------------------------------------------------------------------------------------
+def test_expected_sarsa_target_by_hand():
+    # Q(s2) = [1, 3, 3, 0] under epsilon-greedy(0.2): probabilities 0.05, 0.45, 0.45, 0.05, so the
+    # expected next value is 0.05 * 1 + 0.9 * 3 + 0.05 * 0 = 2.75; r = 1, gamma = 0.5: 2.375.
+    from types import SimpleNamespace
+
+    from rlbook.agents.onestep import expected_sarsa_target
+
+    shape = SimpleNamespace(n_states=2, n_actions=4)
+    agent = rl.ExpectedSarsa(gamma=0.5, explore=rl.EpsilonGreedy(0.2))
+    learner, explore = agent.workspace(shape), agent.explore.workspace(shape)
+    Q = [[0.0] * 4, [1.0, 3.0, 3.0, 0.0]]
+    target = expected_sarsa_target(learner, explore, Q, 1.0, 1, -1, SimpleNamespace(episode=0))
+    assert target == pytest.approx(2.375, abs=1e-15)
+
+
+@pytest.mark.parametrize("world_name", ["sutton-cliff", "thesis-cliff", "maze-15x15"])
+@pytest.mark.parametrize("backend", ["numba", "reference"])
+def test_expected_sarsa_under_a_greedy_strategy_is_q_learning(world_name, backend):
+    """To the last bit, ties included (three tied actions at 1/3 each must not change the sum)."""
+    world = rl.problems.load(world_name, max_steps=400)
+    episodes = 40 if backend == "numba" else 8
+    for q0 in (0.0, 1.0):
+        kw = dict(alpha=0.5, gamma=0.95, explore=rl.Greedy(), q0=q0)
+        options = dict(episodes=episodes, runs=2, seed=1, backend=backend, progress=False)
+        assert_same(rl.run(world, rl.ExpectedSarsa(**kw), **options), rl.run(world, rl.QLearning(**kw), **options))
+
+
+def test_expected_sarsa_differs_from_both_under_exploration():
+    world = rl.problems.load("sutton-cliff")
+    kw = dict(alpha=0.5, gamma=1.0, explore=rl.EpsilonGreedy(0.1))
+    res = {L: rl.run(world, L(**kw), episodes=100, runs=2, seed=3, progress=False).Q for L in AGENTS}
+    assert not np.array_equal(res[rl.ExpectedSarsa], res[rl.Sarsa])
+    assert not np.array_equal(res[rl.ExpectedSarsa], res[rl.QLearning])
+
+
+# -- Double Q-learning ------------------------------------------------------------------------------------
+def maximisation_bias(n_b=8):
+    """Sutton & Barto's Example 6.7 with one action count everywhere: in A, action 0 goes left to B
+    and the others end the episode with 0; every action in B ends it with -1.1 or +0.9 (mean
+    -0.1), so going left is worse, though the max over B's noisy estimates says otherwise."""
+    P, R = np.zeros((4, n_b, 4)), np.zeros((4, n_b, 4))
+    P[0, 0, 1] = 1.0
+    P[0, 1:, 2] = 1.0
+    P[1, :, 2], R[1, :, 2] = 0.5, -1.1
+    P[1, :, 3], R[1, :, 3] = 0.5, 0.9
+    P[2, :, 2] = P[3, :, 3] = 1.0
+    return rl.MDP(P, R, terminal=np.array([False, False, True, True]), name="maximisation-bias")
+
+
+def test_double_q_learning_escapes_the_maximisation_bias():
+    # 200 seeded runs x 100 episodes (fixed seeds: the numbers are the same every time):
+    # Q-learning goes left in 56 % of the early episodes, Double Q-learning in 15 %
+    # (the optimum with epsilon 0.1 is 0.1 / 8 = 1.25 %).
+    world = maximisation_bias()
+    left = {}
+    for L in (rl.QLearning, rl.DoubleQLearning):
+        res = rl.run(world, L(alpha=0.1, gamma=1.0, explore=rl.EpsilonGreedy(0.1)), episodes=100, runs=200, seed=0)
+        left[L] = float((res.steps == 2).mean())
+    assert left[rl.QLearning] > 0.45 and left[rl.DoubleQLearning] < 0.2, left
+
+
+@pytest.mark.parametrize("backend", ["numba", "reference"])
+def test_double_q_keeps_both_tables_and_acts_on_their_mean(backend):
+    world = rl.problems.load("sutton-cliff", max_steps=300)
+    res = rl.run(world, rl.DoubleQLearning(alpha=0.5, q0=1.0), episodes=5, runs=3, seed=4, backend=backend)
+    Q_a, Q_b = res.final_state["Q_a"], res.final_state["Q_b"]
+    assert Q_a.shape == Q_b.shape == res.Q.shape
+    np.testing.assert_array_equal(res.Q, 0.5 * (Q_a + Q_b))
+    assert not np.array_equal(Q_a, Q_b)  # the coin updated them apart
+    # A pair whose mean moved moved in at least one of the tables.
+    moved = res.Q != np.where(world.to_mdp().terminal[None, :, None], 0.0, 1.0)
+    assert np.all(moved <= ((Q_a != 1.0) | (Q_b != 1.0)))

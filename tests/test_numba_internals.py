@@ -425,8 +425,46 @@ def test_cache_base_from_the_environment(monkeypatch, tmp_path):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "0123456789abcdef"))
     assert fast.cache_base() == tmp_path
     monkeypatch.delenv("NUMBA_CACHE_DIR")
+    assert fast.cache_base() == ROOT / ".numba_cache"  # run from this checkout: its own folder
+    monkeypatch.setattr(fast, "checkout_cache", lambda: None)  # as an installed wheel
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert fast.cache_base() == tmp_path / "xdg" / "rlbook-numba"
+
+
+def test_only_a_writable_checkout_has_a_local_cache(tmp_path):
+    import rlbook.fast as fast
+
+    assert fast.checkout_cache(ROOT) == ROOT / ".numba_cache"
+    site = tmp_path / "site-packages"  # where a wheel puts rlbook/: no pyproject.toml, no Makefile
+    (site / "rlbook").mkdir(parents=True)
+    assert fast.checkout_cache(site) is None
+    (tmp_path / "pyproject.toml").write_text("")
+    assert fast.checkout_cache(tmp_path) is None  # a Makefile too, or it is not this repository
+    (tmp_path / "Makefile").write_text("")
+    assert fast.checkout_cache(tmp_path) == tmp_path / ".numba_cache"
+
+
+CACHE_CHILD = """
+import json, sys
+import rlbook  # no numba yet: the command and `import rlbook` stay quick
+light = "numba" not in sys.modules
+from rlbook import fast, warmup
+print(json.dumps({"light": light, "cache": fast.CACHE_DIR, "stamp": str(warmup.STAMP)}))
+"""
+
+
+@pytest.mark.timeout(300)
+def test_make_and_the_rlbook_command_share_one_cache():
+    # issue 21: `make` set NUMBA_CACHE_DIR=.numba_cache, the installed command (no variable) used
+    # ~/.cache/rlbook-numba, so `rlbook doctor` right after `make lab` said the cache was cold.
+    plain = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    as_make = dict(plain, NUMBA_CACHE_DIR=str(ROOT / ".numba_cache"))  # the Makefile's export
+    elsewhere = ROOT.parent  # the command run from another folder: the same cache
+    by_command, by_make = run_python(CACHE_CHILD, plain, elsewhere), run_python(CACHE_CHILD, as_make, ROOT)
+    assert by_command["light"] and by_make["light"]
+    assert by_command == by_make
+    assert Path(by_command["cache"]).parent == ROOT / ".numba_cache"
+    assert Path(by_command["stamp"]).parent == Path(by_command["cache"])
 
 
 def test_numba_never_uses_intel_svml_for_exp():

@@ -282,3 +282,23 @@ def test_credit_assignment_curves():
     n = np.arange(1, 21)
     ax = plot.credit_assignment({"lambda=0.9": (1 - lam) * lam ** (n - 1)})
     np.testing.assert_allclose(ax.lines[0].get_xdata(), n)
+
+
+@pytest.mark.timeout(120)
+def test_a_comparisons_plot_returns_a_figure_that_a_script_can_save(tmp_path):
+    # issue 21: in a plain script `cmp.plot()` showed nothing; it returns the Figure, and its
+    # docstring says how to save or show it.
+    from matplotlib.figure import Figure
+
+    import rlbook as rl
+
+    world = rl.GridWorld.from_text("S..\n..G")
+    agents = {"Q": rl.QLearning(explore=rl.EpsilonGreedy(0.1)), "S": rl.Sarsa(explore=rl.EpsilonGreedy(0.1))}
+    cmp = rl.compare(world, agents, episodes=5, runs=3, seed=0, backend="reference", progress=False)
+    fig = cmp.plot()
+    assert isinstance(fig, Figure) and len([ax for ax in fig.axes if ax.lines]) == 6
+    fig.savefig(tmp_path / "curves.png")
+    assert (tmp_path / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert isinstance(cmp["Q"].plot(), Figure)
+    for method in (rl.Comparison.plot, rl.RunResult.plot):
+        assert "savefig" in method.__doc__ and "plt.show()" in method.__doc__

@@ -3,7 +3,6 @@ nothing. Both backends give the same numbers to the bit; they match hand-derived
 frequencies of many seeded selects (a chi-square test over fixed seeds)."""
 
 from types import SimpleNamespace
-from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -12,6 +11,7 @@ from scipy import stats
 
 import rlbook as rl
 from rlbook import explore as ref
+from rlbook.agents.loop import Context
 
 STRATEGIES = [
     rl.Greedy(),
@@ -28,8 +28,17 @@ STRATEGIES = [
 Q = np.array([[1.0, 3.0, 3.0, 0.0], [-2.0, 0.5, -1.0, 0.25], [0.0, 0.0, 0.0, 0.0]])
 
 
-class Ctx(NamedTuple):
-    episode: int
+def Ctx(episode):
+    """The run's context as the kernels get it (a type of the package's own: a test-defined type
+    would end up in the on-disk cache's index, which other processes could not load)."""
+    return Context(
+        episode,
+        np.zeros(0),
+        np.zeros((0, 0)),
+        np.zeros(0, dtype=np.int64),
+        np.zeros(0, dtype=np.bool_),
+        np.zeros(4, dtype=np.int64),
+    )
 
 
 def workspace(strategy, seed=0):

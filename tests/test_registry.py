@@ -182,3 +182,11 @@ def test_a_kernel_dict_must_cover_every_registered_function():
         rl.register(episode=one_step_episode, target=_alloc_target, kernel={"episode": fast_onestep.one_step_episode})(
             type("HalfKernel", (OneStepLearner,), {})
         )
+
+
+def test_a_learner_refuses_a_strategy_without_the_role_it_needs():
+    world = rl.problems.load("sutton-cliff")
+    with pytest.raises(TypeError, match=r"ExpectedSarsa needs its strategy's policy .* LeastTried does not register"):
+        rl.run(world, rl.ExpectedSarsa(explore=toy_parts.LeastTried()), episodes=1, progress=False)
+    partners = {c.partner for c in rl.testing.checks_for(rl.ExpectedSarsa, [toy_parts.LeastTried, rl.Greedy])}
+    assert partners == {None, rl.Greedy}

@@ -287,7 +287,7 @@ def test_rlbook_imports_and_lists_checks_without_pytest():
         "    print('needs pytest')\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=100, check=True).stdout
-    n_strategies = len([e for e in rl.registered("strategy") if e.part.__module__.startswith("rlbook.")])
+    n_strategies = len(rl.testing._builtin("strategy"))  # the fresh process registered no student's
     assert out.split() == [str(3 + 3 * n_strategies), "needs", "pytest"]
 
 

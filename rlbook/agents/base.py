@@ -48,6 +48,9 @@ class Learner(Part):
     # Whether the numba run loop inlines the episode (rlbook/fast/loop.py): worth it only where a
     # step costs about as much as a call's arguments, the one-step learners.
     INLINE_EPISODE = False
+    # Roles the learner's code calls on its strategy beyond select and observe (Expected SARSA:
+    # "policy"); a strategy without them is refused by name (rlbook/parts.py, check_roles).
+    STRATEGY_ROLES: tuple = ()
     EPISODE_RECORDS: tuple = ()
     STEP_RECORDS: tuple = ()
 

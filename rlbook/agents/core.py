@@ -7,7 +7,9 @@ Order of random draws within one time step (both backends, every learner):
 
 1. the exploration strategy chooses the action (see ``rlbook/explore.py`` for its draws);
 2. the world samples the outcome: one ``rng.random()``, and only if the action has more than one
-   possible outcome.
+   possible outcome;
+3. the learner's own draws, in its update: SARSA's next action (chosen before the update),
+   Double Q-learning's coin, Dyna-Q's planning pairs.
 
 An episode begins with one draw for the start state, and only if more than one state can start.
 

@@ -46,6 +46,31 @@ class Records(NamedTuple):
     step_extra: np.ndarray
     step_count: np.ndarray
     step_cut: np.ndarray
+    learner_final: object = ()  # where each run's FINAL_STATE arrays are kept (final_storage)
+    explore_final: object = ()
+
+
+def final_storage(workspace, names, runs):
+    """Where ``runs`` runs keep the workspace arrays named in ``names`` (a part's ``FINAL_STATE``) as
+    they stand at each run's end: a workspace of the same class whose named arrays gain a leading
+    runs axis and whose other arrays have none of it (size 0), so one copy rule serves every part."""
+    names = set(names)
+    unknown = names - {n for n, a in zip(workspace._fields, workspace) if isinstance(a, np.ndarray)}
+    if unknown:
+        raise ValueError(f"FINAL_STATE names arrays the workspace does not have: {', '.join(sorted(unknown))}")
+    return type(workspace)(
+        *(
+            np.zeros(((runs if n in names else 0), *a.shape), dtype=a.dtype) if isinstance(a, np.ndarray) else a
+            for n, a in zip(workspace._fields, workspace)
+        )
+    )
+
+
+def keep_final(workspace, final, r) -> None:
+    """Copy run ``r``'s final arrays into ``final`` (from ``final_storage``; ``()``: keep nothing)."""
+    for arr, kept in zip(workspace, final):
+        if isinstance(kept, np.ndarray) and kept.shape[0] > 0:
+            kept[r] = arr
 
 
 class Context(NamedTuple):
@@ -179,3 +204,5 @@ def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, 
             if control[STOP] != 0:
                 return
         Q[r] = Q_r
+        keep_final(learner, records.learner_final, r)
+        keep_final(explore, records.explore_final, r)

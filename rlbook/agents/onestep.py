@@ -5,6 +5,9 @@ reward ``r`` and the next state ``s2``, they move ``Q(s, a)`` a fraction ``alpha
 
     SARSA (on-policy):      target = r + gamma * Q(s2, a2),   a2 the action it will take next
     Q-learning (off-policy): target = r + gamma * max_b Q(s2, b)
+    Expected SARSA:          target = r + gamma * sum_b pi(b | s2) Q(s2, b)   (Sutton & Barto 6.6)
+    Double Q-learning:       two tables; a coin picks the one to update, A say, towards
+                             r + gamma * Q_B(s2, argmax_b Q_A(s2, b))          (Sutton & Barto 6.7)
 
     Q(s, a) <- Q(s, a) + alpha * (target - Q(s, a))
 
@@ -22,8 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..explore import observe, select
-from ..greedy import max_value
+from ..explore import observe, policy, select
+from ..greedy import first_best_action, max_value
 from ..parts import entry, register
 from .base import Learner
 from .core import sample_outcome, sample_start, step_size, stop_requested
@@ -92,6 +95,37 @@ def qlearning_target(learner, explore, Q, r, s2, a2, ctx):
     return r + learner.gamma * max_value(Q[s2])
 
 
+def expected_sarsa_target(learner, explore, Q, r, s2, a2, ctx):
+    """Expected SARSA bootstraps from the value of s2 under the strategy's action probabilities
+    (its ``policy``), the average of what SARSA's a2 could be: no draw, less variance."""
+    probs = learner.probs
+    policy(explore, Q, s2, ctx, probs)
+    # Summed as the best value plus the probability-weighted shortfalls: a greedy policy's mass
+    # then adds exactly 0, so under a greedy strategy the target is Q-learning's to the last bit
+    # (three tied actions at 1/3 each would not sum back to their value).
+    best = max_value(Q[s2])
+    expected = best
+    for b in range(len(probs)):
+        expected += probs[b] * (Q[s2][b] - best)
+    return r + learner.gamma * expected
+
+
+def double_q_update(learner, explore, Q, s, a, r, s2, a2, done, alpha, rng, ctx):
+    """Double Q-learning's update (its own, not a target: it moves one of two tables). One draw, a
+    fair coin, picks the table to update; the other one values the first one's greedy choice, so
+    one table's lucky overestimate is not also what it is judged by (maximisation bias). The run's
+    Q, which the strategy acts on, is the mean of the two. Returns the change of that mean."""
+    if rng.random() < 0.5:
+        this, other = learner.Q_a, learner.Q_b
+    else:
+        this, other = learner.Q_b, learner.Q_a
+    target = r if done else r + learner.gamma * other[s2][first_best_action(this[s2])]
+    this[s][a] += alpha * (target - this[s][a])
+    old = Q[s][a]
+    Q[s][a] = 0.5 * (learner.Q_a[s][a] + learner.Q_b[s][a])
+    return Q[s][a] - old
+
+
 class OneStepLearner(Learner):
     """A learner built on ``one_step_episode``: it registers a ``target`` (or an ``update``).
 
@@ -118,3 +152,35 @@ class Sarsa(OneStepLearner):
 @register(episode=one_step_episode, target=qlearning_target)
 class QLearning(OneStepLearner):
     """Q-learning: off-policy one-step TD control, bootstrapping from the greedy next value."""
+
+
+@register(episode=one_step_episode, target=expected_sarsa_target)
+class ExpectedSarsa(OneStepLearner):
+    """Expected SARSA: one-step TD control towards the expected next value under the strategy's
+    own action probabilities (Sutton & Barto sec. 6.6). Under a greedy strategy it is Q-learning."""
+
+    ARRAYS = ("visits", "probs")
+    STRATEGY_ROLES = ("policy",)
+
+    def arrays(self, mdp) -> dict:
+        """``probs``: scratch space for the strategy's action probabilities in the next state."""
+        return {**super().arrays(mdp), "probs": np.zeros(mdp.n_actions)}
+
+
+@register(episode=one_step_episode, update=double_q_update)
+class DoubleQLearning(OneStepLearner):
+    """Double Q-learning (van Hasselt 2010; Sutton & Barto sec. 6.7): two tables, a fair coin picks
+    the one to update, the other values its greedy choice. The strategy acts on their mean (the
+    run's Q); both tables are in the result's ``final_state`` as ``Q_a`` and ``Q_b``."""
+
+    ARRAYS = ("visits", "Q_a", "Q_b")
+    FINAL_STATE = ("Q_a", "Q_b")
+
+    @staticmethod
+    def expected_draws(steps, truncated, updates) -> int:
+        return int(np.sum(steps) + np.sum(updates))  # one select a step, one coin an update
+
+    def arrays(self, mdp) -> dict:
+        """``Q_a``, ``Q_b``: the two tables, both starting where Q does (q0, terminal states 0)."""
+        start = self.initial_q(mdp.n_states, mdp.n_actions, mdp.terminal)
+        return {**super().arrays(mdp), "Q_a": start.copy(), "Q_b": start.copy()}

@@ -270,6 +270,7 @@ def prioritized_sweeping_episode(world, learner, explore, Q, rng, ctx):
 class _Planner(Learner):
     n_planning = Int(5, 0, 100_000, doc="planning updates (reflections) per real step")
     EPISODE_RECORDS = ("real_updates", "planning_updates")
+    FINAL_STATE = ("model_next", "model_reward")  # the sample model each run ends with (-1: never tried)
 
     def _model(self, mdp) -> dict:
         S, A = mdp.n_states, mdp.n_actions

@@ -363,6 +363,7 @@ class _Traced(Learner):
     cutoff = Real(1e-8, 0.0, 1.0, doc="a trace below this is dropped from the active set")
     skip_zero = Bool(False, doc="skip the Q updates of a step whose TD error is exactly 0 (thesis fig 6.10)")
     ARRAYS = ("visits", "e", "active", "pos", "n_active")
+    FINAL_STATE = ("e",)  # the traces at the run's end, one per pair (s * n_actions + a)
     EPISODE_RECORDS = ("active_traces",)
 
     def arrays(self, mdp) -> dict:

@@ -1,4 +1,5 @@
-"""Numba twin of ``rlbook/greedy.py``'s acting rule: the greedy action with random tie-breaking."""
+"""Numba twin of ``rlbook/greedy.py``'s rules for the learners: the greedy action with random
+tie-breaking (acting), the first best action (reading a table in a target), the best value."""
 
 from __future__ import annotations
 
@@ -22,6 +23,15 @@ def greedy_action(Q_s, rng):
                 return a
             pick -= 1
     return -1  # unreachable
+
+
+@njit(cache=True, nogil=True, inline="always")
+def first_best_action(Q_s):
+    best, first = Q_s[0], 0
+    for a in range(1, Q_s.shape[0]):
+        if Q_s[a] > best:
+            best, first = Q_s[a], a
+    return first
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -86,6 +86,22 @@ def _restore(workspace, pristine):
     return namespace["impl"]
 
 
+def keep_final(workspace, final, r):
+    """Compiled code only: copy run ``r``'s final arrays into ``final`` (``rlbook/agents/loop.py``)."""
+    raise NotImplementedError("rlbook.fast.loop.keep_final is called from compiled kernels only")
+
+
+@overload(keep_final, inline="never")
+def _keep_final(workspace, final, r):
+    # As _restore: the fields are known at compile time; an array without a runs axis (size 0) is
+    # not kept. ``final`` is () when the caller keeps nothing.
+    arrays = [i for i, t in enumerate(getattr(final, "types", ())) if hasattr(t, "ndim")]
+    lines = [f"    if final[{i}].shape[0] > 0:\n        _copy(final[{i}][r], workspace[{i}])" for i in arrays]
+    namespace = {"_copy": _copy}
+    exec("def impl(workspace, final, r):\n" + ("\n".join(lines) or "    return None") + "\n", namespace)  # noqa: S102
+    return namespace["impl"]
+
+
 @njit(cache=True, nogil=True, inline="never")
 def _finite_table(Q_r):
     for s in range(Q_r.shape[0]):
@@ -152,6 +168,8 @@ def _run_runs(world, learner, learner0, explore, explore0, Q, streams, records, 
                 return
         stream_save(rng, streams[r])  # the stream is a private copy (fast/core.py): hand its state back
         _ticks_to_seconds(cpu_time[r], done, start, c_start)
+        keep_final(learner, records.learner_final, r)
+        keep_final(explore, records.explore_final, r)
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -16,8 +16,8 @@ from numba import njit
 from numba.extending import overload
 
 from .core import nonnegative, sample_outcome, sample_start, step_size, stop_requested
-from .explore import observe, select
-from .greedy import max_value
+from .explore import observe, policy, select
+from .greedy import first_best_action, max_value
 from .registry import kernel_of
 
 NO_ACTION = -1
@@ -75,6 +75,30 @@ def sarsa_target(learner, explore, Q, r, s2, a2, ctx):
 @njit(cache=True, nogil=True, inline="always")
 def qlearning_target(learner, explore, Q, r, s2, a2, ctx):
     return r + learner.gamma * max_value(Q[s2])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def expected_sarsa_target(learner, explore, Q, r, s2, a2, ctx):
+    probs = learner.probs
+    policy(explore, Q, s2, ctx, probs)
+    best = max_value(Q[s2])
+    expected = best
+    for b in range(probs.shape[0]):
+        expected += probs[b] * (Q[s2, b] - best)
+    return r + learner.gamma * expected
+
+
+@njit(cache=True, nogil=True, inline="always")
+def double_q_update(learner, explore, Q, s, a, r, s2, a2, done, alpha, rng, ctx):
+    if rng.random() < 0.5:
+        this, other = learner.Q_a, learner.Q_b
+    else:
+        this, other = learner.Q_b, learner.Q_a
+    target_value = r if done else r + learner.gamma * other[s2, first_best_action(this[s2])]
+    this[s, a] += alpha * (target_value - this[s, a])
+    old = Q[s, a]
+    Q[s, a] = 0.5 * (learner.Q_a[s, a] + learner.Q_b[s, a])
+    return Q[s, a] - old
 
 
 # -- the learner's roles, looked up at compile time ----------------------------------------------------
