@@ -31,7 +31,7 @@ SITE_PINNED := sphinx docutils myst-nb myst-parser markdown-it-py mdit-py-plugin
 PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest pytest-timeout pytest-xdist tqdm scipy ruff selenium gymnasium hypothesis dask distributed \
 	$(SITE_PINNED)
 
-.PHONY: lab author reset-work warm test unit notebooks lint format bench execute exercises constraints clean browser bundle site
+.PHONY: lab author reset-work warm test unit sigint notebooks lint format bench execute exercises constraints clean browser bundle site
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -72,7 +72,12 @@ reset-work:
 	$(MAKE) --no-print-directory $(WORK)/.copied
 
 # Lint runs last, so a style error never hides a test result.
-test: unit notebooks lint
+test: unit sigint notebooks lint
+
+# The stop tests once more as `nohup make test &` starts them: with SIGINT ignored from the start
+# (the tests must set the child's handler themselves, and still stop within a second).
+sigint: $(STAMP)
+	sh -c "trap '' INT; exec nohup $(BIN)/python -m pytest -q -p no:xdist tests/test_stopping.py tests/test_sweep.py -k 'sigint or ctrl'" </dev/null
 
 # The tests run on up to 4 worker processes (pytest-xdist), one per core: most of a cold run is numba
 # compiling kernels, one core each. tests/conftest.py keeps each module on one worker, but for the
