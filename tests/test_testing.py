@@ -240,7 +240,12 @@ def test_the_checks_are_listed_cheap_ones_first_and_paired_with_the_other_role()
         "invariance-Boltzmann",
     ]
     strategy = {c.partner for c in checks_for(rl.Boltzmann) if c.partner is not None}
-    assert strategy == {e.part for e in rl.registered("learner") if e.part.__module__.startswith("rlbook.")}
+    # rlbook's own learners: not the classes rlbook.check registers around a student's code while
+    # it grades, which depend on what this process has checked before.
+    own = {e.part for e in rl.registered("learner") if e.part.__module__.split(".")[:2] != ["rlbook", "check"]}
+    assert strategy == {p for p in own if p.__module__.startswith("rlbook.")}
+    rl.check.ch5.student_learners(lambda *a: 0.0, lambda *a: 0.0)  # registers two student classes
+    assert {c.partner for c in checks_for(rl.Boltzmann) if c.partner is not None} == strategy
     assert [c.id for c in checks_for(rl.Greedy, partners=())] == ["params", "repr", "draws"]
     with pytest.raises(TypeError, match="must be of the other role"):
         checks_for(rl.Sarsa, partners=[rl.QLearning])

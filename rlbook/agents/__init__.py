@@ -1,7 +1,8 @@
 """Reference learners, written to be read (DESIGN.md principle 2).
 
 Prediction (TD(0), Monte Carlo, batch updating) lives in ``prediction.py``; one-step control
-(SARSA, Q-learning) in ``onestep.py``, the trace learners in ``traces.py``, Dyna-Q and Prioritized
+(SARSA, Q-learning, Expected SARSA, Double Q-learning: one shared episode around each learner's
+target or update) in ``onestep.py``, the trace learners in ``traces.py``, Dyna-Q and Prioritized
 Sweeping in ``planning.py``, and the run loop they share in ``loop.py`` and ``core.py``. The
 package's public names are exported from ``rlbook/__init__.py``.
 """
