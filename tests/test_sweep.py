@@ -5,6 +5,7 @@ import importlib
 import math
 import os
 import threading
+import time
 from concurrent.futures import Executor, Future, ThreadPoolExecutor
 
 import numpy as np
@@ -291,19 +292,28 @@ def test_numpy_values_and_lookups():
 class Stalled(Executor):
     """An executor whose tasks never start: every future stays pending until cancelled."""
 
-    def __init__(self):
+    def __init__(self, n_points=None):
         self.futures = []
+        self.n_points, self.all_submitted = n_points, threading.Event()
 
     def submit(self, fn, /, *args, **kwargs):
         self.futures.append(Future())
+        if len(self.futures) == self.n_points:
+            self.all_submitted.set()
         return self.futures[-1]
 
 
 @pytest.mark.parametrize("stop", [_thread.interrupt_main, STOP_REQUESTED.set], ids=["ctrl-c", "stop-button"])
 def test_a_stop_cancels_the_points_not_started(stop, sigint_raises):
     """Ctrl-C (or the Simulator's Stop button) raises KeyboardInterrupt and cancels every pending point."""
-    executor = Stalled()
-    timer = threading.Timer(0.3, stop)
+    executor = Stalled(n_points=8)
+
+    def stop_once_waiting():  # a first call in a fresh process may take a while before it submits
+        executor.all_submitted.wait(60)
+        time.sleep(0.3)  # and then sits waiting for its points
+        stop()
+
+    timer = threading.Thread(target=stop_once_waiting)
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
