@@ -442,9 +442,9 @@ def check_roles(agent) -> None:
     missing = missing_roles(type(agent), type(agent.explore))
     if missing:
         raise TypeError(
-            f"{type(agent).__name__} needs its strategy's {' and '.join(missing)} (the action probabilities in "
-            f"a state, for policy), which {type(agent.explore).__name__} does not register: use a built-in "
-            f"strategy, or register {', '.join(f'{m}=...' for m in missing)} for it"
+            f"{type(agent).__name__} needs its strategy's {' and '.join(missing)} role, which "
+            f"{type(agent.explore).__name__} does not register: use a built-in strategy, or register "
+            f"{', '.join(f'{m}=...' for m in missing)} for it (rlbook/explore.py lists the roles)"
         )
 
 

@@ -58,7 +58,9 @@ def one_step_episode(world, learner, explore, Q, rng, ctx):
         observe(explore, s, a, r, s2, change, ctx)
         if done:
             return t + 1, total, updates, False
-        s, a = s2, a2
+        s = s2
+        if ahead:  # the others choose their next action at the top of the loop
+            a = a2
     return world.max_steps, total, updates, True
 
 

@@ -76,14 +76,23 @@ def _copy(dst, src):
         flat_dst[i] = flat_src[i]
 
 
+def _written_out(params, lines):
+    """An implementation with one line per array field: a workspace's fields are known at compile
+    time, so the copies are written out (a loop over a tuple of mixed types does not compile)."""
+    namespace = {"_copy": _copy}
+    exec(f"def impl({params}):\n" + ("\n".join(lines) or "    return None") + "\n", namespace)  # noqa: S102
+    return namespace["impl"]
+
+
+def _array_fields(tuple_type):
+    return [i for i, t in enumerate(getattr(tuple_type, "types", ())) if hasattr(t, "ndim")]
+
+
 @overload(restore, inline="never")
 def _restore(workspace, pristine):
-    # The workspace's fields are known at compile time: write the copy of each array field out.
-    arrays = [i for i, t in enumerate(workspace.types) if hasattr(t, "ndim")]
-    lines = [f"    _copy(workspace[{i}], pristine[{i}])" for i in arrays] or ["    return None"]
-    namespace = {"_copy": _copy}
-    exec("def impl(workspace, pristine):\n" + "\n".join(lines) + "\n", namespace)  # noqa: S102
-    return namespace["impl"]
+    return _written_out(
+        "workspace, pristine", [f"    _copy(workspace[{i}], pristine[{i}])" for i in _array_fields(workspace)]
+    )
 
 
 def keep_final(workspace, final, r):
@@ -93,13 +102,11 @@ def keep_final(workspace, final, r):
 
 @overload(keep_final, inline="never")
 def _keep_final(workspace, final, r):
-    # As _restore: the fields are known at compile time; an array without a runs axis (size 0) is
-    # not kept. ``final`` is () when the caller keeps nothing.
-    arrays = [i for i, t in enumerate(getattr(final, "types", ())) if hasattr(t, "ndim")]
-    lines = [f"    if final[{i}].shape[0] > 0:\n        _copy(final[{i}][r], workspace[{i}])" for i in arrays]
-    namespace = {"_copy": _copy}
-    exec("def impl(workspace, final, r):\n" + ("\n".join(lines) or "    return None") + "\n", namespace)  # noqa: S102
-    return namespace["impl"]
+    # An array without a runs axis (size 0) is not kept; ``final`` is () when the caller keeps nothing.
+    lines = [
+        f"    if final[{i}].shape[0] > 0:\n        _copy(final[{i}][r], workspace[{i}])" for i in _array_fields(final)
+    ]
+    return _written_out("workspace, final, r", lines)
 
 
 @njit(cache=True, nogil=True, inline="never")
