@@ -29,6 +29,7 @@ import math
 import types
 
 from numba import njit
+from numba.core import types as nbtypes
 from numba.extending import overload
 
 from ..agents.core import LINE, NEXT_RUN, PROGRESS, STOP
@@ -76,23 +77,30 @@ def _copy(dst, src):
         flat_dst[i] = flat_src[i]
 
 
-def _written_out(params, lines):
-    """An implementation with one line per array field: a workspace's fields are known at compile
-    time, so the copies are written out (a loop over a tuple of mixed types does not compile)."""
-    namespace = {"_copy": _copy}
-    exec(f"def impl({params}):\n" + ("\n".join(lines) or "    return None") + "\n", namespace)  # noqa: S102
-    return namespace["impl"]
+def _copy_fields(dst, src):
+    """Compiled code only: ``_copy`` each array field of tuple ``src`` into the same field of ``dst``."""
+    raise NotImplementedError("rlbook.fast.loop._copy_fields is called from compiled kernels only")
 
 
-def _array_fields(tuple_type):
-    return [i for i, t in enumerate(getattr(tuple_type, "types", ())) if hasattr(t, "ndim")]
+@overload(_copy_fields, inline="never")
+def _copy_fields_impl(dst, src):
+    # A workspace mixes arrays and numbers, and a loop over a tuple of mixed types does not compile:
+    # copy the first field and recurse on the rest (each tail is a shorter tuple type, so it ends).
+    if len(dst) == 0:
+        return lambda dst, src: None
+    if isinstance(dst[0], nbtypes.Array):
+
+        def impl(dst, src):
+            _copy(dst[0], src[0])
+            _copy_fields(dst[1:], src[1:])
+
+        return impl
+    return lambda dst, src: _copy_fields(dst[1:], src[1:])
 
 
 @overload(restore, inline="never")
 def _restore(workspace, pristine):
-    return _written_out(
-        "workspace, pristine", [f"    _copy(workspace[{i}], pristine[{i}])" for i in _array_fields(workspace)]
-    )
+    return lambda workspace, pristine: _copy_fields(workspace, pristine)
 
 
 def keep_final(workspace, final, r):
@@ -102,11 +110,18 @@ def keep_final(workspace, final, r):
 
 @overload(keep_final, inline="never")
 def _keep_final(workspace, final, r):
-    # An array without a runs axis (size 0) is not kept; ``final`` is () when the caller keeps nothing.
-    lines = [
-        f"    if final[{i}].shape[0] > 0:\n        _copy(final[{i}][r], workspace[{i}])" for i in _array_fields(final)
-    ]
-    return _written_out("workspace, final, r", lines)
+    # ``final`` is () when the caller keeps nothing; an array without a runs axis (size 0) is not kept.
+    if len(final) == 0:
+        return lambda workspace, final, r: None
+    if isinstance(final[0], nbtypes.Array):
+
+        def impl(workspace, final, r):
+            if final[0].shape[0] > 0:
+                _copy(final[0][r], workspace[0])
+            keep_final(workspace[1:], final[1:], r)
+
+        return impl
+    return lambda workspace, final, r: keep_final(workspace[1:], final[1:], r)
 
 
 @njit(cache=True, nogil=True, inline="never")
