@@ -4,6 +4,7 @@ rlbook lab [DIR]                copy the chapters and exercises into DIR (./rlbo
 rlbook doctor                   is this environment ready for a lesson? (exit 1 when something needs fixing)
 rlbook problems                 the problem library, one line each
 rlbook show sutton-cliff        a problem's map, ready to copy into GridWorld.from_text
+rlbook show my-maze.txt         ... or a problem file's (as the Simulator's Save problem writes it)
 rlbook figures                  the figures that have a recipe
 rlbook figure 2.8               draw a thesis figure (the same recipe the chapter uses) to a PNG
 rlbook figures --all -o DIR     every figure, DIR/REPORT.md and DIR/verdicts.json: the findings at the thesis's scale
@@ -11,6 +12,7 @@ rlbook figures --all --store    ... and replace the committed verdict store (rlb
 rlbook figures --only 2.3,2.8 --quick -o DIR    a subset, at a small scale (a smoke test)
 rlbook bundle OUT.zip           a student bundle: chapters, exercises, README, requirements (no solutions)
 rlbook verdicts FOLDER -o summary.csv   collect the students' rl.check.export JSON files into one table
+rlbook grade NOTEBOOK... -o DIR  grade student notebooks (their functions run in killable worker processes)
 """
 
 from __future__ import annotations
@@ -119,8 +121,28 @@ def _problems(args) -> int:
 def _show(args) -> int:
     from .worlds import problems
 
-    print(problems.text(args.name))
+    if args.name in problems.names() or not _looks_like_a_file(args.name):
+        try:
+            print(problems.text(args.name))
+        except ValueError as err:
+            raise ValueError(f"{err}; or give a problem file (NAME.txt, as the Simulator saves it)") from None
+        return 0
+    # A problem file, as the Simulator's "Save problem" writes it: NAME.txt (the map) and NAME.json
+    # (its options), read and checked exactly as its "Load problem file" does.
+    from .widgets.simulator.model import read_problem_file
+
+    print(read_problem_file(args.name).text)
     return 0
+
+
+def _looks_like_a_file(name) -> bool:
+    path = Path(name)
+    return (
+        os.sep in name
+        or path.suffix in (".txt", ".json")
+        or path.exists()
+        or path.with_name(path.name + ".txt").exists()
+    )
 
 
 def _figures_module():
@@ -283,8 +305,28 @@ def _verdicts(args) -> int:
     from .check.export import write_summary
 
     out = writable_file(args.out, suffixes=(".csv",))
-    print(write_summary(args.folder, out))
+    print(write_summary(args.folder, out, warn=lambda text: print(f"rlbook: {text}", file=sys.stderr)))
     return 0
+
+
+def _grade(args) -> int:
+    from .check.grade import grade
+
+    notebooks = []
+    for given in args.notebooks:
+        path = Path(given)
+        if path.is_dir():
+            notebooks += sorted(path.rglob("*.ipynb"))
+        elif path.is_file():
+            notebooks.append(path)
+        else:
+            raise ValueError(f"no notebook {path}")
+    if not notebooks:
+        raise ValueError("no notebooks to grade")
+    out = writable_folder(args.out)
+    written = grade(notebooks, out, cases_folder=args.cases, log=lambda text: print(text, file=sys.stderr))
+    print(out / "summary.csv")
+    return 0 if len(written) == len(notebooks) else 1
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -304,8 +346,8 @@ def _parser() -> argparse.ArgumentParser:
     lab.set_defaults(run=_lab)
     sub.add_parser("doctor", help="check the environment a lesson needs").set_defaults(run=_doctor)
     sub.add_parser("problems", help="list the problem library").set_defaults(run=_problems)
-    show = sub.add_parser("show", help="print a problem's map")
-    show.add_argument("name")
+    show = sub.add_parser("show", help="print a problem's map (a library problem, or a problem file)")
+    show.add_argument("name", help="a name of `rlbook problems`, or a problem file NAME.txt (with its NAME.json)")
     show.set_defaults(run=_show)
     figs = sub.add_parser("figures", help="list the figures, or draw them all with a replication report")
     figs.add_argument("--all", action="store_true", help="draw every figure and write DIR/REPORT.md")
@@ -325,6 +367,11 @@ def _parser() -> argparse.ArgumentParser:
     verdicts.add_argument("folder", metavar="FOLDER", help="a folder of rl.check.export JSON files")
     verdicts.add_argument("-o", "--out", required=True, metavar="summary.csv")
     verdicts.set_defaults(run=_verdicts)
+    grade = sub.add_parser("grade", help="grade student notebooks: one JSON per notebook and summary.csv")
+    grade.add_argument("notebooks", nargs="+", metavar="NOTEBOOK", help="student notebooks (or folders of them)")
+    grade.add_argument("-o", "--out", required=True, metavar="DIR", help="the output folder")
+    grade.add_argument("--cases", metavar="DIR", help="the grader-only hidden cases (default: the checkout's grading/)")
+    grade.set_defaults(run=_grade)
     return parser
 
 

@@ -61,7 +61,76 @@ def _new_axes(figsize):
     import matplotlib.pyplot as plt  # only to make a new figure; never its "current" state
 
     fig, ax = plt.subplots(figsize=figsize)
+    track_unshown(fig)
     return ax
+
+
+# -- figures a plain script never shows ------------------------------------------------------------
+# In a notebook a new figure shows by itself. A plain script shows nothing until it saves the
+# figure (fig.savefig) or shows it (plt.show(), with a GUI backend; under a non-interactive one such
+# as Agg nothing can appear). So a script that ends with figures rlbook drew for it and never drew
+# (neither saved nor shown) gets one note on stderr saying how, instead of nothing at all.
+_UNSHOWN = None  # a WeakSet of the figures rlbook made, until each is first drawn
+
+
+def _plain_script() -> bool:
+    """True in ``python script.py``; False in a notebook, IPython, the interactive prompt and under
+    pytest (whose tests close or inspect their figures)."""
+    import sys
+
+    if hasattr(sys, "ps1") or sys.flags.interactive or "pytest" in sys.modules:
+        return False
+    ipython = sys.modules.get("IPython")
+    return ipython is None or getattr(ipython, "get_ipython", lambda: None)() is None
+
+
+def track_unshown(fig):
+    """Note ``fig`` (a figure rlbook made) as not yet shown; see :func:`unshown_note`."""
+    global _UNSHOWN
+    if not _plain_script():
+        return fig
+    import atexit
+    import weakref
+
+    if _UNSHOWN is None:
+        _UNSHOWN = weakref.WeakSet()
+        atexit.register(_note_unshown)
+    _UNSHOWN.add(fig)
+    fig.canvas.mpl_connect("draw_event", lambda event: _UNSHOWN.discard(event.canvas.figure))
+    return fig
+
+
+def unshown_note() -> str | None:
+    """The note a plain script gets at its end for the figures rlbook drew that it never saved or
+    showed, or None when there are none."""
+    figures = [f for f in (_UNSHOWN or ()) if _open(f)]
+    if not figures:
+        return None
+    import matplotlib
+
+    backend = matplotlib.get_backend()
+    n = len(figures)
+    which = "1 figure was" if n == 1 else f"{n} figures were"
+    if backend.lower() in ("agg", "pdf", "ps", "svg", "pgf", "cairo", "template"):
+        how = f"matplotlib's backend {backend!r} cannot open a window, so save it: fig.savefig('curves.png')"
+    else:
+        how = "save it with fig.savefig('curves.png') or show it with plt.show() (import matplotlib.pyplot as plt)"
+    return f"rlbook: {which} drawn but never shown or saved; {how}"
+
+
+def _open(fig) -> bool:
+    import matplotlib.pyplot as plt
+
+    manager = getattr(fig.canvas, "manager", None)
+    return manager is None or plt.fignum_exists(manager.num)
+
+
+def _note_unshown():
+    import sys
+
+    note = unshown_note()
+    if note:
+        print(note, file=sys.stderr)
 
 
 def _check_world(world):
@@ -164,7 +233,7 @@ def maze(
     ax : matplotlib Axes or None (a new figure)
     values : (n_states,) array, drawn as a heatmap with a colorbar (terminal cells keep their colour)
     policy : (n_states,) int actions, or an (n_states, n_actions) Q table (arrows for all tied
-        greedy actions); terminal states get no arrow
+        greedy actions, which the legend then names); terminal states get no arrow
     path : sequence of states, drawn as a line from the first to the last
     title : str
     cmap : colormap of the heatmap
@@ -229,8 +298,10 @@ def maze(
             color="#1f3b57",
             zorder=4,
         )
+    tied = False
     if policy is not None:
         x, y, u, v = greedy_arrows(world, policy)
+        tied = len(x) > len(set(zip(x.tolist(), y.tolist())))  # a cell with two arrows or more
         ax.quiver(
             x,
             y,
@@ -263,6 +334,13 @@ def maze(
             if label not in seen:
                 seen.add(label)
                 handles.append(Patch(facecolor=colour, edgecolor="#888888", label=label))
+        if tied:
+            from matplotlib.lines import Line2D
+
+            handles.append(
+                Line2D([], [], linestyle="none", marker="$\\leftarrow\\!\\uparrow$", markersize=13,
+                       color=arrow_color, label="several arrows: tied greedy actions")
+            )  # fmt: skip
         if handles:
             ax.legend(
                 handles=handles,
@@ -282,6 +360,45 @@ def maze(
     if title is not None:
         ax.set_title(title)
     return ax
+
+
+def _compact(value, _pos=None) -> str:
+    """A colour bar's tick label in at most 8 characters, whatever the range: 0.05, 12.5, 1234,
+    1.2e+06 (so a redraw with new values never needs wider labels than the first draw made room for)."""
+    a = abs(value)
+    if a == 0:
+        text = "0"
+    elif a >= 1e4 or a < 1e-2:
+        text = f"{value:.1e}"
+    elif a >= 100:
+        text = f"{value:.0f}"
+    else:
+        text = f"{value:.3g}"
+    return text.replace("-", "\u2212")
+
+
+def steady_colorbar(bar, sample="\u22128.8e+08"):
+    """Keep a vertical colour bar's layout fixed across redraws of its values.
+
+    Its tick labels get at most the width of ``sample`` (:func:`_compact`), and its label sits at a
+    fixed distance right of the bar, beyond the widest such tick label, instead of beside the tick
+    labels of the moment. So a figure laid out once (a live panel freezes its layout at the first
+    draw) never has the label run into the plot on its right when new values widen the ticks.
+    Returns the colour bar."""
+    from matplotlib.textpath import TextToPath
+    from matplotlib.ticker import FuncFormatter
+    from matplotlib.transforms import ScaledTranslation
+
+    axis = bar.ax.yaxis
+    axis.set_major_formatter(FuncFormatter(_compact))
+    ticks = axis.get_major_ticks()
+    prop = ticks[0].label1.get_fontproperties() if ticks else None
+    width = TextToPath().get_text_width_height_descent(sample, prop, ismath=False)[0] if prop else 40.0
+    tick = ticks[0] if ticks else None
+    gap = (tick.get_tick_padding() + tick.get_pad() if tick is not None else 7.0) + width + 3.0  # points
+    figure = bar.ax.figure
+    axis.set_label_coords(1.0, 0.5, transform=bar.ax.transAxes + ScaledTranslation(gap / 72, 0, figure.dpi_scale_trans))
+    return bar
 
 
 def value_heatmap(world, V, ax=None, **options):
@@ -483,7 +600,9 @@ def learning_curves(
 
     The line is the mean over runs in each episode; accumulated panels take the cumulative sum
     along the episodes of each run first and then average. Every panel has a y label with its
-    unit. Returns the Figure.
+    unit. Returns the Figure: a notebook shows it by itself; a script saves it with
+    ``fig.savefig("curves.png")`` or shows it with ``plt.show()`` (a GUI backend; under Agg nothing
+    can be shown, and a script that neither saves nor shows the figure gets a note on stderr).
     """
     if not hasattr(curves, "items") or len(curves) == 0:
         raise ValueError("curves must be a non-empty dict name -> record of arrays")
@@ -512,6 +631,7 @@ def learning_curves(
         if figsize is None:
             figsize = (5.2 * ncols, 2.7 * nrows + 0.8)
         fig, grid = plt.subplots(nrows, ncols, figsize=figsize, squeeze=False, layout="constrained")
+        track_unshown(fig)
         axes = list(grid.ravel())
         for extra in axes[len(panels) :]:
             extra.set_visible(False)

@@ -135,7 +135,8 @@ class RunResult:
     def plot(self, label: str | None = None, **kwargs):
         """The thesis's six learning-curve panels (Appendix A) for this agent; returns the Figure.
 
-        Shown or saved as :meth:`Comparison.plot`'s (``fig.savefig(...)``, ``plt.show()``)."""
+        Shown or saved as :meth:`Comparison.plot`'s: ``fig.savefig("curves.png")`` writes a file
+        with any backend, ``plt.show()`` opens a window (a GUI backend; under Agg, save it)."""
         from .plot import learning_curves
 
         return learning_curves({label or self.agent: self.curves()}, **kwargs)
@@ -291,6 +292,10 @@ class Comparison:
 
             import matplotlib.pyplot as plt
             plt.show()                           # a window (needs a GUI backend, not Agg)
+
+        Under a non-interactive backend (Agg, as ``MPLBACKEND=Agg`` sets) ``plt.show()`` cannot
+        show anything: save the figure. A script that ends without saving or showing a figure
+        rlbook drew gets a one-line note on stderr saying so, instead of nothing.
 
         ``kwargs`` go to :func:`rlbook.plot.learning_curves` (``panels``, ``spread``, ``smooth``, ...).
         """

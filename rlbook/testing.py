@@ -53,8 +53,9 @@ STEP_CAP = 50  # per-step records kept per run in the backends check
 
 
 # -- worlds --------------------------------------------------------------------------------------------
-def random_mdp(seed, n_states=8, n_actions=3, width=3, max_steps=300):
-    """A random episodic MDP: each action has up to ``width`` outcomes, the last state terminal."""
+def random_mdp(seed, n_states=8, n_actions=3, width=3, max_steps=300, terminal_start=False):
+    """A random episodic MDP: each action has up to ``width`` outcomes, the last state terminal.
+    ``terminal_start``: the start is uniform over every state, the terminal one included."""
     from .worlds import MDP
 
     rng = np.random.default_rng(seed)
@@ -66,7 +67,7 @@ def random_mdp(seed, n_states=8, n_actions=3, width=3, max_steps=300):
     R = rng.normal(size=(n_states, n_actions, n_states)).round(2)
     terminal = np.zeros(n_states, dtype=bool)
     terminal[-1] = True
-    start = np.r_[np.full(n_states - 1, 1 / (n_states - 1)), 0.0]
+    start = np.full(n_states, 1 / n_states) if terminal_start else np.r_[np.full(n_states - 1, 1 / (n_states - 1)), 0.0]
     return MDP(P, R, terminal=terminal, start=start, max_steps=max_steps, name=f"random-{seed}")
 
 
@@ -81,6 +82,8 @@ def _problem(name):
 
 # A deterministic cliff walk (one start state), a slippery maze, and a random MDP with several outcomes.
 WORLDS = {"cliff": _problem("sutton-cliff"), "maze-slip": _problem("maze-15x15"), "random-mdp": lambda: random_mdp(4)}
+# The backends check also runs on a random MDP that starts on its terminal state an eighth of the time.
+BACKEND_WORLDS = {**WORLDS, "terminal-starts": lambda: random_mdp(5, terminal_start=True)}
 
 
 # -- parameter sets ------------------------------------------------------------------------------------
@@ -407,6 +410,17 @@ def check_terminal(part, partner):
             assert np.any(res.Q[:, ~mdp.terminal] != 1.0), f"{where}: no value moved from q0 = 1"
             if name == "random-mdp":
                 assert not res.truncated.all(), f"{where}: no episode reached a terminal state"
+    # An episode that starts on a terminal state is over before it begins (Sutton & Barto's T = 0):
+    # no step, no update, no reward, not truncated, on each backend (the backends check compares them).
+    world = random_mdp(5, terminal_start=True)
+    for backend in sorted({fast, "reference"}):
+        res = run(world, agent, episodes=3 * EPISODES, runs=RUNS, seed=2, backend=backend)
+        where = f"{agent!r} starting on a terminal state ({backend})"
+        empty = res.steps == 0
+        assert empty.any(), f"{where}: no episode of 0 steps, though an eighth of the starts are terminal"
+        assert not res.updates[empty].any(), f"{where}: an episode of 0 steps made updates: {res.updates[empty]}"
+        assert not res.reward[empty].any(), f"{where}: an episode of 0 steps has a reward"
+        assert not res.truncated[empty].any(), f"{where}: an episode of 0 steps is marked truncated"
 
 
 def check_backends(part, partner):
@@ -417,10 +431,10 @@ def check_backends(part, partner):
     cases = [(0, 0, {"q0": 0.0}, {}), (1, 7, {"q0": 0.5}, {})]
     cases += [(1, 3, extra, {}) for extra in _choice_cases(learner)]
     cases += [(1, 5, {}, extra) for extra in _choice_cases(strategy)]
-    for name, make_world in WORLDS.items():
+    for name, make_world in BACKEND_WORLDS.items():
         world = make_world()
         mdp = world.to_mdp()
-        for which, seed, learner_extra, strategy_extra in cases:
+        for which, seed, learner_extra, strategy_extra in cases[:1] if name == "terminal-starts" else cases:
             agent = _agent(learner, strategy, which, learner_extra, strategy_extra)
             where = f"{agent!r} on {name}, seed {seed}"
             streams = seed_streams(seed, RUNS)

@@ -20,7 +20,16 @@ ROOT = Path(__file__).resolve().parent.parent
 def solution_functions(name):
     """The functions a solution notebook defines, executed from its cells (so the test checks the
     solutions as they are stored)."""
-    namespace = {"np": np, "rl": rl, "sample_outcome": sample_outcome, "sample_start": sample_start, "select": select}
+    import math
+
+    namespace = {
+        "math": math,
+        "np": np,
+        "rl": rl,
+        "sample_outcome": sample_outcome,
+        "sample_start": sample_start,
+        "select": select,
+    }
     nb = nbformat.read(ROOT / "solutions" / name, as_version=4)
     for cell in nb.cells:
         if cell.cell_type == "code" and cell.source.lstrip().startswith("def "):
@@ -238,3 +247,162 @@ def test_exercise_stubs_run_and_every_check_reports_a_failure(name, tmp_path):
     for text in reports:
         assert "FAIL" in text and "not written yet" in text and "Traceback" not in text, text
     json.dumps(nb)  # the executed notebook is still valid JSON
+
+
+# -- false passes of earlier checks, each closed by a case (issue 20) -------------------------------------
+EX4 = solution_functions("04-exploration.ipynb")
+EX6 = solution_functions("06-traces.ipynb")
+EX7 = solution_functions("07-planning.ipynb")
+
+
+def test_episode_check_compares_the_truncation_flag():
+    solution = EX1["my_episode"]
+
+    def never_truncated(world, learner, explore, Q, rng, ctx):
+        steps, total, updates, _ = solution(world, learner, explore, Q, rng, ctx)
+        return steps, total, updates, False
+
+    ok, text = verdict(check.q_learning_episode, never_truncated)
+    assert not ok and "fourth value" in text and "world.max_steps" in text
+    assert verdict(check.q_learning_episode, solution)[0]
+
+
+@pytest.mark.parametrize("rule", ["absolute 1e-12", "absolute 1e-3", "np.isclose", "relative 1e-11"])
+def test_greedy_check_rejects_other_tolerances(rule):
+    def tolerant(Q):
+        Q = np.asarray(Q, dtype=float)
+        best = Q.max(axis=1, keepdims=True)
+        if rule == "np.isclose":
+            tied = np.isclose(Q, best)
+        elif rule == "relative 1e-11":
+            tied = Q >= best - 1e-11 * np.maximum(1.0, np.abs(best))
+        else:
+            tied = Q >= best - float(rule.split()[1])
+        return np.argmax(tied, axis=1)
+
+    ok, text = verdict(check.greedy_policy, tolerant)
+    assert not ok and "ties go to the lowest index, within the tolerance (0/2)" in text
+    assert "1e-12 * max(1, |best|)" in text
+
+
+def test_watkins_check_rejects_a_function_that_changes_q():
+    solution = EX6["my_watkins"]
+
+    def changes_q(e, Q, s, a, gamma, lam):
+        out = solution(e, Q, s, a, gamma, lam)
+        Q[s, a] = 99.0
+        return out
+
+    ok, text = verdict(check.watkins_trace, changes_q)
+    assert not ok and "changed the Q table it was given" in text
+    assert verdict(check.watkins_trace, solution)[0]
+
+
+def test_replacing_check_rejects_a_capped_increment():
+    def capped(e, s, a, gamma, lam):
+        e = gamma * lam * np.array(e, dtype=float)
+        e[s, a] = min(1.0, e[s, a] + 0.5)
+        return e
+
+    ok, text = verdict(check.replacing_trace, capped)
+    assert not ok and "expected 1" in text
+    assert verdict(check.replacing_trace, EX6["my_replacing"])[0]
+    assert verdict(check.accumulating_trace, EX6["my_accumulating"])[0]
+
+
+def test_sweep_check_tests_the_terminal_rule():
+    def backs_up_terminals(mdp, pi, V, gamma):
+        for s in range(mdp.n_states):
+            V[s] = sum(
+                pi[s, a]
+                * sum(
+                    mdp.prob[s, a, k] * (mdp.reward[s, a, k] + gamma * V[mdp.next_state[s, a, k]])
+                    for k in range(mdp.n_outcomes[s, a])
+                )
+                for a in range(mdp.n_actions)
+            )
+
+    ok, text = verdict(check.evaluation_sweep, backs_up_terminals)
+    assert not ok and "a terminal state keeps the value 0" in text
+
+
+def test_planning_checks_test_the_terminal_rule():
+    def dyna_no_terminal(Q, model, seen, taken, n, alpha, gamma, terminal, rng):
+        for _ in range(n):
+            s = seen[int(rng.random() * len(seen))]
+            a = taken[s][int(rng.random() * len(taken[s]))]
+            s2, r = model[s, a]
+            Q[s][a] += alpha * (r + gamma * max(Q[s2]) - Q[s][a])
+
+    def ps_no_terminal(Q, model, predecessors, queue, s, a, alpha, gamma, eta, terminal):
+        EX7["ps_reflect"](Q, model, predecessors, queue, s, a, alpha, gamma, eta, [False] * len(terminal))
+
+    ok, text = verdict(check.dyna_planning, dyna_no_terminal)
+    assert not ok and "n planning updates, drawn and computed as Dyna-Q does (0/2)" in text
+    ok, text = verdict(check.ps_reflection, ps_no_terminal)
+    assert not ok and "one reflection: the signed update, then |delta| priorities with increase-key (0/2)" in text
+
+
+def test_ps_reflection_that_pops_the_pair_passes():
+    solution = EX7["ps_reflect"]
+
+    def pops(Q, model, predecessors, queue, s, a, alpha, gamma, eta, terminal):
+        queue.pop((s, a), None)  # taken off the queue, as the text says it has been
+        solution(Q, model, predecessors, queue, s, a, alpha, gamma, eta, terminal)
+
+    report = check.ps_reflection(pops, quiet=True)
+    assert report.passed and report.score == 4, report.text()
+
+
+def test_ps_mismatch_names_tie_order_only_when_it_is_one():
+    solution = EX7["ps_reflect"]
+
+    def signed(Q, model, predecessors, queue, s, a, alpha, gamma, eta, terminal):
+        s2, r = model[s, a]
+        target = r if terminal[s2] else r + gamma * max(Q[s2])
+        Q[s][a] += alpha * (target - Q[s][a])
+        for ps, pa in predecessors.get(s, []):
+            p = model[ps, pa][1] + gamma * max(Q[s]) - Q[ps][pa]
+            if p > eta and p > queue.get((ps, pa), float("-inf")):
+                queue[ps, pa] = p
+
+    def reversed_order(Q, model, predecessors, queue, s, a, alpha, gamma, eta, terminal):
+        flipped = {k: v[::-1] for k, v in predecessors.items()}
+        solution(Q, model, flipped, queue, s, a, alpha, gamma, eta, terminal)
+
+    ok, text = verdict(check.ps_reflection, signed)
+    assert not ok and "ties in the queue" not in text
+    ok, text = verdict(check.ps_reflection, reversed_order)
+    episode_line = next(line for line in text.splitlines() if "inside a Prioritized Sweeping episode" in line)
+    assert "PASS" in episode_line or "ties in the queue go to the pair queued first" in episode_line
+
+
+def test_frequency_hint_names_the_state_not_a_learning_rate():
+    def from_s(Q_exp, count, s, a, s2, c, gamma_exp):
+        count[s, a] += 1.0
+        Q_exp[s, a] = -count[s, a] / c + gamma_exp * max(Q_exp[s])
+
+    ok, text = verdict(check.frequency_update, from_s)
+    assert not ok and "no learning rate" not in text and "not of s" in text
+
+
+def test_boltzmann_unscaled_draw_gets_no_overflow_hint():
+    def unscaled(q, T, rng):
+        best = max(q)
+        w = [np.exp((x - best) / T) for x in q]
+        u, acc = rng.random(), 0.0
+        for a, x in enumerate(w):
+            acc += x
+            if u < acc:
+                return a
+        return len(q) - 1
+
+    ok, text = verdict(check.boltzmann_choice, unscaled)
+    assert not ok and "overflows" not in text and "rng.random() * sum(w)" in text
+    assert verdict(check.boltzmann_choice, EX4["my_boltzmann"])[0]
+
+
+def test_batch_td_text_reads_as_a_product():
+    for folder in ("exercises", "solutions"):
+        text = (ROOT / folder / "02-fundamentals.ipynb").read_text()
+        assert "V(s1) = 0.75 (gamma" not in text and "V(s1) = 0.75 * (gamma + gamma^2)" in text

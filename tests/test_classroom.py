@@ -228,13 +228,33 @@ def test_verdicts_collects_a_class_into_one_csv(fresh_record, tmp_path, capsys):
         ("bob", "1.1", "3", "3", "True", "1"),
         ("bob", "1.2", "0", "2", "False", "1"),
     ]
-    (hand_in / "notes.json").write_text('{"not": "an export"}')
-    assert main(["verdicts", str(hand_in), "-o", str(out)]) == 2
+    (hand_in / "notes.json").write_text('{"not": "an export"}')  # stray files: skipped with a warning
+    (hand_in / "broken.json").write_text("{broken")
+    assert main(["verdicts", str(hand_in), "-o", str(out)]) == 0
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "notes.json is not a verdict export" in err
-    (hand_in / "notes.json").write_text("{broken")
-    assert main(["verdicts", str(hand_in), "-o", str(out)]) == 2
-    assert "not JSON" in capsys.readouterr().err
+    assert "notes.json is not a verdict export" in err and "not JSON" in err
+    assert len(list(csv.DictReader(out.open()))) == 4
+
+
+def test_verdicts_merge_names_files_and_hidden_cases(fresh_record, tmp_path, capsys, monkeypatch):
+    hand_in = tmp_path / "hand-in"
+    _export(hand_in / "monday", "Bob", [("1.1", 3, 3), ("1.1", 1, 3)])
+    _export(hand_in / "tuesday", " bob ", [("1.1", 2, 3)])
+    rl.check.clear_history()
+    report = rl.check.Report("Exercise 2.2 - x")
+    report.criteria.append(rl.check.Criterion("all", 2, True))
+    report.hidden = 2  # passed, but two hidden cases did not run
+    rl.check.show(report, quiet=True)
+    rl.check.export(hand_in / "ada.json", student="ada")
+    out = tmp_path / "summary.csv"
+    assert main(["verdicts", str(hand_in), "-o", str(out)]) == 0
+    rows = {(r["student"], r["exercise"]): r for r in csv.DictReader(out.open())}
+    assert set(rows) == {("bob", "1.1"), ("ada", "2.2")}
+    bob = rows["bob", "1.1"]
+    assert (bob["best"], bob["attempts"], bob["score"]) == ("3", "3", "0")  # the latest, best and attempts of both
+    assert bob["hidden_ran"] == "True" and bob["version"] == rl.__version__ and bob["grading"] == "False"
+    ada = rows["ada", "2.2"]
+    assert (ada["score"], ada["passed"], ada["hidden_ran"]) == ("2", "False", "False")
 
 
 # -- Binder and make ---------------------------------------------------------------------------------

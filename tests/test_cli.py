@@ -17,6 +17,26 @@ def test_show_prints_a_map_that_builds_the_same_world(capsys):
     assert rl.GridWorld.from_text(text).n_states == rl.problems.load("sutton-dyna-maze").n_states
 
 
+def test_show_reads_a_problem_file_as_the_simulator_saves_it(tmp_path, capsys):
+    # issue 21: `rlbook show` took library names only.
+    from rlbook.widgets.simulator import SimulatorModel
+
+    model = SimulatorModel(rl.GridWorld.from_text("S..#\n...G", name="mine"))
+    model.paint(0, 1, "#")
+    txt, _ = model.save_problem(tmp_path / "mine")
+    for given in (txt, tmp_path / "mine"):  # NAME.txt, or the stem
+        assert main(["show", str(given)]) == 0
+        assert capsys.readouterr().out.strip() == "S#.#\n...G"
+    (tmp_path / "plain.txt").write_text("S.\n.G\n")  # a map alone
+    assert main(["show", str(tmp_path / "plain.txt")]) == 0
+    assert capsys.readouterr().out.strip() == "S.\n.G"
+    (tmp_path / "bad.txt").write_text("S..\n...\n")  # no goal: refused with the world's reason
+    assert main(["show", str(tmp_path / "bad.txt")]) == 2
+    assert "terminal cell" in one_line_error(capsys)
+    assert main(["show", str(tmp_path / "missing.txt")]) == 2
+    assert "no problem file" in one_line_error(capsys)
+
+
 def test_unknown_names_fail_with_a_message(capsys):
     assert main(["show", "no-such-maze"]) == 2
     assert "sutton-cliff" in capsys.readouterr().err
@@ -141,7 +161,7 @@ def test_figures_without_options_still_lists(capsys):
         (["verdicts", "{tmp}/missing", "-o", "{tmp}/s.csv"], ["folder must be a folder of verdict exports"]),
         (["verdicts", "{tmp}"], ["required: -o/--out"]),
         (["no-such-command"], ["invalid choice", "--help"]),
-        (["show", "no-such-maze"], ["sutton-cliff"]),
+        (["show", "no-such-maze"], ["sutton-cliff", "or give a problem file"]),
     ],
 )
 def test_every_error_is_one_line_and_a_nonzero_exit(tmp_path, capsys, argv, words):

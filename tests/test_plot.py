@@ -302,3 +302,47 @@ def test_a_comparisons_plot_returns_a_figure_that_a_script_can_save(tmp_path):
     assert isinstance(cmp["Q"].plot(), Figure)
     for method in (rl.Comparison.plot, rl.RunResult.plot):
         assert "savefig" in method.__doc__ and "plt.show()" in method.__doc__
+
+
+# A plain script that draws a figure and neither saves nor shows it: under Agg nothing could appear,
+# and before issue 21 nothing said so. Run as a script runs (no pytest, no IPython in the child).
+UNSHOWN_SCRIPT = """
+import sys
+import numpy as np
+from rlbook import plot
+curves = {"a": dict(reward=np.ones((2, 4)), steps=np.ones((2, 4)), cpu_time=np.ones((2, 4)))}
+fig = plot.learning_curves(curves)
+if sys.argv[1] == "save":
+    fig.savefig(sys.argv[2])
+"""
+
+
+@pytest.mark.timeout(180)
+@pytest.mark.parametrize("mode", ["drop", "save"])
+def test_a_script_that_never_shows_its_figure_is_told_how(tmp_path, mode):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, MPLBACKEND="Agg")
+    proc = subprocess.run(
+        [sys.executable, "-c", UNSHOWN_SCRIPT, mode, str(tmp_path / "c.png")],
+        capture_output=True, text=True, timeout=150, env=env,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    if mode == "drop":
+        assert "never shown or saved" in proc.stderr and "fig.savefig(" in proc.stderr and "'Agg'" in proc.stderr
+    else:
+        assert "never shown" not in proc.stderr and (tmp_path / "c.png").exists()
+
+
+def test_tied_greedy_actions_are_named_in_the_mazes_legend():
+    import rlbook as rl
+
+    world = rl.GridWorld.from_text("S..\n..G")
+    Q = np.zeros((world.n_states, world.n_actions))
+    texts = [t.get_text() for t in plot.maze(world, policy=Q).get_legend().get_texts()]
+    assert "several arrows: tied greedy actions" in texts
+    single = np.argmax(np.arange(world.n_actions)[None, :] * np.ones((world.n_states, 1)), axis=1)
+    texts = [t.get_text() for t in plot.maze(world, policy=single).get_legend().get_texts()]
+    assert "several arrows: tied greedy actions" not in texts

@@ -332,3 +332,100 @@ def test_displayed_it_stores_a_picture_and_a_line_of_text():
     bundle = sim._repr_mimebundle_()
     assert {"image/png", "text/plain", "application/vnd.jupyter.widget-view+json"} <= set(bundle)
     assert bundle["text/plain"] == "[Simulator: small, 0 agents; run the cell to use the app]"
+
+
+# -- what a new user tripped on (issue 21) -------------------------------------------------------------
+def test_a_stopped_run_keeps_the_last_finished_results_and_says_which_run_the_panels_show(tmp_path):
+    sim = make(episodes=6, runs=2)
+    sim.add_agent("QLearning")
+    sim.add_agent("Sarsa")
+    assert sim.showing == "no results yet"
+    first = sim.run()
+    assert sim.showing == "showing run 1, finished" and "showing run 1, finished" in sim.w_showing.value
+    assert sim.results == first
+    # A long second run, stopped before any agent finished: run 1's results stay, shown and saved.
+    sim.model.episodes = 10**7
+    rl.run(sim.model.world, rl.QLearning(), episodes=2)  # compiled before the run starts
+    assert sim.start()
+    time.sleep(0.5)
+    sim.stop()
+    assert sim.wait(10)
+    assert sim.status == "stopped: 0 of 2 agents finished"
+    assert sim.showing == "run 2 stopped: showing run 1" and "run 2 stopped: showing run 1" in sim.w_showing.value
+    assert sim.results == first and sim.model.latest == {}
+    npz, js = sim.save_results(tmp_path / "kept")
+    assert sim.status.startswith("saved 2 results")
+    assert rl.Comparison.load(npz) == first
+    assert json.loads(js.read_text())["episodes"] == 6  # the settings of the run that made them
+    # The panels show run 1's curves: six titled panels, drawn again after the stop.
+    assert len([ax for ax in sim.results_figure.axes if ax.get_title()]) == 6
+    # A third run that finishes replaces them.
+    sim.model.episodes = 4
+    third = sim.run()
+    assert sim.showing == "showing run 3, finished" and sim.results == third and third["Sarsa"].episodes == 4
+
+
+def test_a_first_run_stopped_shows_no_results_and_says_so():
+    sim = make(episodes=10**7, runs=1)
+    sim.add_agent("QLearning")
+    rl.run(sim.model.world, rl.QLearning(), episodes=2)
+    assert sim.start()
+    time.sleep(0.3)
+    sim.stop()
+    assert sim.wait(10)
+    assert sim.showing == "run 1 stopped: no finished run to show"
+    assert sim.save_results("unused") is None and "no results to save" in sim.status
+
+
+def test_painting_the_start_over_the_only_goal_is_refused_in_the_apps_words():
+    sim = make()
+    text = sim.model.world.text
+    sim.paint(4, 5, "S")  # the only goal
+    assert sim.model.world.text == text
+    assert "The map needs at least one goal or trap cell" in sim.status
+    assert "continuing=True" not in sim.status and "text must" not in sim.status
+    sim.paint(0, 0, "#")  # the only start
+    assert "The map needs a start" in sim.status and "text must" not in sim.status
+    sim.paint(3, 5, "#")  # walls the goal in (its other neighbour is a wall): no way from the start
+    assert "no way from the start at (0, 0) to a goal" in sim.status, sim.status
+
+
+def test_the_agent_list_shows_short_names_and_no_label_or_panel_is_cut_off():
+    import ipywidgets
+
+    from rlbook.widgets.simulator.view import _buttons
+
+    sim = make()
+    sim.add_agent("QLearning")
+    sim.add_agent("SarsaLambda", "Sarsa(0.8)", lam=0.8, explore="EpsilonGreedy", explore_params={"epsilon": 0.2})
+    sim.add_agent("PolicyIteration", residual=1.0)
+    assert [label for label, _ in sim.w_agent_list.options] == [
+        "Q-learning, e-greedy 0.1",
+        "Sarsa(0.8): Sarsa(\u03bb) \u03bb 0.8, e-greedy 0.2",
+        "policy iteration residual 1, gamma 0.99",
+    ]
+    assert all(len(label) <= 60 for label, _ in sim.w_agent_list.options)
+    buttons = list(_buttons(sim.widget))
+    assert "Apply rewards and slip" in [b.description for b in buttons]
+    assert all(b.layout.width == "auto" for b in buttons)  # a button is as wide as its label
+    # Nothing wider than a notebook column beside the file browser (about 700 px).
+    for fig in (sim.editor_figure, sim.results_figure, sim.agent_figure):
+        assert fig.get_figwidth() * fig.dpi <= 700
+    for box in _all_widgets(sim.widget):
+        width = getattr(box.layout, "width", None) or ""
+        assert not (width.endswith("px") and float(width[:-2]) > 700), (box, width)
+    assert isinstance(sim.w_agent_list, ipywidgets.Select) and sim.w_agent_list.layout.width == "100%"
+
+
+def _all_widgets(widget):
+    yield widget
+    for child in getattr(widget, "children", ()):
+        yield from _all_widgets(child)
+
+
+def test_the_agents_picture_names_tied_arrows_in_its_legend():
+    sim = make(episodes=1, runs=1)
+    sim.add_agent("QLearning")
+    sim.run()  # one episode: most of Q is still 0, so most cells have tied greedy actions
+    legend = sim.agent_figure.axes[0].get_legend()
+    assert "several arrows: tied greedy actions" in [t.get_text() for t in legend.get_texts()]

@@ -34,10 +34,15 @@ pytestmark = pytest.mark.timeout(600)  # a cold compile of an outside kernel tak
 LEAK = [0.0]  # what a careless learner keeps between runs
 
 
-def clipped_q_episode(world, learner, explore, Q, rng, ctx, extra_draw=False, write_terminal=False, leak=False):
+def clipped_q_episode(
+    world, learner, explore, Q, rng, ctx, extra_draw=False, write_terminal=False, leak=False, walk_on=False
+):
     next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
     alpha, gamma, clip = learner.alpha, learner.gamma, learner.clip
     s = sample_start(world, rng)
+    if terminal[s] and not walk_on:  # started on a terminal state: over before it began
+        ctx.episode_extra[0] = 0.0
+        return 0, 0.0, 0, False
     if extra_draw:
         rng.random()
     total, updates, clipped = 0.0, 0, 0.0
@@ -79,6 +84,9 @@ def make_kernel(extra_draw):
         )
         alpha, gamma, clip = learner.alpha, learner.gamma, learner.clip
         s = fast_core.sample_start(world, rng)
+        if terminal[s]:
+            ctx.episode_extra[0] = 0.0
+            return 0, 0.0, 0, False
         if extra_draw:  # a constant to numba: compiled in or out
             rng.random()
         total, updates, clipped = 0.0, 0, 0.0
@@ -128,6 +136,10 @@ class WritesTerminal(_Clipped):
     """Moves a terminal state's value."""
 
 
+class WalksFromTerminal(_Clipped):
+    """Takes steps from a terminal start state instead of ending the episode there."""
+
+
 class Leaky(_Clipped):
     """Its returns depend on the episodes run before, in other runs and calls."""
 
@@ -168,6 +180,7 @@ def outside():
         OffByOneDraw: dict(episode=clipped_q_episode, kernel=make_kernel(True)),
         ExtraDraw: dict(episode=_episode(extra_draw=True), kernel=None),
         WritesTerminal: dict(episode=_episode(write_terminal=True), kernel=None),
+        WalksFromTerminal: dict(episode=_episode(walk_on=True), kernel=None),
         Leaky: dict(episode=_episode(leak=True), kernel=None),
         TakesNaN: dict(episode=clipped_q_episode, kernel=None),
         DrawsLess: dict(select=draws_once_select, kernel=None),
@@ -211,6 +224,7 @@ def test_a_kernel_one_draw_off_its_reference_fails_the_backends_check(outside):
         ),
         (DrawsLess, "draws", r"DRAWS documents \(1, 2\) draws a select, but 600 selects drew \[1\] only"),
         (WritesTerminal, "terminal", r"a terminal state's value left 0"),
+        (WalksFromTerminal, "terminal", r"starting on a terminal state \(reference\): no episode of 0 steps"),
         (Leaky, "invariance", r"\(reference\): runs=1 vs 5: reward"),
     ],
     ids=lambda x: x.__name__ if isinstance(x, type) else None,

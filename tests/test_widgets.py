@@ -587,3 +587,71 @@ def test_chapter_8_bands():
     check(panel)
     assert band_text(5) in panel.figure.axes[0].get_legend().get_title().get_text()
     assert band_text(5) in panel.title and "95 % interval" in panel.status.value
+
+
+# -- layout: the panels fit the notebook column and keep their layout (issue 21) --------------------
+def _colorbar_panel(scale):
+    """Chapter 4's values board beside a plot with a y label, as the epsilon panel with its sweep."""
+    from rlbook.widgets import ch4
+
+    world = rl.GridWorld.from_text("S....\n.#...\n....G", name="strip")
+    rng = np.random.default_rng(0)
+    base = rng.random((world.n_states, world.n_actions))
+
+    def draw(fig, data):
+        board, right = fig.subplots(1, 2)
+        refresh = ch4._board(board, world, data, "values", "max_a Q(s, a), mean of the runs")
+        right.plot([0, 1], [0, 1])
+        right.set_ylabel("mean steps per episode\nover 100 episodes")
+        return lambda data: refresh(data, "values")
+
+    return widgets.LivePanel({"scale": scale}, lambda scale: base * scale, draw, figsize=(6.5, 3.0))
+
+
+def test_a_colorbar_label_never_runs_into_the_next_plot_after_a_redraw():
+    # issue 21: after a redraw with wider tick labels (-1000 where 0.5 was) ch 4's colour-bar label
+    # moved right, over the next plot's y label; the layout is fixed at the first draw.
+    slider = ipywidgets.FloatSlider(value=1.0, min=-2000.0, max=2000.0)
+    panel = _colorbar_panel(slider)
+    fig = panel.figure
+    for scale in (1.0, -1234.5, 0.001, 1e6):
+        panel.update(scale=scale)
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        board, right = fig.axes[0], fig.axes[1]
+        bar = board.images[1].colorbar.ax
+        label = bar.yaxis.label.get_window_extent(renderer)
+        ticks = [t.get_window_extent(renderer) for t in bar.get_yticklabels() if t.get_text()]
+        other = right.yaxis.label.get_window_extent(renderer)
+        assert label.x1 < other.x0, f"scale {scale}: the colour-bar label runs into the next y label"
+        assert all(t.x1 <= label.x0 + 1 for t in ticks), f"scale {scale}: tick labels run into the bar's label"
+
+
+def test_a_wide_panel_is_drawn_within_a_notebook_column():
+    # issue 21: panels 11-12 inches wide (1100-1200 px) did not fit JupyterLab's column beside the
+    # file browser; a panel is drawn at most 7 inches (700 px) wide, its text a little smaller.
+    from rlbook.widgets import panel as framework
+
+    slider = ipywidgets.IntSlider(value=1, min=0, max=3)
+
+    def draw(fig, k):
+        axes = fig.subplots(1, 3)
+        lines = [ax.plot([0, 1], [0, k])[0] for ax in axes]
+        for ax in axes:
+            ax.set_title("a title", fontsize="medium")
+        return lambda k: [line.set_ydata([0, k]) for line in lines]
+
+    wide = widgets.LivePanel({"k": slider}, lambda k: k, draw, figsize=(11.5, 3.7))
+    assert wide.figure.get_figwidth() * wide.figure.dpi <= 700
+    assert wide.figure.get_figheight() == 3.7 and wide.font_scale == framework.FONT_FLOOR
+    small = wide.figure.axes[0].title.get_fontsize()
+    wide.update(k=3)  # new ticks keep the panel's smaller size
+    assert {t.get_fontsize() for ax in wide.figure.axes for t in ax.get_yticklabels()} == {
+        wide.figure.axes[0].get_yticklabels()[0].get_fontsize()
+    }
+    narrow = widgets.LivePanel({"k": ipywidgets.IntSlider(value=1)}, lambda k: k, draw, figsize=(6.0, 3.0))
+    assert narrow.figure.get_figwidth() == 6.0 and narrow.font_scale == 1.0
+    assert small < narrow.figure.axes[0].title.get_fontsize()
+    # A chapter's wide panel (chapter 6's, 10.5 inches as written) fits too.
+    cad = widgets.cad_panel()
+    assert cad.figure.get_figwidth() * cad.figure.dpi <= 700

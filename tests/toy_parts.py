@@ -108,6 +108,9 @@ def visit_q_episode(world, learner, explore, Q, rng, ctx):
     next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
     visits, beta, gamma = learner.visits, learner.beta, learner.gamma
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began
+        ctx.episode_extra[0], ctx.episode_extra[1] = 0.0, ctx.episode
+        return 0, 0.0, 0, False
     total, updates, biggest = 0.0, 0, 0.0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):
@@ -144,6 +147,9 @@ def visit_q_kernel(world, learner, explore, Q, rng, ctx):
     )
     visits, beta, gamma = learner.visits, learner.beta, learner.gamma
     s = fast_core.sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began
+        ctx.episode_extra[0], ctx.episode_extra[1] = 0.0, ctx.episode
+        return 0, 0.0, 0, False
     total, updates, biggest = 0.0, 0, 0.0
     for t in range(world.max_steps):
         if fast_core.stop_requested(ctx, t):

@@ -11,6 +11,14 @@ sigmoidal credit the backward view (eqs. 6.23-6.25) is exact against a return th
 Monte Carlo return the rest of the weight (``sigmoid_returns(..., tail="mc")``), without revisits;
 against eq. 6.8 as printed (``tail="literal"``) it differs by alpha (1 - W) R^MC per visit, where
 W is the sigmoidal weight the episode has room for (EQUATIONS.md sec. 0.3 and 2).
+
+Two offline rules. By default (``sequential=False``) the increments of an episode are summed
+against the frozen V, the thesis's offline update (sec. 6.3), which its forward-backward proof and
+chapter 6 use. ``offline(..., sequential=True)`` is Sutton & Barto's offline lambda-return
+algorithm (2nd ed., eq. 12.4, fig. 12.3): the same returns, applied one after another at the end of
+the episode, each against the current V; it differs only on revisits, and unlike the frozen sum it
+cannot overshoot for alpha <= 1. Its exact backward view is
+``td_lambda(..., online=False, sequential=True)`` (accumulating traces).
 """
 
 from __future__ import annotations
@@ -47,12 +55,19 @@ def lambda_cad(lam: float, n: int) -> np.ndarray:
 
 def lambda_returns(episode, V, lam: float, gamma: float) -> np.ndarray:
     """R^lambda_t for every step t (eq. 6.5): (1 - lambda) sum_n lambda^(n-1) R^(n)_t over the
-    n-step returns that still bootstrap, and lambda^(T-t-1) for the Monte Carlo return."""
+    n-step returns that still bootstrap, and lambda^(T-t-1) for the Monte Carlo return.
+
+    Computed backwards in O(T) with the recursion R^lambda_t = r_{t+1} + gamma ((1 - lambda)
+    V(s_{t+1}) + lambda R^lambda_{t+1}), where R^lambda of the last step is its reward (the value
+    after it is 0); the same numbers as the sum over n-step returns, to rounding."""
+    _, r, v_next = _arrays(episode, V)
     T = len(episode)
     out = np.zeros(T)
-    for t in range(T):
-        total = sum((1 - lam) * lam ** (n - 1) * n_step_return(episode, V, t, n, gamma) for n in range(1, T - t))
-        out[t] = total + lam ** (T - t - 1) * n_step_return(episode, V, t, T - t, gamma)
+    if T == 0:
+        return out
+    out[T - 1] = r[T - 1]
+    for t in range(T - 2, -1, -1):
+        out[t] = r[t] + gamma * ((1 - lam) * v_next[t] + lam * out[t + 1])
     return out
 
 
@@ -79,20 +94,49 @@ def sigmoid_returns(episode, V, lam: float, theta: float, gamma: float, tail: st
     return out
 
 
-def offline(episode, V, alpha: float, returns) -> np.ndarray:
-    """The offline forward-view update: V(s_t) += alpha (R_t - V(s_t)) for every step, all with V as
-    it was before the episode; returns the new values."""
-    V = np.asarray(V, dtype=float)
+def offline(episode, V, alpha: float, returns, sequential: bool = False) -> np.ndarray:
+    """The offline forward-view update at the end of the episode, towards ``returns`` (one per step,
+    computed by the caller with V as it was before the episode); returns the new values.
+
+    ``sequential=False`` (the thesis, sec. 6.3): every increment alpha (R_t - V(s_t)) is taken
+    against V as it was before the episode and their sum is added, so a state visited at steps
+    t_1..t_k moves by alpha sum_i (R_{t_i} - V(s)). This is the update the backward view
+    ``td_lambda(..., online=False)`` equals exactly (eqs. 6.13-6.19).
+
+    ``sequential=True`` (Sutton & Barto 2nd ed., eq. 12.4 and fig. 12.3, the offline lambda-return
+    algorithm): the increments are applied one after another, t = 0..T-1, each against the current
+    V, V(s_t) <- V(s_t) + alpha (R_t - V(s_t)); the state ends at (1 - alpha)^k V(s) +
+    sum_i alpha (1 - alpha)^(k-i) R_{t_i}. The two agree when no state is revisited. With k visits
+    the frozen sum moves V(s) by k alpha times its mean error, past the mean return once alpha > 1/k
+    and further from it than it started once alpha > 2/k (on the 19-state random walk it diverges
+    for large alpha, see tests/test_credit.py); the sequential rule is a chain of convex steps for
+    alpha <= 1 and cannot overshoot: V(s) stays between the least and the greatest of its old value
+    and its returns. Its backward view is ``td_lambda(..., online=False, sequential=True)``."""
+    V = np.array(V, dtype=float)
+    if sequential:
+        for t, (s, _, _) in enumerate(episode):
+            V[s] += alpha * (returns[t] - V[s])
+        return V
     delta = np.zeros_like(V)
     for t, (s, _, _) in enumerate(episode):
         delta[s] += alpha * (returns[t] - V[s])
     return V + delta
 
 
-def td_lambda(episode, V, alpha: float, lam: float, gamma: float, *, online=False, trace="accumulating"):
+def td_lambda(
+    episode, V, alpha: float, lam: float, gamma: float, *, online=False, trace="accumulating", sequential=False
+):
     """TD(lambda), backward view (eqs. 6.9-6.11): e(s) decays by gamma lambda, the state just left
     gets e += 1 (``"accumulating"``) or e = 1 (``"replacing"``), and every state moves by
-    alpha delta e(s). Offline: delta with V frozen, the changes applied at the end. Returns V."""
+    alpha delta e(s). Offline: delta with V frozen, the changes applied at the end. Returns V.
+
+    ``sequential=True`` (offline, accumulating traces only) is the exact backward view of
+    ``offline(..., lambda_returns(...), sequential=True)``, the book's eq. 12.4: deltas still with V
+    frozen, but at each visit to s its trace becomes e(s) = (1 - alpha) e(s) + 1 (after the decay;
+    the dutch trace's form) and the change s has collected so far is scaled by (1 - alpha), so the
+    i-th of k visits ends up weighted alpha (1 - alpha)^(k-i), as in the sequential forward rule."""
+    if sequential and (online or trace != "accumulating"):
+        raise ValueError("sequential=True is the offline rule with accumulating traces (online=False)")
     V = np.array(V, dtype=float)
     frozen = V.copy()
     e = np.zeros_like(V)
@@ -102,7 +146,11 @@ def td_lambda(episode, V, alpha: float, lam: float, gamma: float, *, online=Fals
         future = 0.0 if t == len(episode) - 1 else gamma * read[s2]
         delta = r + future - read[s]
         e *= gamma * lam
-        e[s] = e[s] + 1.0 if trace == "accumulating" else 1.0
+        if sequential:
+            e[s] = (1.0 - alpha) * e[s] + 1.0
+            change[s] *= 1.0 - alpha
+        else:
+            e[s] = e[s] + 1.0 if trace == "accumulating" else 1.0
         if online:
             V += alpha * delta * e
         else:

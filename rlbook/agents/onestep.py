@@ -40,6 +40,8 @@ def one_step_episode(world, learner, explore, Q, rng, ctx):
     update = learner_role(learner, "update") or target_update
     ahead = looks_ahead(learner)  # SARSA: the target needs a2, so a2 is chosen before the update
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     a = select(explore, Q, s, rng, ctx) if ahead else NO_ACTION
     total, updates = 0.0, 0
     for t in range(world.max_steps):

@@ -83,6 +83,8 @@ def dyna_q_episode(world, learner, explore, Q, rng, ctx):
     next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
     gamma, A = learner.gamma, len(Q[0])
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     total, real, planned = 0.0, 0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):
@@ -245,6 +247,8 @@ def prioritized_sweeping_episode(world, learner, explore, Q, rng, ctx):
     """One Prioritized Sweeping episode (the thesis's variant); returns (steps, reward, updates, truncated)."""
     next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     total, real, planned = 0.0, 0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):

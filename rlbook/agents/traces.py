@@ -203,6 +203,8 @@ def sarsa_lambda_episode(world, learner, explore, Q, rng, ctx):
     gamma, A = learner.gamma, len(Q[0])
     clear_traces(learner)
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     a = select(explore, Q, s, rng, ctx)
     total, updates, traced = 0.0, 0, 0
     for t in range(world.max_steps):
@@ -237,6 +239,8 @@ def q_lambda_episode(world, learner, explore, Q, rng, ctx):
     gamma, A = learner.gamma, len(Q[0])
     clear_traces(learner)
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     total, updates, traced = 0.0, 0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):
@@ -274,6 +278,8 @@ def sarsa_lambda_theta_episode(world, learner, explore, Q, rng, ctx):
     gamma, A = learner.gamma, len(Q[0])
     clear_traces(learner)
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     a = select(explore, Q, s, rng, ctx)
     total, updates, traced = 0.0, 0, 0
     for t in range(world.max_steps):
@@ -310,6 +316,8 @@ def q_lambda_theta_episode(world, learner, explore, Q, rng, ctx):
     gamma, A = learner.gamma, len(Q[0])
     clear_traces(learner)
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     total, updates, traced = 0.0, 0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):

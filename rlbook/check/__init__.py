@@ -97,8 +97,28 @@ _LATEST = threading.local()
 
 
 def grading() -> bool:
-    """Whether the hidden cases run too (the instructor sets ``RLBOOK_GRADING=1``)."""
-    return os.environ.get("RLBOOK_GRADING") == "1"
+    """Whether the hidden cases run too: under ``rlbook grade`` (:mod:`rlbook.check.grade`, which
+    reads no environment), or where the instructor sets ``RLBOOK_GRADING=1`` for ``rl.check``."""
+    return _GRADER.active or os.environ.get("RLBOOK_GRADING") == "1"
+
+
+class _Grader(threading.local):
+    """What ``rlbook grade`` sets in its own process: grading on, and the extra hidden cases read
+    from the grader-only folder ``grading/`` (``{(exercise, criterion name): [cases]}``)."""
+
+    active = False
+    extra: dict = {}
+
+
+_GRADER = _Grader()
+_CALLING = threading.local()  # the case number and time limit of the call() running, for a grader's proxy
+
+
+def _exercise_of(title) -> str:
+    import re
+
+    match = re.search(r"Exercise (\S+) -", title)
+    return match.group(1) if match else title
 
 
 class Fail(Exception):
@@ -114,8 +134,12 @@ class _TimeLimit(BaseException):
 @contextlib.contextmanager
 def _time_limit(seconds):
     """Stop the block after ``seconds``: a SIGALRM timer in the main thread (a Jupyter cell runs
-    there), a trace function elsewhere. Either raises _TimeLimit inside the running Python code."""
-    if threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer"):
+    there), a trace function elsewhere. Either raises _TimeLimit inside the running Python code.
+    Under ``rlbook grade`` the student's code runs in a worker process that the grader kills at the
+    limit (``grade.py``), so no timer runs here."""
+    if _GRADER.active:
+        yield
+    elif threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer"):
 
         def on_alarm(signum, frame):
             raise _TimeLimit
@@ -147,11 +171,16 @@ def _time_limit(seconds):
 
 def call(fn, args, case, limit=TIME_LIMIT):
     """``fn(*args)``, turning a timeout or an exception into a Fail with a one-line reason."""
+    import time
+
+    _CALLING.case, _CALLING.limit, _CALLING.deadline = case, limit, time.monotonic() + limit
     try:
         with _time_limit(limit):
             return fn(*args)
     except _TimeLimit:
         raise Fail(f"did not return within {limit:g} s on case {case} (an endless loop?)") from None
+    except Fail:  # a grader's verdict on the call (rlbook grade: a time limit, a library function called)
+        raise
     except NotImplementedError:
         raise Fail("not written yet (the function raises NotImplementedError)") from None
     except SystemExit:  # exit() or sys.exit() in the student's code: a verdict, not a dead kernel
@@ -180,7 +209,8 @@ def criterion(report, name, points, cases, run_case):
     """Run ``run_case(i, case)`` over visible cases (and hidden ones when grading); the first
     failure is the criterion's reason."""
     visible, hidden = cases
-    todo = list(visible) + (list(hidden) if grading() else [])
+    hidden = list(hidden) + list(_GRADER.extra.get((_exercise_of(report.title), name), []))
+    todo = list(visible) + (hidden if grading() else [])
     if not grading():
         report.hidden += len(hidden)
     try:

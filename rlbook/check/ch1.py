@@ -90,11 +90,19 @@ def q_learning_episode(episode, *, quiet=False) -> Report:
 
     report = Report("Exercise 1.2 - a Q-learning episode")
     learner = student_learner(episode)
-    cases_visible = [("sutton-cliff", 0.5, 1.0, EpsilonGreedy(0.1), 3, 0), ("random MDP", 0.3, 0.9, Uniform(), 5, 1)]
+    # The third case cuts its episodes at 400 steps: some end at the goal, some are truncated, so the
+    # fourth value returned (truncated) is compared too.
+    cases_visible = [
+        ("sutton-cliff", 0.5, 1.0, EpsilonGreedy(0.1), 3, 0),
+        ("random MDP", 0.3, 0.9, Uniform(), 5, 1),
+        ("sutton-dyna-maze", 0.5, 0.95, EpsilonGreedy(0.1), 8, 4),
+    ]
     cases_hidden = [("maze-15x15", 0.5, 0.95, EpsilonGreedy(0.2), 3, 2), ("random MDP", 1.0, 1.0, Greedy(), 5, 3)]
 
     def world_of(name, seed):
-        return random_mdp(seed) if name == "random MDP" else problem(name, max_steps=500)
+        if name == "random MDP":
+            return random_mdp(seed)
+        return problem(name, max_steps=400 if name == "sutton-dyna-maze" else 500)
 
     def run_case(i, c):
         name, alpha, gamma, explore, episodes, seed = c
@@ -129,6 +137,14 @@ def q_learning_episode(episode, *, quiet=False) -> Report:
                     if field_name == "steps" and got > want:
                         hint = " (does the episode stop when it enters a terminal state?)"
                     raise Fail(f"{where}: episode {e + 1} has {num(got)} {unit}, expected {num(want)}{hint}")
+            got, want = bool(mine.truncated[0, e]), bool(ref.truncated[0, e])
+            if got != want:
+                said = "truncated" if got else "not truncated"
+                raise Fail(
+                    f"{where}: episode {e + 1} ({num(mine.steps[0, e])} steps) is {said} by your function's fourth "
+                    f"value, expected {want}: True only when the episode stopped at world.max_steps "
+                    f"({world.max_steps}) without entering a terminal state"
+                )
         diff = np.argwhere(mine.Q[0] != ref.Q[0])
         if diff.size:
             s, a = diff[0]

@@ -56,10 +56,30 @@ def evaluation_sweep(fn, *, quiet=False) -> Report:
                 f"expected {num(want[s])} after one sweep{hint}"
             )
 
+    # The terminal rule: a world whose terminal state has outcomes with rewards (a table may hold
+    # anything there), so a sweep that backs up a terminal state gives it a value other than 0.
     mdps = [(random_mdp(1), 0.9, 1), (random_mdp(2), 1.0, 2), (problem("sutton-cliff").to_mdp(), 0.9, 3)]
+    mdps += [(_live_terminal(random_mdp(3)), 0.9, 6)]
     hidden = [(random_mdp(5), 0.5, 4), (problem("maze-15x15").to_mdp(), 0.99, 5)]
     criterion(report, "one in-place sweep, as the reference computes it", 2, (mdps, hidden), run_case)
     return show(report, quiet)
+
+
+def _live_terminal(mdp):
+    """A copy of ``mdp`` (its tables as a plain namespace) whose terminal states have outcomes with
+    rewards; the sweep must leave them at 0 all the same."""
+    from types import SimpleNamespace
+
+    names = ("next_state", "prob", "reward", "n_outcomes", "terminal", "n_states", "n_actions")
+    copy = SimpleNamespace(**{k: np.array(getattr(mdp, k)) if k not in ("n_states", "n_actions") else getattr(mdp, k)
+                              for k in names})  # fmt: skip
+    copy.name = f"{mdp.name}, terminal rows with rewards"
+    for t in np.flatnonzero(copy.terminal):
+        copy.next_state[t, :, 0] = 0
+        copy.prob[t, :, 0] = 1.0
+        copy.reward[t, :, 0] = 2.0
+        copy.n_outcomes[t, :] = 1
+    return copy
 
 
 def greedy_policy(fn, *, quiet=False) -> Report:
@@ -81,10 +101,22 @@ def greedy_policy(fn, *, quiet=False) -> Report:
             s = int(bad[0])
             row = ", ".join(repr(float(x)) for x in Q[s])
             hint = ""
-            if np.isclose(Q[s, got[s]], Q[s].max(), rtol=1e-9) and got[s] > want[s]:
+            top = Q[s].max()
+            if 0 <= got[s] < Q.shape[1] and Q[s, got[s]] == top == Q[s, want[s]] and got[s] > want[s]:
                 hint = " (among tied best actions take the lowest index)"
-            elif Q[s, got[s]] < Q[s].max() - 1e-9:
+            elif not 0 <= got[s] < Q.shape[1]:
+                hint = " (that is not an action)"
+            elif Q[s, got[s]] < top - 1e-9 * max(1.0, abs(top)):
                 hint = " (that action is not among the best)"
+            elif got[s] < want[s]:
+                hint = (
+                    " (that action is not tied with the best: actions tie within 1e-12 * max(1, |best|), a relative "
+                    "tolerance, and no more)"
+                )
+            else:
+                hint = (
+                    " (these actions are tied: within 1e-12 * max(1, |best|) of the best, a tolerance relative to |Q|)"
+                )
             raise Fail(
                 f"case {i}: state {s} with Q = [{row}]: you chose action {int(got[s])}, expected {int(want[s])}{hint}"
             )
@@ -93,8 +125,21 @@ def greedy_policy(fn, *, quiet=False) -> Report:
     untied = [g.normal(size=(6, 4)) for _ in range(2)]
     ties = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 2.0, 2.0, -1.0], [-3.0, -3.0, -5.0, -3.0], [5.0, 1.0, 5.0, 5.0]])
     near = np.array([[1.0, 1.0 + 1e-15, 0.0], [0.3, 0.1 + 0.2, 0.2], [-1e6, -1e6 * (1 + 1e-13), 0.0 - 2e6]])
+    # Gaps just above and just below the tolerance, at |Q| near 1 and near 1e6: an absolute tolerance
+    # (1e-12 or 1e-3), np.isclose's defaults or a relative one of another size each choose wrongly here.
+    gaps = np.array(
+        [
+            [1.0, 1.0 + 4e-12, 0.0],  # not tied: 4e-12 > 1e-12
+            [1e6, 1e6 + 5e-7, 0.0],  # tied: 5e-7 < 1e-12 * 1e6
+            [1e6, 1e6 + 3e-6, 0.0],  # not tied: 3e-6 > 1e-6
+            [-1e6 - 8e-7, -1e6, 5.0 - 2e6],  # tied: 8e-7 < 1e-6
+            [0.5, 0.5 + 2e-4, 0.5 + 1e-3],  # not tied: a 1e-3 tolerance ties all three
+        ]
+    )
     criterion(report, "the best action where it is unique", 1, (untied, [g.normal(size=(9, 8))]), run_case)
-    criterion(report, "ties go to the lowest index, within the tolerance", 2, ([ties, near], [ties[::-1]]), run_case)
+    criterion(
+        report, "ties go to the lowest index, within the tolerance", 2, ([ties, near, gaps], [ties[::-1]]), run_case
+    )
     return show(report, quiet)
 
 

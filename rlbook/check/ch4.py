@@ -129,6 +129,28 @@ def _boltz_no_shift(q, T, rng):
     return len(q) - 1
 
 
+def _boltz_unscaled(q, T, rng):
+    best = max(q)
+    w = [math.exp((x - best) / T) for x in q]
+    u, acc = rng.random(), 0.0
+    for a, x in enumerate(w):
+        acc += x
+        if u < acc:
+            return a
+    return len(q) - 1
+
+
+def _boltz_no_shift_numpy(q, T, rng):
+    w = np.exp(np.asarray(q, dtype=float) / T)
+    p = w / w.sum()
+    u, acc = rng.random(), 0.0
+    for a, x in enumerate(p):
+        acc += x
+        if u < acc:
+            return a
+    return len(q) - 1
+
+
 def _boltz_no_T(q, T, rng):
     return _reference_boltzmann(q, 1.0, rng)
 
@@ -142,6 +164,16 @@ BOLTZMANN_MISTAKES = {
         _boltz_no_shift,
         "you compute exp(Q / T) without subtracting the largest Q first; "
         "use exp((Q - max Q) / T), which cannot overflow",
+    ),
+    "no shift (numpy)": (
+        _boltz_no_shift_numpy,
+        "you compute exp(Q / T) without subtracting the largest Q first, which overflows to inf here (and "
+        "inf / inf is nan); use exp((Q - max Q) / T), which cannot overflow",
+    ),
+    "unscaled draw": (
+        _boltz_unscaled,
+        "your draw u = rng.random() is not scaled to the weights: draw u = rng.random() * sum(w) (or divide "
+        "the weights by their sum)",
     ),
     "no T": (_boltz_no_T, "your weights ignore the temperature; divide by T"),
     "minimises": (_boltz_minimises, "you favour the lowest values; the weight exp((Q - max) / T) favours the highest"),
@@ -184,7 +216,7 @@ def _check_rows(fn, reference, mistakes, extra_name=None, overflow_hint=False):
             with np.errstate(all="ignore"):
                 got = call(fn, args + (mine,), i)
         except Fail as fail:
-            if big and "Overflow" in str(fail):
+            if big and "Overflow" in str(fail) and _overflows(args):
                 raise Fail(
                     f"{where}: {fail} (exp(Q / T) overflows here; subtract the largest Q first: "
                     "exp((Q - max Q) / T) is at most 1)"
@@ -195,11 +227,6 @@ def _check_rows(fn, reference, mistakes, extra_name=None, overflow_hint=False):
             raise Fail(f"{where}: return the action as an integer index, got {got!r}")
         if got != want:
             hint = _named(mistakes, args, got, seed, _state(mine))
-            if not hint and big:
-                hint = (
-                    "exp(Q / T) overflows or underflows here (to inf or 0, and inf / inf or 0 / 0 is nan); "
-                    "use exp((Q - max Q) / T)"
-                )
             raise Fail(f"{where}: you chose action {int(got)}, expected {want}" + (f" ({hint})" if hint else ""))
         if _state(mine) != _state(ref):
             hint = _named(mistakes, args, got, seed, _state(mine))
@@ -210,6 +237,12 @@ def _check_rows(fn, reference, mistakes, extra_name=None, overflow_hint=False):
             )
 
     return run_case
+
+
+def _overflows(args) -> bool:
+    """Whether exp(Q / T) without the shift overflows on this case (the overflow hint's premise)."""
+    q, T = args[0], args[1]
+    return max(float(x) for x in q) / T > 709.0
 
 
 def _draws(rng, seed, limit=16):
@@ -447,20 +480,36 @@ def _reference_update(Q_exp, count, s, a, s2, c, gamma_exp):
 FREQUENCY_MISTAKES = (
     (
         "count after",
-        lambda Q, n, s, a, s2, c, g, old, target: math.isclose(Q[s, a], target + 1.0 / c, rel_tol=1e-9),
+        lambda Q, n, s, a, s2, c, g, old, target, Q0: math.isclose(Q[s, a], target + 1.0 / c, rel_tol=1e-9),
         "count this execution first: R_exp = -n(s, a) / c with n including the step just taken",
     ),
     (
         "plus",
-        lambda Q, n, s, a, s2, c, g, old, target: math.isclose(Q[s, a], target + 2.0 * n[s, a] / c, rel_tol=1e-9),
+        lambda Q, n, s, a, s2, c, g, old, target, Q0: math.isclose(Q[s, a], target + 2.0 * n[s, a] / c, rel_tol=1e-9),
         "the exploration reward is minus the count over c: often-tried pairs look worse",
     ),
     (
+        "state s",
+        lambda Q, n, s, a, s2, c, g, old, target, Q0: (
+            s != s2 and math.isclose(Q[s, a], -n[s, a] / c + g * max(Q0[s]), rel_tol=1e-9, abs_tol=1e-12)
+        ),
+        "the target takes the best value of the next state, max_b Q_exp[s2, b], not of s",
+    ),
+    (
         "a learning rate",
-        lambda Q, n, s, a, s2, c, g, old, target: old != target and min(old, target) < Q[s, a] < max(old, target),
+        lambda Q, n, s, a, s2, c, g, old, target, Q0: (
+            old != target
+            and min(old, target) < Q[s, a] < max(old, target)
+            and _round_rate((Q[s, a] - old) / (target - old))
+        ),
         "Q_exp is overwritten with the new value, not moved part of the way: no learning rate",
     ),
 )
+
+
+def _round_rate(rate) -> bool:
+    """Whether ``rate`` is a step size someone would write (0.1, 0.25, 0.5, ...): two decimals."""
+    return 0.0 < rate < 1.0 and math.isclose(rate, round(rate, 2), rel_tol=0.0, abs_tol=1e-9)
 
 
 def frequency_update(fn, *, quiet=False) -> Report:
@@ -497,7 +546,7 @@ def frequency_update(fn, *, quiet=False) -> Report:
             hint = ""
             if where_q == (s, a):
                 for _, test, text in FREQUENCY_MISTAKES:
-                    if test(mine_Q, want_n, s, a, s2, cc, g, Q[s, a], want_Q[s, a]):
+                    if test(mine_Q, want_n, s, a, s2, cc, g, Q[s, a], want_Q[s, a], Q):
                         hint = f" ({text})"
                         break
                 if not hint and s2 != s and math.isclose(mine_Q[s, a], -want_n[s, a] / cc + g * Q[s2, a], rel_tol=1e-9):

@@ -169,8 +169,19 @@ def _check_rule(fn, title, reference, mistakes, seed):
         case_text = f"s={s}, a={a}, gamma={gamma:g}, lambda={lam:g}"
         _compare(i, case_text, got, reference(e, s, a, gamma, lam), mistakes(e, s, a, gamma, lam), e.shape)
 
-    visible, hidden = _trace_cases(seed, 4), _trace_cases(seed + 100, 3)
+    visible, hidden = _trace_cases(seed, 4) + _fresh_pair_cases(seed), _trace_cases(seed + 100, 3)
     return report, run_case, visible, hidden
+
+
+def _fresh_pair_cases(seed):
+    """Cases whose pair just taken had no trace (0) or a tiny one: a rule that only caps the pair's
+    trace at 1 (``min(1, e + 0.5)``, say) differs from setting it to 1 here."""
+    out = []
+    for k, value in enumerate((0.0, 0.05)):
+        e, s, a, gamma, lam = _trace_cases(seed + 50 + k, 1)[0]
+        e[s, a] = value
+        out.append((e, s, a, gamma, lam))
+    return out
 
 
 def accumulating_trace(fn, *, quiet=False) -> Report:
@@ -228,7 +239,15 @@ def watkins_trace(fn, *, quiet=False) -> Report:
 
     def run_case(i, c):
         e, Q, s, a, gamma, lam = c
-        got = _student(fn, (np.array(Q), s, a, gamma, lam), i, e)
+        given = np.array(Q)
+        got = _student(fn, (given, s, a, gamma, lam), i, e)
+        if not (isinstance(given, np.ndarray) and given.shape == Q.shape and np.array_equal(given, Q)):
+            bad = np.argwhere(np.asarray(given) != Q)
+            where = f" (Q{list(map(int, bad[0]))} was {num(Q[tuple(bad[0])])})" if bad.size else ""
+            raise Fail(
+                f"case {i}: your function changed the Q table it was given{where}: the trace update reads Q, it "
+                "must leave the caller's table as it was"
+            )
         case_text = f"Q[{s}] = {_row(Q[s])}, a={a}, gamma={gamma:g}, lambda={lam:g}"
         _compare(i, case_text, got, _watkins(e, Q, s, a, gamma, lam), _mistakes_watkins(e, Q, s, a, gamma, lam),
                  e.shape)  # fmt: skip

@@ -204,10 +204,17 @@ def _random_model(g, n_states, n_actions, n_pairs):
     return model, seen, taken, predecessors, terminal
 
 
-def _random_q(g, n_states, n_actions):
+def _random_q(g, n_states, n_actions, live_terminal=False):
+    """A random table. Its terminal state's row is 0, as in a run; with ``live_terminal`` it holds
+    other values, which the target must ignore (the terminal rule: the target is r alone)."""
     Q = [[float(x) for x in np.round(g.normal(size=n_actions), 2)] for _ in range(n_states)]
-    Q[-1] = [0.0] * n_actions  # a terminal state's value is 0
+    if not live_terminal:
+        Q[-1] = [0.0] * n_actions
     return Q
+
+
+def _into_terminal(model, terminal):
+    return any(terminal[s2] for s2, _ in model.values())
 
 
 def _copy_q(Q):
@@ -223,7 +230,7 @@ def _first_difference(got, want):
 
 
 # -- exercise 7.1: Dyna-Q's planning loop -------------------------------------------------------------
-def _dyna_cases(seeds):
+def _dyna_cases(seeds, live_terminal=False):
     cases = []
     for seed in seeds:
         g = np.random.default_rng(seed)
@@ -232,7 +239,7 @@ def _dyna_cases(seeds):
         model, seen, taken, _, terminal = _random_model(g, S, A, n_pairs)
         cases.append(
             dict(
-                Q=_random_q(g, S, A),
+                Q=_random_q(g, S, A, live_terminal=live_terminal),
                 model=model,
                 seen=seen,
                 taken=taken,
@@ -311,7 +318,11 @@ def dyna_planning(fn, *, quiet=False) -> Report:
                 f"(two rng.random() per planning update: the state, then the action)"
             )
 
-    visible = _dyna_cases([1, 2, 3])
+    # Cases 4 and 5: the terminal state's row of Q is not 0 and some planned pairs lead into it.
+    visible = (
+        _dyna_cases([1, 2, 3])
+        + [c for c in _dyna_cases(range(30, 60), True) if _into_terminal(c["model"], c["terminal"])][:2]
+    )
     hidden = _dyna_cases([11, 12, 13, 14])
     criterion(report, "n planning updates, drawn and computed as Dyna-Q does", 2, (visible, hidden), run_case)
 
@@ -438,19 +449,25 @@ def _compare_with_library(i, name, n, episodes, seed, kwargs, learner, kind, wha
 
 
 # -- exercise 7.2: one reflection of Prioritized Sweeping ------------------------------------------
-def _ps_cases(seeds):
+def _ps_cases(seeds, live_terminal=False):
     cases = []
     for seed in seeds:
         g = np.random.default_rng(seed)
         S, A = int(g.integers(4, 8)), int(g.integers(2, 4))
         model, _, _, predecessors, terminal = _random_model(g, S, A, (S - 1) * A)  # every pair seen
-        Q = _random_q(g, S, A)
+        Q = _random_q(g, S, A, live_terminal=live_terminal)
         pairs = [p for p in model]
-        s, a = pairs[int(g.integers(len(pairs)))]
-        # Some predecessors of s are queued already, with high and with low priorities.
+        if live_terminal:  # the pair reflected leads into the terminal state: its target is r alone
+            pairs_in = [p for p in pairs if terminal[model[p][0]]]
+            s, a = pairs_in[int(g.integers(len(pairs_in)))] if pairs_in else pairs[int(g.integers(len(pairs)))]
+        else:
+            s, a = pairs[int(g.integers(len(pairs)))]
+        # Some predecessors of s are queued already, with high and with low priorities; never (s, a)
+        # itself, which has just been taken off the queue.
         queue = {}
         for p in g.permutation(len(pairs))[: len(pairs) // 2]:
-            queue[pairs[p]] = float(np.round(g.choice([0.05, 0.3, 2.0, 5.0]), 2))
+            if pairs[p] != (s, a):
+                queue[pairs[p]] = float(np.round(g.choice([0.05, 0.3, 2.0, 5.0]), 2))
         cases.append(
             dict(
                 Q=Q,
@@ -558,7 +575,7 @@ def ps_reflection(fn, *, quiet=False) -> Report:
                 what = f"pair {k} has priority {num(got_queue[k])}, expected {num(want_queue[k])}"
             raise Fail(f"{where}: {what}{hint()}")
 
-    visible = _ps_cases([1, 2, 3, 4]) + [_eta_zero_case()]
+    visible = _ps_cases([1, 2, 3, 4]) + [_eta_zero_case()] + _ps_cases([5, 6], live_terminal=True)
     hidden = _ps_cases([21, 22, 23, 24, 25])
     criterion(
         report,
@@ -570,17 +587,10 @@ def ps_reflection(fn, *, quiet=False) -> Report:
 
     def episode_case(i, c):
         name, n, episodes, seed, kwargs = c
-        _compare_with_library(
-            i,
-            name,
-            n,
-            episodes,
-            seed,
-            kwargs,
-            _ps_learner(fn),
-            "PS",
-            "rl.PrioritizedSweeping (ties in the queue go to the pair queued first)",
-        )
+        try:
+            _compare_with_library(i, name, n, episodes, seed, kwargs, _ps_learner(fn), "PS", "rl.PrioritizedSweeping")
+        except Fail as fail:
+            raise Fail(f"{fail}{_ps_diagnosis(fn, name, n, episodes, seed, kwargs)}") from None
 
     visible = [("sutton-dyna-maze", 5, 3, 0, {}), ("maze-15x15", 4, 2, 1, dict(max_steps=300))]
     hidden = [("sutton-dyna-maze", 30, 4, 2, {}), ("random-10x10", 10, 3, 3, {})]
@@ -592,6 +602,48 @@ def ps_reflection(fn, *, quiet=False) -> Report:
         episode_case,
     )
     return show(report, quiet)
+
+
+def _ps_diagnosis(fn, name, n, episodes, seed, kwargs):
+    """Why a Prioritized Sweeping run differs: the run again, each reflection of the student's
+    compared with the rule's on the same inputs. A different Q table or queue content is a wrong
+    reflection; the same content with new pairs queued in another order changes which of two tied
+    pairs comes out first (the pair queued first does)."""
+    found = []
+
+    def watched(Q, model, predecessors, queue, s, a, alpha, gamma, eta, terminal):
+        want_q, want_queue = _copy_q(Q), dict(queue)
+        before = list(queue)
+        _reference_ps_reflect(want_q, model, predecessors, want_queue, s, a, alpha, gamma, eta, terminal)
+        fn(Q, model, predecessors, queue, s, a, alpha, gamma, eta, terminal)
+        if not found:
+            if _first_difference(Q, want_q) is not None or not _same_queue(queue, want_queue):
+                found.append(
+                    f" (a reflection of pair {(s, a)} differs from the rule inside the run: see the reflection "
+                    "criterion above)"
+                )
+            elif [p for p in queue if p not in before] != [p for p in want_queue if p not in before]:
+                found.append(
+                    " (ties in the queue go to the pair queued first: your reflection queues new pairs in another "
+                    "order than predecessors[s] lists them)"
+                )
+
+    try:
+        from ..agents.planning import PrioritizedSweeping  # noqa: F401
+        from ..explore import EpsilonGreedy
+        from ..run import run
+
+        params = dict(alpha=0.5, gamma=0.95, explore=EpsilonGreedy(0.1), n_planning=n, eta=0.0)
+        call(
+            lambda: run(problem(name, **kwargs), _ps_learner(watched)(**params), episodes=episodes, seed=seed,
+                        backend="reference", progress=False),
+            (),
+            0,
+            limit=10 * TIME_LIMIT,
+        )  # fmt: skip
+    except Fail:
+        pass
+    return found[0] if found else ""
 
 
 def _ps_learner(reflect):

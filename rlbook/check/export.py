@@ -17,7 +17,22 @@ import re
 from pathlib import Path
 
 FORMAT = "rlbook-verdicts/1"  # marks an export file, so collect() can tell one from other JSON
-COLUMNS = ("student", "exercise", "title", "score", "total", "passed", "best", "attempts", "hidden", "failing", "time")
+COLUMNS = (
+    "student",
+    "exercise",
+    "title",
+    "score",
+    "total",
+    "passed",
+    "best",
+    "attempts",
+    "hidden",
+    "hidden_ran",
+    "grading",
+    "version",
+    "failing",
+    "time",
+)
 
 _RECORD: list = []  # one dict per report shown in this process, oldest first
 _EXERCISE = re.compile(r"Exercise (\d+(?:\.\d+)*)")
@@ -72,7 +87,7 @@ def _student(student) -> str:
 
 
 def _rows(student, rows) -> list:
-    return [{"student": student, **row, "failing": "; ".join(row["failing"])} for row in rows]
+    return [{"student": student, **row, "failing": "; ".join(map(str, row.get("failing", [])))} for row in rows]
 
 
 def _csv_text(rows) -> str:
@@ -116,12 +131,27 @@ def _read(path: Path) -> tuple:
         raise ValueError(f"{path} is not a verdict export (rl.check.export): not JSON ({err})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ValueError(f"{path} is not a verdict export (rl.check.export writes one with format {FORMAT!r})")
-    return _student(payload.get("student")), payload.get("exercises", [])
+    try:
+        student = _student(payload.get("student"))
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+    exercises = payload.get("exercises", [])
+    if not isinstance(exercises, list):
+        raise ValueError(f"{path} is not a verdict export: its exercises are not a list")
+    return student, exercises, str(payload.get("rlbook", ""))
 
 
-def collect(folder) -> list:
+def _name(student) -> str:
+    """A student's name as the table keys it: trimmed, inner spaces collapsed, case-folded."""
+    return " ".join(student.split()).casefold()
+
+
+def collect(folder, warn=None) -> list:
     """The rows of every student's JSON export under ``folder`` (searched recursively), sorted by
-    student and exercise; a student's exercise exported twice keeps the later verdict."""
+    student and exercise. Names are normalised ("Bob " and "bob" are one student); a student's
+    exercise exported in several files keeps the latest verdict, with the best score and the
+    attempts of all of them. A file that is not an export is skipped, with ``warn(text)``.
+    ``passed`` holds only where the hidden cases ran (``hidden_ran``: none were left hidden)."""
     folder = Path(folder)
     if not folder.is_dir():
         raise ValueError(f"folder must be a folder of verdict exports, got {str(folder)!r}")
@@ -129,14 +159,46 @@ def collect(folder) -> list:
     if not files:
         raise ValueError(f"no .json files in {folder}: students write them with rl.check.export('NAME.json', ...)")
     merged: dict = {}
+    read = 0
     for path in files:
-        student, exercises = _read(path)
+        try:
+            student, exercises, version = _read(path)
+            exercises = [row for row in exercises if isinstance(row, dict) and "exercise" in row]
+        except ValueError as err:
+            if warn is not None:
+                warn(f"skipped {err}")
+            continue
+        read += 1
         for row in exercises:
-            key = (student, row["exercise"])
-            if key not in merged or str(row.get("time", "")) >= str(merged[key].get("time", "")):
-                merged[key] = row
+            row = {**row, "version": version}
+            key = (_name(student), str(row["exercise"]))
+            if key in merged:
+                old = merged[key]
+                best = max(_number(old.get("best", old.get("score"))), _number(row.get("best", row.get("score"))))
+                attempts = int(_number(old.get("attempts", 1))) + int(_number(row.get("attempts", 1)))
+                if str(row.get("time", "")) < str(old.get("time", "")):
+                    row = old
+                row = {**row, "best": int(best) if best == int(best) else best, "attempts": attempts}
+            merged[key] = row
+    if not read:
+        raise ValueError(f"no verdict exports in {folder}: students write them with rl.check.export('NAME.json', ...)")
     order = sorted(merged, key=lambda key: (key[0], _exercise_order(key[1])))
-    return [r for key in order for r in _rows(key[0], [merged[key]])]
+    rows = []
+    for key in order:
+        row = dict(merged[key])
+        row["hidden_ran"] = int(_number(row.get("hidden", 0))) == 0
+        row["grading"] = bool(row.get("grading", False))
+        row["passed"] = bool(row.get("passed")) and row["hidden_ran"]
+        row.setdefault("failing", [])
+        rows += _rows(key[0], [row])
+    return rows
+
+
+def _number(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return 0.0
 
 
 def _exercise_order(exercise):
@@ -144,10 +206,10 @@ def _exercise_order(exercise):
     return (0, tuple(int(p) for p in parts)) if all(p.isdigit() for p in parts) else (1, (str(exercise),))
 
 
-def write_summary(folder, out) -> Path:
+def write_summary(folder, out, warn=None) -> Path:
     """:func:`collect` ``folder`` into the CSV file ``out`` (one row per student and exercise)."""
     out = Path(out)
-    _write(out, _csv_text(collect(folder)))
+    _write(out, _csv_text(collect(folder, warn=warn)))
     return out
 
 

@@ -34,6 +34,8 @@ def one_step_episode(world, learner, explore, Q, rng, ctx):
     )
     ahead = looks_ahead(learner)
     s = nonnegative(sample_start(world, rng))
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     a = nonnegative(select(explore, Q, s, rng, ctx)) if ahead else NO_ACTION
     total, updates = 0.0, 0
     for t in range(world.max_steps):

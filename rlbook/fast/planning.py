@@ -55,6 +55,8 @@ def dyna_q_episode(world, learner, explore, Q, rng, ctx):
     )
     gamma, A = learner.gamma, Q.shape[1]
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     total, real, planned = 0.0, 0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):
@@ -232,6 +234,8 @@ def prioritized_sweeping_episode(world, learner, explore, Q, rng, ctx):
         world.terminal,
     )
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     total, real, planned = 0.0, 0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):

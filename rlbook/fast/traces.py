@@ -133,6 +133,8 @@ def sarsa_lambda_episode(world, learner, explore, Q, rng, ctx):
     gamma, A = learner.gamma, Q.shape[1]
     clear_traces(learner)
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     a = select(explore, Q, s, rng, ctx)
     total, updates, traced = 0.0, 0, 0
     for t in range(world.max_steps):
@@ -173,6 +175,8 @@ def q_lambda_episode(world, learner, explore, Q, rng, ctx):
     gamma, A = learner.gamma, Q.shape[1]
     clear_traces(learner)
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     total, updates, traced = 0.0, 0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):
@@ -216,6 +220,8 @@ def sarsa_lambda_theta_episode(world, learner, explore, Q, rng, ctx):
     gamma, A = learner.gamma, Q.shape[1]
     clear_traces(learner)
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     a = select(explore, Q, s, rng, ctx)
     total, updates, traced = 0.0, 0, 0
     for t in range(world.max_steps):
@@ -257,6 +263,8 @@ def q_lambda_theta_episode(world, learner, explore, Q, rng, ctx):
     gamma, A = learner.gamma, Q.shape[1]
     clear_traces(learner)
     s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
     total, updates, traced = 0.0, 0, 0
     for t in range(world.max_steps):
         if stop_requested(ctx, t):

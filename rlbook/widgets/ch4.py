@@ -153,6 +153,7 @@ def _board(ax, world, Q, title, label):
     )
     heat = ax.images[1]
     heat.colorbar.ax.yaxis.set_major_locator(MaxNLocator(4))  # few tick labels: text is most of a redraw
+    plot.steady_colorbar(heat.colorbar)  # its label stays put when a redraw widens the tick labels
 
     def refresh(Q, title):
         heat.set_data(plot.state_grid(world, Q.max(axis=1)))

@@ -38,6 +38,21 @@ from ..stats import MIN_BAND_RUNS
 
 __all__ = ["LivePanel"]
 
+#: The widest a panel's figure is drawn, in inches (at matplotlib's 100 dpi, 700 px): it fits the
+#: notebook column of JupyterLab beside the file browser. A wider ``figsize`` is drawn this wide,
+#: its text a little smaller (at most by FONT_FLOOR) so that the same layout fits.
+MAX_WIDTH = 7.0
+FONT_FLOOR = 0.8
+
+
+def fit_width(figsize) -> tuple:
+    """``(figsize, font_scale)``: ``figsize`` at most ``MAX_WIDTH`` wide (the height kept) and the
+    factor for its text sizes."""
+    width, height = figsize
+    if width <= MAX_WIDTH:
+        return (width, height), 1.0
+    return (MAX_WIDTH, height), max(FONT_FLOOR, MAX_WIDTH / width)
+
 
 class LivePanel:
     """Sliders + figure + status line; ``update()`` recomputes and redraws with the current values."""
@@ -47,6 +62,7 @@ class LivePanel:
 
         self.controls = dict(controls)
         self.compute, self.draw, self.status_of = compute, draw, status
+        figsize, self.font_scale = fit_width(figsize)
         self.figure = Figure(figsize=figsize, layout="constrained")
         self.view, self._show = _figure_view(self.figure)
         self.status = w.HTML()
@@ -89,10 +105,13 @@ class LivePanel:
         else:
             self.figure.clear()
             self.figure.set_layout_engine("constrained")
-            self._refresh = self.draw(self.figure, self.data)
-            if self._refresh is not None:
-                self.figure.canvas.draw()  # lay out once, then freeze the layout for in-place updates
-                self.figure.set_layout_engine("none")
+            with _font_scale(self.font_scale):
+                self._refresh = self.draw(self.figure, self.data)
+                if self.font_scale != 1.0:
+                    _fix_tick_sizes(self.figure)
+                if self._refresh is not None:
+                    self.figure.canvas.draw()  # lay out once, then freeze the layout for in-place updates
+                    self.figure.set_layout_engine("none")
         self._show()
         t2 = time.perf_counter()
         self.timings = {"compute": t1 - t0, "draw": t2 - t1}
@@ -132,6 +151,28 @@ class LivePanel:
         )
         bundle["image/png"] = base64.b64encode(png).decode("ascii")
         return bundle
+
+
+def _font_scale(scale):
+    """Text sizes times ``scale`` while a figure is built (``rcParams["font.size"]``, which the
+    relative sizes "small", "medium" ... follow)."""
+    import contextlib
+
+    import matplotlib as mpl
+
+    if scale == 1.0:
+        return contextlib.nullcontext()
+    return mpl.rc_context({"font.size": mpl.rcParams["font.size"] * scale})
+
+
+def _fix_tick_sizes(figure):
+    """Give every axis its tick-label size of now (the scaled one, or the size its draw chose):
+    ticks made later (a redraw that needs more of them) would otherwise take the size of then."""
+    for ax in figure.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            ticks = axis.get_major_ticks()  # made now, inside the scaled sizes
+            if ticks:
+                axis.set_tick_params(which="both", labelsize=ticks[0].label1.get_fontsize())
 
 
 def _embed_picture(view, figure, png):

@@ -15,7 +15,10 @@ a test (or a notebook cell) can make, with the same effect.
 * **Runs**: agent after agent, each exactly ``rl.run(world, agent, episodes, runs, seed)``, so
   that the results equal the library's and every agent sees the same per-run seeds. ``stop()``
   (from any thread) stops the call that is running within a poll of the worker threads
-  (``rlbook.workers.STOP_REQUESTED``) and keeps the agents that had finished.
+  (``rlbook.workers.STOP_REQUESTED``). ``results`` are those of the last run that *finished*
+  (or of a loaded file): a new run replaces them only when it finishes, so a stopped run leaves
+  them, and what "Save results" writes, as they were (its finished agents are in ``latest``);
+  ``shown`` says which run they are ("showing run 2, finished", "run 3 stopped: showing run 2").
 * **Files**: a problem is a plain-text map (``NAME.txt``, as ``GridWorld.text``) plus its options
   as JSON (``NAME.json``); a result set is an ``.npz`` (``Comparison.save``) plus JSON metadata
   (the agents, episodes, runs, seed and the map); a *session* (``save_session``) is all of it in
@@ -29,6 +32,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import threading
 import time
 from dataclasses import dataclass, field
@@ -44,7 +48,15 @@ from ...worlds import GridWorld, Rewards, generators, problems
 from ...worlds.grid import TELEPORT_CELLS
 from ...worlds.rewards import FIELDS as REWARD_FIELDS
 
-__all__ = ["AgentSpec", "SimulatorModel", "PolicyIteration", "ValueIteration", "learner_groups", "PAINT_KINDS"]
+__all__ = [
+    "AgentSpec",
+    "SimulatorModel",
+    "PolicyIteration",
+    "ValueIteration",
+    "learner_groups",
+    "PAINT_KINDS",
+    "read_problem_file",
+]
 
 # What a click can paint: the map characters (a digit is a teleport source) and the wind of a column.
 PAINT_KINDS = {
@@ -259,7 +271,12 @@ class SimulatorModel:
         self.agents: dict[str, AgentSpec] = {}
         self.episodes, self.runs, self.seed = episodes, runs, seed
         self.dp_gamma = dp_gamma
-        self.results: dict[str, RunResult] = {}
+        self.results: dict[str, RunResult] = {}  # the last finished run's (or a loaded file's)
+        self.latest: dict[str, RunResult] = {}  # the latest run's finished agents, stopped or not
+        self.shown = "no results yet"  # which run ``results`` are, in the app's words
+        self.run_number = 0  # runs started
+        self._shown_what = None  # "run 2", "the results loaded from x.npz": what ``results`` are
+        self._provenance = None  # the settings, agents and problem that made ``results`` (save_results)
         self.stopped = False
         self.running = False
         self.done_agents = 0
@@ -300,8 +317,14 @@ class SimulatorModel:
         return self.set_world(world)
 
     def change(self, **options):
-        """The world with some options changed (``rewards=``, ``slip=``, ``wind=``, ``actions=`` ...)."""
-        return self.set_world(self.world.replace(**options))
+        """The world with some options changed (``rewards=``, ``slip=``, ``wind=``, ``actions=`` ...).
+        A change that leaves no valid maze is refused with a ValueError in the app's words (what
+        to paint), and the world stays as it was."""
+        try:
+            world = self.world.replace(**options)
+        except ValueError as error:
+            raise ValueError(in_app_terms(str(error))) from None
+        return self.set_world(world)
 
     def set_rewards(self, **fields):
         unknown = sorted(set(fields) - set(REWARD_FIELDS))
@@ -355,7 +378,7 @@ class SimulatorModel:
             cells[cells == "S"] = "."
         cells[row, col] = kind
         text = "\n".join("".join(r) for r in cells)
-        return self.set_world(world.replace(text=text, teleports=teleports or None))
+        return self.change(text=text, teleports=teleports or None)
 
     def solve(self):
         """Value iteration on the current world (``rl.value_iteration``, gamma ``dp_gamma``),
@@ -429,8 +452,14 @@ class SimulatorModel:
         agents = self.check_run()
         self._stop.clear()
         workers.STOP_REQUESTED.clear()
-        self.results, self.stopped, self.running, self.done_agents = {}, False, True, 0
+        self.run_number += 1
+        number, finished = self.run_number, False
+        made_by = self._settings()
+        self.latest, self.stopped, self.running, self.done_agents = {}, False, True, 0
         self.episodes_done, per_agent = 0, self.episodes * self.runs
+        self.shown = f"run {number} running: " + (
+            f"showing {self._shown_what}" if self._shown_what else "its results show when it finishes"
+        )
 
         def count(done):
             self.episodes_done = done
@@ -447,16 +476,36 @@ class SimulatorModel:
                     if not self._stop.is_set():
                         raise
                     break
-                self.results[name] = result
+                self.latest[name] = result
                 self.done_agents += 1
                 count((i + 1) * per_agent)
                 if on_result is not None:
                     on_result(name, result)
+            finished = not self._stop.is_set()
         finally:
             self.stopped = self._stop.is_set()
             self.running = False
             workers.STOP_REQUESTED.clear()
-        return self.comparison()
+            if finished:  # only a finished run replaces the results (and what Save results writes)
+                self.results, self._provenance = dict(self.latest), made_by
+                self._shown_what = f"run {number}"
+                self.shown = f"showing run {number}, finished"
+            else:
+                how = "stopped" if self.stopped else "failed"
+                self.shown = f"run {number} {how}: " + (
+                    f"showing {self._shown_what}" if self._shown_what else "no finished run to show"
+                )
+        return Comparison(self.latest)
+
+    def _settings(self) -> dict:
+        """What save_results writes beside the results: the settings, agents and problem of now."""
+        return {
+            "episodes": self.episodes,
+            "runs": self.runs,
+            "seed": self.seed,
+            "agents": {n: spec.to_json() for n, spec in self.agents.items()},
+            "problem": {"map": self.world.text, "options": world_options(self.world)},
+        }
 
     def _run_one(self, agent, progress) -> RunResult:
         if isinstance(agent, _DPAgent):
@@ -489,31 +538,26 @@ class SimulatorModel:
     def load_problem_file(self, path):
         """Read a problem saved by ``save_problem`` (a map alone, ``NAME.txt`` without its JSON, is
         read with the default options)."""
-        txt, js = _problem_paths(path)
-        text = _read_text(txt, "a problem's map")
-        options = {}
-        if js.exists():
-            data = _read_json(js, PROBLEM_KIND)
-            options = data.get("options")
-            if not isinstance(options, dict):
-                raise ValueError(f"{js} has no options object")
-        return self.set_world(world_from_options(text, options))
+        return self.set_world(read_problem_file(path))
 
     def save_results(self, path) -> tuple:
         """Write the results to ``NAME.npz`` (``Comparison.save``) and what made them to ``NAME.json``."""
         if not self.results:
-            raise ValueError("no results to save: run the agents first")
+            raise ValueError("no results to save: run the agents first (a stopped run leaves none)")
         npz, js = _results_paths(path)
         self.comparison().save(npz)
+        # The settings, agents and problem of the run that made the results, not of now: a maze
+        # edited since, or a stopped run with other settings, does not change what they were.
+        made_by = self._provenance or self._settings()
         meta = {
             "kind": RESULTS_KIND,
             "format": FORMAT,
-            "episodes": self.episodes,
-            "runs": self.runs,
-            "seed": self.seed,
-            "stopped": self.stopped,
-            "agents": [self.agents[n].to_json() for n in self.results if n in self.agents],
-            "problem": {"map": self.world.text, "options": world_options(self.world)},
+            "episodes": made_by["episodes"],
+            "runs": made_by["runs"],
+            "seed": made_by["seed"],
+            "stopped": False,
+            "agents": [made_by["agents"][n] for n in self.results if n in made_by["agents"]],
+            "problem": made_by["problem"],
         }
         atomic_write(js, json.dumps(meta, indent=1) + "\n")
         return npz, js
@@ -545,6 +589,9 @@ class SimulatorModel:
             self.agents = {a.name: a for a in agents}
             self.episodes, self.runs, self.seed = settings
         self.results = dict(comparison.items())
+        self._provenance = self._settings() if meta is not None else None
+        self._shown_what = f"the results loaded from {npz.name}"
+        self.shown = f"showing {self._shown_what}"
         return comparison
 
     # -- sessions: everything in one file ----------------------------------------------------------
@@ -606,7 +653,52 @@ class SimulatorModel:
         self.agents, self.results = agents, dict(comparison.items())
         self.episodes, self.runs, self.seed, self.dp_gamma = episodes, runs, seed, float(dp_gamma)
         self.stopped = bool(session.get("stopped", False))
+        self._provenance = None
+        self._shown_what = f"the results of the session {path.name}" if self.results else None
+        self.shown = f"showing {self._shown_what}" if self.results else "no results yet"
         return comparison
+
+
+# -- the world's refusals, in the app's terms ------------------------------------------------------
+# GridWorld speaks to a programmer ("text must contain ... pass continuing=True"); a student who
+# painted a cell needs to hear what the map lacks and what to paint. Anything else passes unchanged.
+_APP_TERMS = (
+    (
+        re.compile(r"text must contain a terminal cell"),
+        "The map needs at least one goal or trap cell (goal G, second goal g or abyss A): paint one "
+        "elsewhere first, then paint over this one.",
+    ),
+    (
+        re.compile(r"text must let the agent reach a terminal cell .* from the start at \(row, col\) = (\(\d+, \d+\))"),
+        "That would leave no way from the start at {0} to a goal or trap cell: keep a path of free "
+        "cells open (the map was not changed).",
+    ),
+    (
+        re.compile(r"text must contain at least one start cell"),
+        "The map needs a start: paint the start (S) on another cell first (it moves there), then paint this one.",
+    ),
+    (
+        re.compile(r"text must contain at least one non-wall cell"),
+        "The map needs at least one cell that is not a wall.",
+    ),
+    (
+        re.compile(r"text has a slide '(.)' at \(row, col\) = (\(\d+, \d+\)) that points into a wall"),
+        "The slide {0} at {1} would point into a wall (or a slope too steep): a slide must lead somewhere.",
+    ),
+    (
+        re.compile(r"teleports\['(\d)'\] leads into a wall at \(row, col\) = (\(\d+, \d+\))"),
+        "Teleport {0} would lead into the wall at {1}: choose a free cell as its target.",
+    ),
+)
+
+
+def in_app_terms(message: str) -> str:
+    """A GridWorld's refusal said as the Simulator's user needs it (what to paint), or unchanged."""
+    for pattern, text in _APP_TERMS:
+        found = pattern.search(message)
+        if found:
+            return text.format(*found.groups())
+    return message
 
 
 # -- DP agents' records ------------------------------------------------------------------------------
@@ -674,6 +766,26 @@ def world_options(world) -> dict:
         "teleports": {k: [list(cell), reward] for k, (cell, reward) in world.teleports.items()},
         "continuing": bool(opts.get("continuing", False)),
     }
+
+
+def read_problem_file(path) -> GridWorld:
+    """The world of a problem file as ``SimulatorModel.save_problem`` writes it: the map
+    ``NAME.txt`` and its options ``NAME.json`` (a map alone is read with the default options;
+    ``path`` may name either file, or the stem). Checked as any world is; what ``rlbook show
+    NAME.txt`` prints."""
+    txt, js = _problem_paths(path)
+    if not txt.is_file() and Path(path).is_file():
+        txt = Path(path)  # a map under another name (maze.map): the map alone
+    if not txt.exists():
+        raise ValueError(f"no problem file {txt}: a problem is a map NAME.txt (and its options NAME.json)")
+    text = _read_text(txt, "a problem's map")
+    options = {}
+    if js.exists():
+        data = _read_json(js, PROBLEM_KIND)
+        options = data.get("options")
+        if not isinstance(options, dict):
+            raise ValueError(f"{js} has no options object")
+    return world_from_options(text, options)
 
 
 def world_from_options(text, options) -> GridWorld:

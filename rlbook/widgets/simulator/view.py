@@ -92,7 +92,7 @@ class Simulator:
             f: w.FloatText(value=0.0, description=f, style=style, layout=w.Layout(width="130px")) for f in REWARD_FIELDS
         }
         self.w_slip = w.Text(description="slip (-2..+2)", style=style, placeholder="e.g. 2, 10, 76, 10, 2")
-        self.w_apply = w.Button(description="Apply rewards and slip")
+        self.w_apply = w.Button(description="Apply rewards and slip", layout=w.Layout(width="auto"))
         self.w_tool = w.Dropdown(
             options=[(label, kind) for kind, label in PAINT_KINDS.items()], value="#", description="click paints"
         )
@@ -111,7 +111,9 @@ class Simulator:
         self.w_params = w.Box(layout=w.Layout(flex_flow="row wrap"))
         self.w_explore_params = w.Box(layout=w.Layout(flex_flow="row wrap"))
         self.w_add = w.Button(description="Add agent", button_style="info")
-        self.w_agent_list = w.Select(options=[], description="agents", rows=4, layout=w.Layout(width="520px"))
+        self.w_agent_list = w.Select(
+            options=[], description="agents", rows=4, layout=w.Layout(width="100%", max_width="520px")
+        )
         self.w_remove = w.Button(description="Remove agent")
         self._param_inputs, self._explore_inputs = {}, {}
 
@@ -125,9 +127,12 @@ class Simulator:
 
         # -- results --
         self.w_cost = w.ToggleButtons(options=["CPU time", "updates"], value="updates", description="cost")
-        self.results_figure = Figure(figsize=(9.0, 6.4), layout="constrained")
+        # At most 7 inches (700 px) wide: the panels fit a notebook column beside the file browser.
+        self.results_figure = Figure(figsize=(7.0, 6.4), layout="constrained")
         self.results_view, self._show_results = _figure_view(self.results_figure)
         self.w_result_agent = w.Dropdown(options=[], description="agent")
+        # Which run the panels show: the last finished one, until a new run finishes.
+        self.w_showing = w.HTML(layout=w.Layout(min_height="1.4em"))
         self.agent_figure = Figure(figsize=(5.0, 4.2), layout="constrained")
         self.agent_view, self._show_agent = _figure_view(self.agent_figure)
 
@@ -165,6 +170,7 @@ class Simulator:
                 w.HBox([self.w_run, self.w_stop, self.w_progress]),
                 w.HTML("<b>4. Results</b>"),
                 self.w_cost,
+                self.w_showing,
                 self.results_view,
                 self.w_result_agent,
                 self.agent_view,
@@ -176,6 +182,9 @@ class Simulator:
         )
         # Class names for the browser test (and for styling): the app, its figures.
         self.widget.add_class("rlbook-simulator")
+        self.w_showing.add_class("rlbook-sim-showing")
+        for button in _buttons(self.widget):  # a label is never cut off ("Apply rewards an...")
+            button.layout.width = "auto"
         for view, name in ((self.editor_view, "editor"), (self.results_view, "results"), (self.agent_view, "agent")):
             view.add_class(f"rlbook-sim-{name}")
         self._show_learner_form()
@@ -242,7 +251,9 @@ class Simulator:
 
     def start(self):
         """Start the run on a background thread (what the Run button does): the kernel keeps
-        handling clicks, so Stop works; the panels fill in as each agent finishes."""
+        handling clicks, so Stop works. The status line follows the agents as they finish; the
+        panels keep the last finished run's results until this one finishes (a stopped run leaves
+        them as they were), and the line above them says which run they show."""
         if self._thread is not None and self._thread.is_alive():
             self._say("a run is going on: Stop it first")
             return False
@@ -276,8 +287,14 @@ class Simulator:
 
     @property
     def results(self):
-        """The results so far, as a ``Comparison``."""
+        """The results the panels show and "Save results" saves, as a ``Comparison``: the last
+        finished run's (or a loaded file's); ``model.latest`` holds a stopped run's finished agents."""
         return self.model.comparison()
+
+    @property
+    def showing(self) -> str:
+        """Which run the panels show: "showing run 2, finished", "run 3 stopped: showing run 2"."""
+        return self.model.shown
 
     def save_problem(self, path):
         return self._act(lambda: self.model.save_problem(path), f"saved the problem to {path}.txt/.json", redraw=False)
@@ -499,16 +516,19 @@ class Simulator:
             now = time.monotonic()
             if done == total or now - shown[0] >= 0.1:
                 self.w_progress.value, shown[0] = done, now
+                self._show_which()
 
         def on_result(name, result):
+            # The panels keep the last finished run until this one finishes: only the status moves.
             self.w_progress.value = self.model.episodes_done
-            self._draw_results()
+            self._show_which()
             self._say(f"{name} done ({self.model.done_agents} of {len(self.model.agents)} agents)")
 
         return self.model.run(on_result, on_progress)
 
     def _finish_run(self):
         self.w_run.disabled, self.w_stop.disabled = False, True
+        self._draw_results()  # the finished run's results, or (stopped) the last finished run's
         if self.error is not None:
             return
         done, total = self.model.done_agents, len(self.model.agents)
@@ -533,7 +553,13 @@ class Simulator:
         )
 
     def _sync_agents(self):
-        self.w_agent_list.options = [(f"{n}: {spec.build()!r}", n) for n, spec in self.model.agents.items()]
+        # Short labels ("Q-learning, e-greedy 0.1"): a part's repr is cut off in the list.
+        self.w_agent_list.options = [(agent_label(n, spec), n) for n, spec in self.model.agents.items()]
+
+    def _show_which(self):
+        text = self.model.shown
+        if self.w_showing.value != (value := f'<i class="rlbook-sim-showing-text">{html.escape(text)}</i>'):
+            self.w_showing.value = value
 
     def _draw_editor(self):
         from ... import plot
@@ -574,6 +600,7 @@ class Simulator:
                 ax.set_visible(False)
             curves = {n: r.curves() for n, r in results.items()}
             plot.learning_curves(curves, axes=grid[:3].ravel(), panels=panels, cpu_noise=None)
+        self._show_which()
         self._show_results()
         self._draw_agent()
 
@@ -637,6 +664,75 @@ def _close(widget):
         if model is not None and hasattr(model, "close"):
             model.close()
     widget.close()
+
+
+def _buttons(widget):
+    import ipywidgets as w
+
+    if isinstance(widget, w.Button):
+        yield widget
+    for child in getattr(widget, "children", ()):
+        yield from _buttons(child)
+
+
+# Short names of the parts, for the agent list ("Q-learning, e-greedy 0.1"); a part without one
+# here is shown by its class name split into words.
+LEARNER_LABELS = {
+    "QLearning": "Q-learning",
+    "Sarsa": "Sarsa",
+    "ExpectedSarsa": "Expected Sarsa",
+    "DoubleQLearning": "Double Q-learning",
+    "DynaQ": "Dyna-Q",
+    "PrioritizedSweeping": "prioritized sweeping",
+    "SarsaLambda": "Sarsa(\u03bb)",
+    "QLambda": "Q(\u03bb)",
+    "SarsaLambdaTheta": "Sarsa(\u03bb, \u03b8)",
+    "QLambdaTheta": "Q(\u03bb, \u03b8)",
+    "PolicyIteration": "policy iteration",
+    "ValueIteration": "value iteration",
+}
+# The parameter that tells a learner's variants apart, shown after its name ("Sarsa(λ) 0.8").
+LEARNER_KEYS = {"lam": "\u03bb", "theta": "\u03b8", "n_planning": "planning", "residual": "residual"}
+STRATEGY_LABELS = {
+    "Greedy": ("greedy", ()),
+    "Uniform": ("uniform", ()),
+    "EpsilonGreedy": ("e-greedy", ("epsilon",)),
+    "Boltzmann": ("Boltzmann T", ("T",)),
+    "MaxBoltzmann": ("max-Boltzmann", ("epsilon", "T")),
+    "FrequencyBased": ("frequency-based c", ("c",)),
+    "RecencyBased": ("recency-based c", ("c",)),
+    "ErrorBased": ("error-based c", ("c",)),
+}
+
+
+def _words(name: str) -> str:
+    import re
+
+    return re.sub(r"(?<=[a-z])(?=[A-Z])", " ", name)
+
+
+def _number(value) -> str:
+    return f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+
+
+def agent_label(name, spec) -> str:
+    """The agent list's line for an agent: its name and a short description of its parts, e.g.
+    "QLearning: Q-learning, e-greedy 0.1" or "Sarsa(0.8): Sarsa(λ) λ 0.8, e-greedy 0.2, decay 0.95"."""
+    learner = LEARNER_LABELS.get(spec.learner, _words(spec.learner))
+    keys = [f"{short} {_number(spec.params[k])}" for k, short in LEARNER_KEYS.items() if k in spec.params]
+    if spec.is_dp and "gamma" in spec.params:
+        keys.append(f"gamma {_number(spec.params['gamma'])}")
+    parts = [" ".join([learner, ", ".join(keys[:2])]).strip()]
+    if spec.explore is not None and not spec.is_dp:
+        label, shown = STRATEGY_LABELS.get(spec.explore, (_words(spec.explore), ()))
+        values = [_number(spec.explore_params[k]) for k in shown if k in spec.explore_params]
+        strategy = " ".join([label, *values])
+        decay = spec.explore_params.get("decay")
+        if isinstance(decay, (int, float)) and decay != 1:
+            strategy += f", decay {_number(decay)}"
+        parts.append(strategy)
+    text = ", ".join(parts)
+    return text if name in (spec.learner, learner) else f"{name}: {text}"
 
 
 def _grid_names():
