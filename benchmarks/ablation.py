@@ -5,7 +5,8 @@ the vectorised SeedSequence in ``rlbook/run.py``) a copy of the package is made 
 replaced by the plain way of writing it; the copy and the package as it is are then timed in
 alternated pairs of fresh processes (each with its own warm numba cache), on the call of
 BENCHMARKS.md section 2: Q-learning and SARSA on sutton-cliff, 500 episodes x 2000 runs, one
-thread. A piece stays only where it saves at least 3 % of that call (issue 18); the report gives
+thread, CPU time of the process (less disturbed by other work on a shared machine than wall time;
+the call runs in one thread). A piece stays only where it saves at least 3 % of that call (issue 18); the report gives
 the median ratio plain / as-is over the pairs, so 1.10 means the plain version is 10 % slower.
 
     .venv/bin/python benchmarks/ablation.py [--pairs N] [--only NAME ...]
@@ -118,9 +119,9 @@ for name, agent in agents.items():
     rl.run(world, agent, episodes=10, runs=2)  # load the kernels
     best, steps = float("inf"), None
     for k in range(3):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         res = rl.run(world, agent, episodes=500, runs=2000, seed=seed + k)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
         steps = int(res.steps.sum()) if steps is None else steps
     out[name] = {"seconds": best, "steps": steps}
 print(json.dumps(out))
