@@ -146,3 +146,69 @@ def test_the_sample_model_keeps_the_last_outcome_seen():
 def test_bad_settings_are_refused(make, match):
     with pytest.raises((ValueError, TypeError), match=match):
         make()
+
+
+# -- Sutton & Barto's Prioritized Sweeping (rule="sutton-barto", their sec. 8.4) --------------------
+def _chain():
+    """0 -> 1 -> 2 (terminal), one action; the second step pays 1."""
+    P = np.zeros((3, 1, 3))
+    P[0, 0, 1] = P[1, 0, 2] = P[2, 0, 2] = 1.0
+    R = np.zeros((3, 1, 3))
+    R[1, 0, 2] = 1.0
+    return rl.MDP(P, R, terminal=[False, False, True], name="chain")
+
+
+@pytest.mark.parametrize("backend", ["numba", "reference"])
+def test_the_books_sweeping_queues_the_real_pair_by_its_error(backend):
+    # By hand, alpha 0.5, gamma 0.9, from Q = 0. The book's rule: step 0 -> 1 has error 0 and is not
+    # queued (no update); step 1 -> 2 has error 1: Q(1) = 0.5, then its predecessor (0) has priority
+    # 0 + 0.9 * 0.5 = 0.45: Q(0) = 0.225. Two updates, both from the queue. The thesis's rule updates
+    # the real pair first whatever its error: the same values from three updates, two of them real.
+    params = dict(alpha=0.5, gamma=0.9, n_planning=5, eta=1e-4, explore=rl.Greedy())
+    book = rl.run(_chain(), rl.PrioritizedSweeping(**params, rule="sutton-barto"), episodes=1, backend=backend)
+    thesis = rl.run(_chain(), rl.PrioritizedSweeping(**params), episodes=1, backend=backend)
+    np.testing.assert_allclose(book.Q[0, :2, 0], [0.225, 0.5], rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(book.Q, thesis.Q)
+    assert (book.updates[0, 0], book.episode_records["real_updates"][0, 0]) == (2, 0)
+    assert (thesis.updates[0, 0], thesis.episode_records["real_updates"][0, 0]) == (3, 2)
+
+
+def test_the_books_sweeping_needs_five_times_fewer_updates_than_dyna_q():
+    # Sutton & Barto's Example 8.4 reports 5-10x fewer updates than Dyna-Q on their maze; the
+    # thesis's variant (the real pair first, every predecessor ever seen) about 3-4x. Counted as the
+    # updates until the greedy path is within 1.2x of the shortest (14 steps): each run is re-run
+    # with one episode more (the same seed gives the same first episodes) until it is. 20 runs.
+    world = rl.problems.load("sutton-dyna-maze")
+    mdp = world.to_mdp()
+    start = int(np.flatnonzero(mdp.start)[0])
+
+    def greedy_path_length(Q):
+        s, n = start, 0
+        while not mdp.terminal[s] and n < 100:
+            s, n = mdp.next_state[s, int(np.argmax(Q[s])), 0], n + 1
+        return n
+
+    def updates_until_near_optimal(agent, runs=20):
+        found = np.full(runs, np.inf)
+        for episodes in range(1, 81):
+            res = rl.run(world, agent, episodes=episodes, runs=runs, seed=1)
+            for r in np.flatnonzero(np.isinf(found)):
+                if greedy_path_length(res.Q[r]) <= 1.2 * 14:
+                    found[r] = res.updates[r].sum()
+            if np.all(np.isfinite(found)):
+                break
+        return np.median(found)
+
+    params = dict(alpha=0.5, gamma=0.95, n_planning=5, explore=rl.EpsilonGreedy(0.1))
+    dyna = updates_until_near_optimal(rl.DynaQ(**params))
+    book = updates_until_near_optimal(rl.PrioritizedSweeping(**params, eta=1e-4, rule="sutton-barto"))
+    thesis = updates_until_near_optimal(rl.PrioritizedSweeping(**params, eta=1e-4))
+    assert dyna / book >= 5.0, (dyna, book)
+    assert book < thesis < dyna, (book, thesis, dyna)
+
+
+def test_the_sweeping_rule_is_a_declared_choice():
+    assert "rule='sutton-barto'" in repr(rl.PrioritizedSweeping(rule="sutton-barto"))
+    assert planning.PS_RULES.index("sutton-barto") == planning.SUTTON_BARTO
+    with pytest.raises(ValueError, match="rule"):
+        rl.PrioritizedSweeping(rule="book")

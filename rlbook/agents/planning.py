@@ -22,6 +22,12 @@ A max-priority queue of pairs, keyed by |TD error|:
    observed to lead to its state (its predecessors) compute p = |r + gamma max Q(s) - Q(pred)| and,
    if p > eta, queue it, or raise its priority if it is queued with a lower one.
 
+**Sutton & Barto's Prioritized Sweeping** (``rule="sutton-barto"``, their sec. 8.4 box). The real
+step only teaches the model; the real pair enters the queue like any other, by its |delta|, and
+only if that exceeds eta; every update comes from the queue (so all count as planning updates);
+and a predecessor is a pair the model *predicts* leads to the state: one whose last outcome is
+still that state. In a deterministic world the two predecessor rules agree.
+
 The priority is |delta|; the update uses the signed delta. N reflections make N updates a step
 (fewer when the queue runs empty). Ties in the queue go to the pair queued first (each entry
 carries a sequence number). With a ``capacity``, a full queue lets the lowest entry (the one queued
@@ -44,9 +50,12 @@ import numpy as np
 
 from ..explore import observe, select
 from ..greedy import max_value
-from ..parts import Int, Real, register
+from ..parts import Choice, Int, Real, register
 from .base import Learner
 from .core import record_step, sample_outcome, sample_start, step_size, stop_requested
+
+PS_RULES = ("thesis", "sutton-barto")
+THESIS, SUTTON_BARTO = 0, 1  # Prioritized Sweeping's rule, as the workspace holds it
 
 
 # -- the sample model ----------------------------------------------------------------------------------
@@ -214,13 +223,19 @@ def add_predecessor(learner, s, a, s2) -> None:
 
 
 def sweep(learner, Q, terminal, s, a, r, s2):
-    """Learn the real step (s, a, r, s2) into the model and queue (s, a) first, then make up to
-    n_planning updates in priority order, queueing each updated state's predecessors by their
-    errors; returns (updates made, the change of the first one: the real pair's)."""
+    """Learn the real step (s, a, r, s2) into the model and queue (s, a), then make up to n_planning
+    updates in priority order, queueing each updated state's predecessors by their errors; returns
+    (updates made, the change of the real pair's update when it was the first one, else 0)."""
     gamma, A = learner.gamma, len(Q[0])
+    book = learner.rule == SUTTON_BARTO
     learn_model(learner, s, a, r, s2)
     add_predecessor(learner, s, a, s2)
-    queue_push(learner, s * A + a, math.inf)  # the real pair first, whatever its error
+    if book:  # queued by its error, like any other pair
+        target = r if terminal[s2] else r + gamma * max_value(Q[s2])
+        if abs(target - Q[s][a]) > learner.eta:
+            queue_push(learner, s * A + a, abs(target - Q[s][a]))
+    else:
+        queue_push(learner, s * A + a, math.inf)  # the real pair first, whatever its error
     done, first = 0, 0.0
     for n in range(learner.n_planning):
         if learner.heap_n[0] == 0:
@@ -228,7 +243,7 @@ def sweep(learner, Q, terminal, s, a, r, s2):
         p = queue_pop(learner)
         ps, pa = p // A, p % A
         change = model_update(learner, Q, terminal, ps, pa)
-        if n == 0:
+        if n == 0 and p == s * A + a:
             first = change
         done += 1
         value_next = gamma * max_value(Q[ps])  # the same for every predecessor of ps
@@ -236,9 +251,12 @@ def sweep(learner, Q, terminal, s, a, r, s2):
         while node >= 0:
             q = learner.pool_pair[node]
             qs, qa = q // A, q % A
-            priority = abs(learner.model_reward[qs, qa] + value_next - Q[qs][qa])
-            if priority > learner.eta:
-                queue_push(learner, q, priority)
+            # The book's rule: only the pairs the model predicts lead to ps (a sample model's next
+            # state may have moved on since the pair was seen to lead there).
+            if not book or learner.model_next[qs, qa] == ps:
+                priority = abs(learner.model_reward[qs, qa] + value_next - Q[qs][qa])
+                if priority > learner.eta:
+                    queue_push(learner, q, priority)
             node = learner.pool_next[node]
     return done, first
 
@@ -258,7 +276,10 @@ def prioritized_sweeping_episode(world, learner, explore, Q, rng, ctx):
         s2, r = next_state[s][a][k], reward[s][a][k]
         total += r
         done, change = sweep(learner, Q, terminal, s, a, r, s2)
-        if done > 0:  # the first update was the real pair's
+        if learner.rule == SUTTON_BARTO:  # every update comes from the queue: all are planning
+            planned += done
+            observe(explore, s, a, r, s2, change, ctx)
+        elif done > 0:  # the first update was the real pair's
             real, planned = real + 1, planned + done - 1
             observe(explore, s, a, r, s2, change, ctx)
         record_step(ctx, 0, learner.heap_n[0])
@@ -321,11 +342,13 @@ class _Capacity(Int):
 
 @register(episode=prioritized_sweeping_episode)
 class PrioritizedSweeping(_Planner):
-    """Prioritized Sweeping, the thesis's variant: the real pair first, then the queue (sec. 7.2)."""
+    """Prioritized Sweeping: the thesis's variant (sec. 7.2; the real pair first, then the queue) or
+    Sutton & Barto's (sec. 8.4, ``rule="sutton-barto"``: every pair queued by its error)."""
 
     n_planning = Int(5, 1, 100_000, doc="reflections per real step, the real pair's update included (>= 1)")
     eta = Real(1e-4, 0.0, None, doc="a predecessor is queued only if its priority |delta| exceeds eta")
     capacity = _Capacity(None, 1, None, doc="most pairs the queue holds (None: no limit)")
+    rule = Choice("thesis", PS_RULES, doc="'thesis' (sec. 7.2) or 'sutton-barto' (the book's sec. 8.4)")
     ARRAYS = (
         "visits",
         "model_next",

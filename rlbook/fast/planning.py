@@ -7,6 +7,7 @@ import math
 
 from numba import njit
 
+from ..agents.planning import SUTTON_BARTO
 from .core import record_step, sample_outcome, sample_start, step_size, stop_requested
 from .explore import observe, select
 from .greedy import max_value
@@ -195,13 +196,19 @@ def add_predecessor(learner, s, a, s2) -> None:
 # per pair; as one call per real step it compiles once per workspace type and costs no time.
 @njit(cache=True, nogil=True)
 def sweep(learner, Q, terminal, s, a, r, s2):
-    """Learn the real step (s, a, r, s2) into the model and queue (s, a) first, then make up to
-    n_planning updates in priority order, queueing each updated state's predecessors by their
-    errors; returns (updates made, the change of the first one: the real pair's)."""
+    """Learn the real step (s, a, r, s2) into the model and queue (s, a), then make up to n_planning
+    updates in priority order, queueing each updated state's predecessors by their errors; returns
+    (updates made, the change of the real pair's update when it was the first one, else 0)."""
     gamma, A = learner.gamma, Q.shape[1]
+    book = learner.rule == SUTTON_BARTO
     learn_model(learner, s, a, r, s2)
     add_predecessor(learner, s, a, s2)
-    queue_push(learner, s * A + a, math.inf)  # the real pair first, whatever its error
+    if book:  # queued by its error, like any other pair
+        target = r if terminal[s2] else r + gamma * max_value(Q[s2])
+        if abs(target - Q[s, a]) > learner.eta:
+            queue_push(learner, s * A + a, abs(target - Q[s, a]))
+    else:
+        queue_push(learner, s * A + a, math.inf)  # the real pair first, whatever its error
     done, first = 0, 0.0
     for n in range(learner.n_planning):
         if learner.heap_n[0] == 0:
@@ -209,7 +216,7 @@ def sweep(learner, Q, terminal, s, a, r, s2):
         p = queue_pop(learner)
         ps, pa = p // A, p % A
         change = model_update(learner, Q, terminal, ps, pa)
-        if n == 0:
+        if n == 0 and p == s * A + a:
             first = change
         done += 1
         value_next = gamma * max_value(Q[ps])  # the same for every predecessor of ps
@@ -217,9 +224,10 @@ def sweep(learner, Q, terminal, s, a, r, s2):
         while node >= 0:
             q = learner.pool_pair[node]
             qs, qa = q // A, q % A
-            priority = abs(learner.model_reward[qs, qa] + value_next - Q[qs, qa])
-            if priority > learner.eta:
-                queue_push(learner, q, priority)
+            if not book or learner.model_next[qs, qa] == ps:  # the book's: the model's predecessors only
+                priority = abs(learner.model_reward[qs, qa] + value_next - Q[qs, qa])
+                if priority > learner.eta:
+                    queue_push(learner, q, priority)
             node = learner.pool_next[node]
     return done, first
 
@@ -245,7 +253,10 @@ def prioritized_sweeping_episode(world, learner, explore, Q, rng, ctx):
         s2, r = next_state[s, a, k], reward[s, a, k]
         total += r
         done, change = sweep(learner, Q, terminal, s, a, r, s2)
-        if done > 0:  # the first update was the real pair's
+        if learner.rule == SUTTON_BARTO:  # every update comes from the queue: all are planning
+            planned += done
+            observe(explore, s, a, r, s2, change, ctx)
+        elif done > 0:  # the first update was the real pair's
             real, planned = real + 1, planned + done - 1
             observe(explore, s, a, r, s2, change, ctx)
         record_step(ctx, 0, learner.heap_n[0])
