@@ -153,3 +153,55 @@ def random_walk(n=5) -> MDP:
     return MDP(
         P, R, terminal=terminal, start=(n + 1) // 2, max_steps=10_000, name=f"random-walk-{n}", state_names=names
     )
+
+
+def max_bias(n_b=10) -> MDP:
+    """Sutton & Barto's Example 6.7 (maximisation bias, fig 6.5): from A (start) "left" leads to B
+    with 0 and "right" ends the episode with 0; each of B's actions ends it with a reward of mean
+    -0.1 and standard deviation 1, drawn as two outcomes (-1.1 or +0.9, each with probability 1/2).
+    Going left is worse, though the maximum over B's noisy estimates says otherwise.
+
+    Every state has ``n_b`` actions (the library has one action count per MDP): in A, action 0 is
+    "left" and the other ``n_b - 1`` are "right". So an epsilon-greedy agent explores left with
+    probability epsilon / n_b, not the book's epsilon / 2 (the optimum to compare with)."""
+    if not isinstance(n_b, int) or n_b < 2:
+        raise ValueError(f"n_b must be an integer >= 2, got {n_b!r}")
+    P, R = np.zeros((4, n_b, 4)), np.zeros((4, n_b, 4))
+    P[0, 0, 1] = 1.0  # A, left: to B
+    P[0, 1:, 2] = 1.0  # A, right: the end, 0
+    P[1, :, 2], R[1, :, 2] = 0.5, -1.1
+    P[1, :, 3], R[1, :, 3] = 0.5, 0.9
+    P[2, :, 2] = P[3, :, 3] = 1.0
+    return MDP(
+        P,
+        R,
+        terminal=np.array([False, False, True, True]),
+        name="sutton-max-bias",
+        state_names=["A", "B", "end-right", "end-left"],
+    )
+
+
+def gambler(p_heads=0.4, goal=100) -> MDP:
+    """Sutton & Barto's gambler's problem (Example 4.3, fig 4.3): capital 1..goal-1, a stake of 1 to
+    min(capital, goal - capital) is won with probability ``p_heads`` (doubling it) or lost; reaching
+    ``goal`` pays 1 and ends the episode, as does capital 0 (paying 0). Undiscounted.
+
+    Every state has goal // 2 actions (one action count per MDP): action k stakes k + 1, and a stake
+    above what the capital allows is the largest allowed one (so those actions tie with it)."""
+    if not 0.0 < p_heads < 1.0:
+        raise ValueError(f"p_heads must be in (0, 1), got {p_heads!r}")
+    if not isinstance(goal, int) or goal < 2:
+        raise ValueError(f"goal must be an integer >= 2, got {goal!r}")
+    S, A = goal + 1, goal // 2
+    P, R = np.zeros((S, A, S)), np.zeros((S, A, S))
+    for s in range(1, goal):
+        for a in range(A):
+            stake = min(a + 1, s, goal - s)
+            P[s, a, s + stake] += p_heads
+            P[s, a, s - stake] += 1.0 - p_heads
+            R[s, a, goal] = 1.0
+    P[0, :, 0] = P[goal, :, goal] = 1.0
+    terminal = np.zeros(S, dtype=bool)
+    terminal[[0, goal]] = True
+    start = np.r_[0.0, np.full(goal - 1, 1.0 / (goal - 1)), 0.0]
+    return MDP(P, R, terminal=terminal, start=start, name="sutton-gambler", state_names=[str(s) for s in range(S)])

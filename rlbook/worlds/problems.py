@@ -389,6 +389,18 @@ _EXAMPLES = {
         "The four recorded episodes of batch TD versus batch Monte Carlo.",
         "thesis fig 2.8",
     ),
+    "sutton-max-bias": (
+        "max_bias",
+        "Sutton & Barto's maximisation-bias MDP (Example 6.7): left from A leads to B, whose actions "
+        "pay -0.1 on average with sd 1; right ends at 0. 10 actions in every state.",
+        "S&B Example 6.7 and fig 6.5",
+    ),
+    "sutton-gambler": (
+        "gambler",
+        "Sutton & Barto's gambler's problem (Example 4.3): stakes on a coin of p_h = 0.4 until the "
+        "capital reaches 100 (reward 1) or 0.",
+        "S&B Example 4.3 and fig 4.3",
+    ),
 }
 
 _OVERRIDABLE = (
