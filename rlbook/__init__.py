@@ -12,8 +12,18 @@ from . import stats  # intervals and tests on scipy.stats (imported on first use
 from .agents.base import Learner
 from .agents.loop import DivergenceError
 from .agents.onestep import DoubleQLearning, ExpectedSarsa, QLearning, Sarsa
-from .agents.planning import DynaQ, PrioritizedSweeping
-from .agents.prediction import mc_batch, monte_carlo, td0, td0_batch
+from .agents.planning import DynaQ, DynaQPlus, PrioritizedSweeping
+from .agents.prediction import (
+    TD,
+    LambdaReturn,
+    MonteCarlo,
+    TDLambda,
+    TrueOnlineTD,
+    mc_batch,
+    monte_carlo,
+    td0,
+    td0_batch,
+)
 from .agents.traces import QLambda, QLambdaTheta, SarsaLambda, SarsaLambdaTheta
 from .dp import (
     average_reward,
@@ -36,11 +46,12 @@ from .explore import (
     Uniform,
 )
 from .parts import Bool, Choice, Int, Real, register, registered
+from .predict import PredictResult, predict
 from .results import Comparison, RunResult
 from .run import compare, run
 from .scale import ReferenceBackendWarning, sized
 from .sweep import SweepResult, sweep
-from .worlds import LEGEND, MDP, GridWorld, Rewards, generators, problems
+from .worlds import LEGEND, MDP, ChangingWorld, GridWorld, Rewards, generators, problems
 from .worlds.gymnasium import from_gymnasium  # gymnasium itself is imported only when called
 from .worlds.mdp import greedy_path
 
@@ -53,6 +64,7 @@ _LAZY = ("plot", "widgets", "figures", "fast", "check", "testing")
 __all__ = [
     # worlds
     "GridWorld",
+    "ChangingWorld",
     "MDP",
     "Rewards",
     "LEGEND",
@@ -73,6 +85,13 @@ __all__ = [
     "monte_carlo",
     "td0_batch",
     "mc_batch",
+    "predict",
+    "PredictResult",
+    "TD",
+    "MonteCarlo",
+    "TDLambda",
+    "LambdaReturn",
+    "TrueOnlineTD",
     # learners and strategies, and how to declare new ones
     "Learner",
     "Sarsa",

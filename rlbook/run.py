@@ -25,16 +25,19 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Callable
+from copy import deepcopy
 
 import numpy as np
 
 from ._validate import MAX_STEPS, check_choice, check_int
 from .agents.base import Learner
+from .agents.core import before_step
 from .agents.loop import Records, final_storage, raise_if_diverged, run_runs
 from .parts import check_roles, entry, kernel_missing
 from .results import Comparison, RunResult
 from .scale import note_reference_backend, numba_available
 from .workers import new_control, progress, run_workers
+from .worlds.changing import PhaseSwitch
 
 BACKENDS = ("auto", "numba", "reference")
 MAX_RECORD_BYTES = 4 * 2**30  # the records of one call (runs x episodes, or the per-step buffers)
@@ -255,8 +258,18 @@ def _progress(total, progress_arg, desc):
 
 
 def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step_cap, bar):
+    changing = getattr(mdp, "changing", None)  # a ChangingWorld's first phase (rlbook/worlds/changing.py)
+    if changing is not None:
+        if backend == "numba":
+            raise ValueError(
+                f"{changing!r} runs on the reference backend only (the kernels read fixed tables); "
+                "use backend='auto' or 'reference'"
+            )
+        backend = "reference"
     backend = choose_backend(agent, backend)
     tables = mdp.tables(as_lists=backend == "reference")
+    if changing is not None:  # the run's own copy, overwritten at each phase's step
+        tables = deepcopy(tables)
     world = tables._replace(max_steps=mdp.max_steps if max_steps is None else max_steps)
     streams = seed_streams(seed, runs)
     Q = np.empty((runs, mdp.n_states, mdp.n_actions))
@@ -286,7 +299,12 @@ def _run_many(mdp, agent, episodes, runs, seed, backend, n_jobs, max_steps, step
 
     if backend == "reference":
         tick = bar.start().update if bar is not None else None
-        run_runs(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, 0, tick)
+        switch = None if changing is None else PhaseSwitch(world, changing.phase_tables())
+        before_step.switch = switch
+        try:
+            run_runs(world, copy(learner0), learner0, copy(explore0), explore0, Q, streams, records, control, 0, tick)
+        finally:
+            before_step.switch = None
     else:
         from .fast import loop
 
@@ -494,7 +512,7 @@ def compare(
         episodes, runs, seed, backend, n_jobs, max_steps, step_records
     )
     for agent in agents.values():
-        if choose_backend(agent, backend) == "numba":  # refuses before any agent runs
+        if getattr(mdp, "changing", None) is None and choose_backend(agent, backend) == "numba":  # refuses first
             # Compile every agent's loop first, so that no compile happens while the bar runs.
             _run_many(mdp, agent, 1, 1, seed, "numba", 1, 1, 0, None)
     bar = _progress(episodes * runs * len(agents), progress, "compare")

@@ -20,6 +20,7 @@ the run's global episode index (``ctx.episode``), the extra-records channel and 
 from __future__ import annotations
 
 import math
+import threading
 
 from ..workers import LINE, NEXT_RUN, PROGRESS, STOP  # noqa: F401 - the control array's slots, re-exported
 
@@ -63,8 +64,21 @@ def step_size(learner, s, a) -> float:
 
 def stop_requested(ctx, t) -> bool:
     """Whether the run was asked to stop (looked at every 1024 steps, so a 10**9-step episode
-    still stops within milliseconds). The episode then returns at once; the run is abandoned."""
+    still stops within milliseconds). The episode then returns at once; the run is abandoned.
+
+    Every episode calls it once before each real step, so it is also where a ``ChangingWorld``
+    switches its phase (``rlbook/worlds/changing.py``): ``before_step`` is set for that run only."""
+    switch = before_step.switch
+    if switch is not None:
+        switch(ctx, t)
     return (t & POLL_MASK) == POLL_MASK and ctx.control[STOP] != 0
+
+
+class _BeforeStep(threading.local):
+    switch = None  # a PhaseSwitch while a ChangingWorld runs in this thread
+
+
+before_step = _BeforeStep()
 
 
 def record_step(ctx, k, value) -> None:

@@ -12,6 +12,12 @@ N planning updates, each on a pair picked by two draws: a previously observed st
 then an action previously taken there uniformly (state first, then action: not uniform over
 pairs). N = 0 is Q-learning, to the last bit. N planning steps make N + 1 updates a step.
 
+**Dyna-Q+** (Sutton & Barto sec. 8.3, ``kappa``): Dyna-Q for worlds that change. A planning update
+adds kappa sqrt(tau) to the model's reward, tau the real steps since the pair was last tried, and
+picks its action uniformly among all actions of the observed state: an action never tried there
+is modelled as leading back to the state with reward 0 (the book's footnote). Two draws a
+planning update, as Dyna-Q.
+
 **Prioritized Sweeping** (the thesis's variant, ``n_planning`` = N >= 1, threshold ``eta``).
 A max-priority queue of pairs, keyed by |TD error|:
 
@@ -114,6 +120,58 @@ def dyna_q_episode(world, learner, explore, Q, rng, ctx):
             ps = learner.seen[int(rng.random() * learner.n_seen[0])]
             pa = learner.taken[ps * A + int(rng.random() * learner.n_taken[ps])]
             model_update(learner, Q, terminal, ps, pa)
+            planned += 1
+        if terminal[s2]:
+            ctx.episode_extra[0], ctx.episode_extra[1] = real, planned
+            return t + 1, total, real + planned, False
+        s = s2
+    ctx.episode_extra[0], ctx.episode_extra[1] = real, planned
+    return world.max_steps, total, real + planned, True
+
+
+# -- Dyna-Q+ -----------------------------------------------------------------------------------------
+def bonus_update(learner, Q, terminal, s, a) -> float:
+    """Dyna-Q+'s planning update of (s, a): the model's reward plus kappa sqrt(tau), tau the real
+    steps since the pair was last tried; a pair never tried leads back to s with reward 0."""
+    s2, r = learner.model_next[s, a], learner.model_reward[s, a]
+    if s2 < 0:
+        s2, r = s, 0.0
+    r += learner.kappa * math.sqrt(learner.clock[0] - learner.last_tried[s, a])
+    target = r if terminal[s2] else r + learner.gamma * max_value(Q[s2])
+    change = step_size(learner, s, a) * (target - Q[s][a])
+    Q[s][a] += change
+    return change
+
+
+def dyna_q_plus_episode(world, learner, explore, Q, rng, ctx):
+    """One Dyna-Q+ episode; returns (steps, reward, updates, truncated)."""
+    next_state, cum_prob, reward, n_outcomes, terminal = world[:5]
+    gamma, A = learner.gamma, len(Q[0])
+    s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
+    total, real, planned = 0.0, 0, 0
+    for t in range(world.max_steps):
+        if stop_requested(ctx, t):
+            break
+        a = select(explore, Q, s, rng, ctx)
+        k = 0 if n_outcomes[s][a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+        s2, r = next_state[s][a][k], reward[s][a][k]
+        total += r
+        alpha = step_size(learner, s, a)
+        target = r if terminal[s2] else r + gamma * max_value(Q[s2])
+        delta = target - Q[s][a]
+        Q[s][a] += alpha * delta
+        real += 1
+        observe(explore, s, a, r, s2, alpha * delta, ctx)
+        note_taken(learner, s, a)
+        learn_model(learner, s, a, r, s2)
+        learner.clock[0] += 1
+        learner.last_tried[s, a] = learner.clock[0]
+        for _ in range(learner.n_planning):
+            ps = learner.seen[int(rng.random() * learner.n_seen[0])]
+            pa = int(rng.random() * A)  # any action: the untried ones too (S&B sec. 8.3's footnote)
+            bonus_update(learner, Q, terminal, ps, pa)
             planned += 1
         if terminal[s2]:
             ctx.episode_extra[0], ctx.episode_extra[1] = real, planned
@@ -325,6 +383,22 @@ class DynaQ(_Planner):
                 "n_taken": np.zeros(S, dtype=np.int64),
             }
         )
+
+
+@register(episode=dyna_q_plus_episode)
+class DynaQPlus(DynaQ):
+    """Dyna-Q+: Dyna-Q whose planning rewards carry a bonus kappa sqrt(tau) for pairs not tried for
+    tau real steps, and may pick actions never tried in a state (S&B sec. 8.3, figs 8.4-8.5)."""
+
+    kappa = Real(1e-3, 0.0, None, doc="the exploration bonus's weight: kappa sqrt(steps since last tried)")
+    ARRAYS = (*DynaQ.ARRAYS, "last_tried", "clock")
+
+    def arrays(self, mdp) -> dict:
+        S, A = mdp.n_states, mdp.n_actions
+        return super().arrays(mdp) | {
+            "last_tried": np.zeros((S, A), dtype=np.int64),  # the run's step count when last tried
+            "clock": np.zeros(1, dtype=np.int64),  # real steps taken in the run
+        }
 
 
 class _Capacity(Int):

@@ -87,6 +87,65 @@ def dyna_q_episode(world, learner, explore, Q, rng, ctx):
     return world.max_steps, total, real + planned, True
 
 
+# -- Dyna-Q+ -----------------------------------------------------------------------------------------
+
+
+@njit(cache=True, nogil=True)
+def bonus_update(learner, Q, terminal, s, a) -> float:
+    s2, r = learner.model_next[s, a], learner.model_reward[s, a]
+    if s2 < 0:
+        s2, r = s, 0.0
+    r += learner.kappa * math.sqrt(learner.clock[0] - learner.last_tried[s, a])
+    target = r if terminal[s2] else r + learner.gamma * max_value(Q[s2])
+    change = step_size(learner, s, a) * (target - Q[s, a])
+    Q[s, a] += change
+    return change
+
+
+@njit(cache=True, nogil=True, inline="always")
+def dyna_q_plus_episode(world, learner, explore, Q, rng, ctx):
+    next_state, cum_prob, reward, n_outcomes, terminal = (
+        world.next_state,
+        world.cum_prob,
+        world.reward,
+        world.n_outcomes,
+        world.terminal,
+    )
+    gamma, A = learner.gamma, Q.shape[1]
+    s = sample_start(world, rng)
+    if terminal[s]:  # started on a terminal state: over before it began (T = 0)
+        return 0, 0.0, 0, False
+    total, real, planned = 0.0, 0, 0
+    for t in range(world.max_steps):
+        if stop_requested(ctx, t):
+            break
+        a = select(explore, Q, s, rng, ctx)
+        k = 0 if n_outcomes[s, a] == 1 else sample_outcome(cum_prob, s, a, rng.random())
+        s2, r = next_state[s, a, k], reward[s, a, k]
+        total += r
+        alpha = step_size(learner, s, a)
+        target = r if terminal[s2] else r + gamma * max_value(Q[s2])
+        delta = target - Q[s, a]
+        Q[s, a] += alpha * delta
+        real += 1
+        observe(explore, s, a, r, s2, alpha * delta, ctx)
+        note_taken(learner, s, a)
+        learn_model(learner, s, a, r, s2)
+        learner.clock[0] += 1
+        learner.last_tried[s, a] = learner.clock[0]
+        for _ in range(learner.n_planning):
+            ps = learner.seen[int(rng.random() * learner.n_seen[0])]
+            pa = int(rng.random() * A)
+            bonus_update(learner, Q, terminal, ps, pa)
+            planned += 1
+        if terminal[s2]:
+            ctx.episode_extra[0], ctx.episode_extra[1] = real, planned
+            return t + 1, total, real + planned, False
+        s = s2
+    ctx.episode_extra[0], ctx.episode_extra[1] = real, planned
+    return world.max_steps, total, real + planned, True
+
+
 # -- the priority queue (a binary max-heap over pairs p = s * A + a) -------------------------------
 
 

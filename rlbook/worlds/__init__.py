@@ -9,12 +9,14 @@ search, the goal-first state order). ``gymnasium`` converts to and from Gymnasiu
 """
 
 from . import examples, generators, graph, problems
+from .changing import ChangingWorld
 from .grid import LEGEND, GridWorld
 from .gymnasium import from_gymnasium, to_gymnasium
 from .mdp import MDP
 from .rewards import Rewards
 
 __all__ = [
+    "ChangingWorld",
     "MDP",
     "GridWorld",
     "Rewards",

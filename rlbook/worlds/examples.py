@@ -205,3 +205,58 @@ def gambler(p_heads=0.4, goal=100) -> MDP:
     terminal[[0, goal]] = True
     start = np.r_[0.0, np.full(goal - 1, 1.0 / (goal - 1)), 0.0]
     return MDP(P, R, terminal=terminal, start=start, name="sutton-gambler", state_names=[str(s) for s in range(S)])
+
+
+_BLOCKING_OPEN_RIGHT = """
+........G
+.........
+.........
+########.
+.........
+...S.....
+"""
+_OPEN_LEFT = """
+........G
+.........
+.........
+.########
+.........
+...S.....
+"""
+_SHORTCUT_BOTH = """
+........G
+.........
+.........
+.#######.
+.........
+...S.....
+"""
+
+
+def _maze_phase(text, name):
+    from .grid import GridWorld
+    from .rewards import Rewards
+
+    return GridWorld(text.strip("\n"), actions=4, rewards=Rewards.binary(), name=name)
+
+
+def blocking_maze(switch=1000):
+    """Sutton & Barto's blocking maze (fig 8.4): the short way round the wall's right end is closed
+    after ``switch`` real steps and a longer way opens at its left end. Reward 1 at the goal."""
+    from .changing import ChangingWorld
+
+    return ChangingWorld(
+        [(0, _maze_phase(_BLOCKING_OPEN_RIGHT, "blocking-right")), (switch, _maze_phase(_OPEN_LEFT, "blocking-left"))],
+        name="sutton-blocking-maze",
+    )
+
+
+def shortcut_maze(switch=3000):
+    """Sutton & Barto's shortcut maze (fig 8.5): the way round the wall's left end stays open, and a
+    shorter way opens at its right end after ``switch`` real steps. Reward 1 at the goal."""
+    from .changing import ChangingWorld
+
+    return ChangingWorld(
+        [(0, _maze_phase(_OPEN_LEFT, "shortcut-left")), (switch, _maze_phase(_SHORTCUT_BOTH, "shortcut-both"))],
+        name="sutton-shortcut-maze",
+    )

@@ -377,6 +377,26 @@ _PROBLEMS = {
     ),
 }
 
+
+def _random_walk_19(max_steps=10_000):
+    """The 19-state random walk of S&B fig 7.2: -1 at the left end, +1 at the right."""
+    import numpy as np
+
+    from .mdp import MDP
+
+    n, S = 19, 21
+    P, R = np.zeros((S, 1, S)), np.zeros((S, 1, S))
+    for s in range(1, n + 1):
+        P[s, 0, s - 1] = P[s, 0, s + 1] = 0.5
+    R[1, 0, 0], R[n, 0, n + 1] = -1.0, 1.0
+    P[0, 0, 0] = P[S - 1, 0, S - 1] = 1.0
+    terminal = np.zeros(S, dtype=bool)
+    terminal[[0, S - 1]] = True
+    names = ["left"] + [str(k) for k in range(1, n + 1)] + ["right"]
+    return MDP(P, R, terminal=terminal, start=10, max_steps=max_steps, name="random-walk-19", state_names=names)
+
+
+# name -> (builder: a function of rlbook.worlds.examples by name, or a function here; description; figures)
 _EXAMPLES = {
     "kaelbling-optimality": (
         "optimality_example",
@@ -394,6 +414,32 @@ _EXAMPLES = {
         "Sutton & Barto's maximisation-bias MDP (Example 6.7): left from A leads to B, whose actions "
         "pay -0.1 on average with sd 1; right ends at 0. 10 actions in every state.",
         "S&B Example 6.7 and fig 6.5",
+    ),
+    "sutton-blocking-maze": (
+        "blocking_maze",
+        "Sutton & Barto's blocking maze (fig 8.4), a ChangingWorld: after 1000 real steps the short "
+        "way round the wall closes and a longer one opens. Binary reward.",
+        "S&B fig 8.4",
+    ),
+    "sutton-shortcut-maze": (
+        "shortcut_maze",
+        "Sutton & Barto's shortcut maze (fig 8.5), a ChangingWorld: after 3000 real steps a shorter "
+        "way opens. Binary reward.",
+        "S&B fig 8.5",
+    ),
+    "random-walk-5": (
+        "random_walk",
+        "Sutton & Barto's random walk (Example 6.2): states A..E in a row between two terminals, start "
+        "at C, each step left or right with probability 1/2 (one action), +1 for leaving at the right "
+        "end, 0 at the left. V(A..E) = 1/6 .. 5/6.",
+        "S&B Example 6.2 and fig 6.2 (TD(0) against constant-alpha MC)",
+    ),
+    "random-walk-19": (
+        _random_walk_19,
+        "Sutton & Barto's 19-state random walk (fig 7.2): 19 states in a row between two terminals, "
+        "start in the middle, one action, -1 for leaving at the left end, +1 at the right. "
+        "V = -0.9, -0.8, .., 0.9.",
+        "S&B figs 7.2 (n-step TD), 12.3 (offline lambda-return), 12.6 (TD(lambda)), 12.8 (true online)",
     ),
     "sutton-gambler": (
         "gambler",
@@ -451,9 +497,8 @@ def info(name) -> dict:
     spec = _lookup(name)
     if spec is None:
         fn, description, figures = _EXAMPLES[name]
-        return dict(
-            name=name, grid=False, description=description, figures=figures, builder=f"rlbook.worlds.examples.{fn}"
-        )
+        builder = f"{fn.__module__}.{fn.__name__}" if callable(fn) else f"rlbook.worlds.examples.{fn}"
+        return dict(name=name, grid=False, description=description, figures=figures, builder=builder)
     defaults = {k: spec.get(k) for k in ("actions", "slip", "rewards", "max_steps", "max_gradient")}
     defaults["max_steps"] = spec.get("max_steps", 10_000)
     defaults["topology"] = spec.get("topology") is not None
@@ -480,7 +525,8 @@ def load(name, *, seed=None, **overrides):
             raise ValueError(f"seed is only for the random problems, {name!r} is fixed (got seed={seed!r})")
         from . import examples  # written separately; imported only when asked for
 
-        return getattr(examples, _EXAMPLES[name][0])(**overrides)
+        builder = _EXAMPLES[name][0]
+        return (builder if callable(builder) else getattr(examples, builder))(**overrides)
     unknown = sorted(set(overrides) - set(_OVERRIDABLE))
     if unknown:
         raise TypeError(
