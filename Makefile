@@ -107,15 +107,16 @@ browser:
 NBXDIST = $(if $(filter 1,$(TEST_JOBS)),-p no:xdist,-n $(TEST_JOBS) --dist loadscope)
 notebooks: $(STAMP)
 	env -u MPLBACKEND $(BIN)/python -m pytest -q $(NBXDIST) --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg \
-		-p no:cacheprovider chapters/ solutions/
+		-p no:cacheprovider chapters/ solutions/ replication/
 
 # The exercises are generated from the solutions (solution blocks become stubs), so they cannot
 # drift apart; tests/test_check.py fails if exercises/ is not what this writes.
 exercises: $(STAMP)
 	$(BIN)/python -m rlbook.check strip solutions exercises
 
-# A zip for students: chapters/, exercises/, README.md and a minimal requirements.txt, never
-# solutions/ (see docs/teachers.md). Run `make exercises` first if the solutions changed.
+# A zip for students: chapters/, exercises/, the rlbook wheel (built by pip wheel), a requirements.txt
+# that installs it from the zip and a README for students; never solutions/ nor grading/ (see
+# docs/teachers.md). Run `make exercises` first if the solutions changed.
 bundle: $(STAMP)
 	$(BIN)/rlbook bundle rlbook-course.zip
 
@@ -146,7 +147,7 @@ format: $(STAMP)
 # change). RLBOOK_PROGRESS=0: no progress bar lands in a stored notebook.
 execute: $(STAMP)
 	env -u MPLBACKEND RLBOOK_PROGRESS=0 $(BIN)/jupyter nbconvert --to notebook --execute --inplace \
-		--ExecutePreprocessor.timeout=1200 chapters/*.ipynb solutions/*.ipynb
+		--ExecutePreprocessor.timeout=1200 chapters/*.ipynb solutions/*.ipynb replication/*.ipynb
 
 # Writes work/BENCHMARKS.md; `make bench RECORD=1` updates the tracked BENCHMARKS.md instead.
 bench: $(STAMP)

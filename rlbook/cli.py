@@ -10,7 +10,7 @@ rlbook figure 2.8               draw a thesis figure (the same recipe the chapte
 rlbook figures --all -o DIR     every figure, DIR/REPORT.md and DIR/verdicts.json: the findings at the thesis's scale
 rlbook figures --all --store    ... and replace the committed verdict store (rlbook/figures/verdicts.json)
 rlbook figures --only 2.3,2.8 --quick -o DIR    a subset, at a small scale (a smoke test)
-rlbook bundle OUT.zip           a student bundle: chapters, exercises, README, requirements (no solutions)
+rlbook bundle OUT.zip           a student bundle: chapters, exercises, the rlbook wheel, requirements, README
 rlbook verdicts FOLDER -o summary.csv   collect the students' rl.check.export JSON files into one table
 rlbook grade NOTEBOOK... -o DIR  grade student notebooks (their functions run in killable worker processes)
 """
@@ -266,30 +266,167 @@ def _doctor(args) -> int:
     return 0 if diagnosis.ok else 1
 
 
-def student_requirements() -> str:
-    """The bundle's requirements.txt: rlbook itself (which brings the rest)."""
-    from . import __version__
+# -- the student bundle ----------------------------------------------------------------------------
+BUILD_FILES = ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "constraints.txt")
+"""What the wheel is built from besides rlbook/, chapters/ and exercises/ (never solutions/ nor grading/)."""
 
+
+def build_wheel(folder) -> Path:
+    """Build rlbook's wheel from this checkout into ``folder`` and return it. The build reads a copy
+    of the package, the course's notebooks and the build files only, so neither ``solutions/`` nor
+    the grader-only ``grading/`` can reach the wheel (and the checkout gets no build/ folder)."""
+    import importlib.util
+
+    root = course_folder()
+    if not all((root / name).is_file() for name in BUILD_FILES[:2]):
+        raise ValueError(
+            "rlbook bundle builds rlbook's wheel from a checkout of the repository, and this rlbook is "
+            "installed from a wheel: give that wheel with --wheel FILE"
+        )
+    folder = Path(folder)
+    src, dist = folder / "src", folder / "dist"
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "_course", "*.egg-info")
+    shutil.copytree(root / "rlbook", src / "rlbook", ignore=ignore)
+    for name in COURSE:
+        shutil.copytree(root / name, src / name, ignore=ignore)
+    for name in BUILD_FILES:
+        shutil.copyfile(root / name, src / name)
+    command = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(dist), str(src)]
+    # setuptools builds a wheel offline with the wheel package or from 70.1 on; otherwise pip's
+    # isolated build fetches a current setuptools from the configured package index.
+    if importlib.util.find_spec("wheel") or importlib.util.find_spec("setuptools.command.bdist_wheel"):
+        command.insert(5, "--no-build-isolation")
+    done = subprocess.run(command, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    wheels = sorted(dist.glob("rlbook-*.whl"))
+    if done.returncode or len(wheels) != 1:
+        said = [line for line in done.stderr.splitlines() if line.strip()]
+        raise ValueError(
+            f"building rlbook's wheel failed (pip wheel, exit {done.returncode}): {said[-1] if said else '?'}"
+        )
+    return wheels[0]
+
+
+def wheel_requirements(wheel) -> tuple:
+    """``(version, requirements)`` of an rlbook wheel: its version and its runtime dependencies (the
+    ``Requires-Dist`` of its metadata, extras left out). Refuses a wheel that carries solutions or
+    the grader's folder."""
+    from email.parser import Parser
+
+    wheel = Path(wheel)
+    if not (wheel.is_file() and wheel.name.startswith("rlbook-") and wheel.suffix == ".whl"):
+        raise ValueError(f"{wheel} is not an rlbook wheel (rlbook-VERSION-py3-none-any.whl)")
+    with zipfile.ZipFile(wheel) as z:
+        names = z.namelist()
+        metadata = [n for n in names if n.endswith(".dist-info/METADATA")]
+        if len(metadata) != 1:
+            raise ValueError(f"{wheel} has no wheel metadata (.dist-info/METADATA)")
+        meta = Parser().parsestr(z.read(metadata[0]).decode())
+    leaked = [n for n in names if n.split("/")[0] in ("solutions", "grading") or "/solutions/" in n]
+    if leaked:
+        raise ValueError(f"{wheel} carries {leaked[0]}: a student's wheel holds no solutions nor grader files")
+    requires = [r.strip() for r in meta.get_all("Requires-Dist") or [] if "extra ==" not in r]
+    return meta["Version"], requires
+
+
+def student_requirements(wheel_name, requires) -> str:
+    """The bundle's requirements.txt: the wheel in the bundle, then its runtime dependencies."""
     return (
-        "# What the course needs: rlbook, which brings numpy, numba, matplotlib, ipywidgets, ipympl,\n"
-        "# JupyterLab and tqdm. Install it with: pip install -r requirements.txt\n"
-        "# (or the wheel your teacher hands out: pip install rlbook-*.whl), then run: rlbook lab\n"
-        f"rlbook>={__version__}\n"
+        "# The course's Python packages. From this folder, in a virtual environment (see README.md):\n"
+        "#     python -m pip install -r requirements.txt\n"
+        "# rlbook itself comes from the wheel next to this file; the rest from the package index.\n"
+        f"./{wheel_name}\n" + "".join(f"{r}\n" for r in requires)
     )
 
 
-def write_bundle(out) -> Path:
-    """A zip for students: ``rlbook-course/`` with chapters/, exercises/, README.md and a minimal
-    requirements.txt. Never solutions/: only the course's own folders are read."""
+def student_readme(version, wheel_name) -> str:
+    """The bundle's README.md, written for the students (the repository's README is the developers')."""
+    return f"""# Reinforcement learning, tabular: the course (rlbook {version})
+
+This folder is the course your teacher handed out:
+
+* `chapters/`: the lessons. Read them and run their cells from top to bottom.
+* `exercises/`: one notebook per chapter with the tasks you solve and hand in.
+* `{wheel_name}`: rlbook, the small library the notebooks call, and `requirements.txt`, which
+  installs it with what it needs (NumPy, numba, matplotlib, JupyterLab, ...).
+
+## Install (once)
+
+You need Python 3.11 or newer. Open a terminal in this folder (`rlbook-course`), then make a virtual
+environment, so the course's packages stay apart from the rest of your computer, and install:
+
+    python3 -m venv .venv
+    source .venv/bin/activate            # on Windows: .venv\\Scripts\\activate
+    python -m pip install -r requirements.txt
+
+Run the install from this folder: `requirements.txt` names the wheel by its place here. Then
+`rlbook doctor` tells you whether everything a lesson needs is ready.
+
+## Open the course
+
+Each time, activate the environment (the `source` line above), then from this folder either
+
+    rlbook lab .
+
+which compiles the library's kernels once (a minute or two the first time, so the first lesson
+does not wait) and opens JupyterLab here, or simply
+
+    jupyter lab
+
+Your notebooks are yours: `rlbook lab .` never overwrites a notebook that is already here. (Without
+the `.`, `rlbook lab` makes a fresh copy of the course in a new folder `./rlbook-course`.)
+
+## Check your work
+
+Each task of an exercise notebook ends in a check cell, for example
+
+    rl.check.greedy_policy(my_greedy)
+
+Run it after your function's cell. It prints a score and one line per criterion: PASS, or FAIL with
+the reason (the case, what your function returned and what was expected, often with a hint). A case
+that takes more than its time limit (2 s) fails with "did not return within ...": look for an
+endless loop. Run the check again as often as you like.
+
+"k more checks are hidden (your instructor runs them)" means that your teacher's grading runs more
+cases than the ones you see. Passing the visible ones is a good sign, not a guarantee: make your
+function right for every input the task describes, not only for the cases shown.
+
+What to know about the grading:
+
+* Keep the names and the arguments of the functions a task asks for: the grader looks for them.
+* The grader takes only your notebook's `import` lines and function definitions. Other code (a
+  variable set in a cell, a print) does not run there: put what your function needs inside it, or
+  in another function of yours.
+* Write the function yourself. One that calls the library's own version of what the task asks you to
+  write (or the checker's internals) gets no points for that criterion.
+* Hand in the exercise notebooks (`.ipynb` files) as your teacher asks, for example named
+  `yourname-02-fundamentals.ipynb`.
+
+If your teacher asks for your checks' record, run at the end of a session, in the same notebook
+
+    rl.check.export("verdicts-yourname.json", student="yourname")
+
+and hand in that file too.
+"""
+
+
+def write_bundle(out, wheel=None) -> Path:
+    """A zip for students: ``rlbook-course/`` with chapters/, exercises/, the rlbook wheel (``wheel``,
+    else built from this checkout), a requirements.txt that installs it from the bundle, and a
+    README for students. Never solutions/ nor grading/: only the course's own folders are read, and
+    the wheel is refused if it carries either."""
     out = writable_file(out, suffixes=(".zip",))
     root = course_folder()
     tmp = out.with_name(out.name + ".tmp")
     try:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as bundle:
-            for relative in course_files(root):
-                bundle.write(root / relative, f"{DEFAULT_LAB}/{relative.as_posix()}")
-            bundle.write(root / "README.md", f"{DEFAULT_LAB}/README.md")
-            bundle.writestr(f"{DEFAULT_LAB}/requirements.txt", student_requirements())
+        with tempfile.TemporaryDirectory(prefix="rlbook-bundle-") as build:
+            wheel = Path(wheel) if wheel else build_wheel(build)
+            version, requires = wheel_requirements(wheel)
+            with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as bundle:
+                for relative in course_files(root):
+                    bundle.write(root / relative, f"{DEFAULT_LAB}/{relative.as_posix()}")
+                bundle.write(wheel, f"{DEFAULT_LAB}/{wheel.name}")
+                bundle.writestr(f"{DEFAULT_LAB}/README.md", student_readme(version, wheel.name))
+                bundle.writestr(f"{DEFAULT_LAB}/requirements.txt", student_requirements(wheel.name, requires))
         tmp.replace(out)
     finally:
         tmp.unlink(missing_ok=True)
@@ -297,7 +434,7 @@ def write_bundle(out) -> Path:
 
 
 def _bundle(args) -> int:
-    print(write_bundle(args.out))
+    print(write_bundle(args.out, wheel=args.wheel))
     return 0
 
 
@@ -360,8 +497,11 @@ def _parser() -> argparse.ArgumentParser:
     fig.add_argument("id", help='a figure number such as "2.8"')
     fig.add_argument("--out", "-o", help="output file (default fig-<id>.png; a missing folder is made)")
     fig.set_defaults(run=_figure)
-    bundle = sub.add_parser("bundle", help="write a student bundle (a zip without solutions)")
+    bundle = sub.add_parser("bundle", help="write a student bundle: the course, the rlbook wheel, a student README")
     bundle.add_argument("out", metavar="OUT.zip")
+    bundle.add_argument(
+        "--wheel", metavar="FILE", help="the rlbook wheel to ship (default: build it from this checkout)"
+    )
     bundle.set_defaults(run=_bundle)
     verdicts = sub.add_parser("verdicts", help="collect students' verdict exports into one CSV")
     verdicts.add_argument("folder", metavar="FOLDER", help="a folder of rl.check.export JSON files")

@@ -164,6 +164,7 @@ def _pcg_step(hi, lo, inc_hi, inc_lo):
     return p_hi + inc_hi + (new_lo < p_lo).astype(np.uint64), new_lo
 
 
+# Kept (BENCHMARKS.md section 14): one SeedSequence and PCG64 per run instead costs 6-7 % of rl.run.
 def seed_streams(seed: int, runs: int) -> np.ndarray:
     """The PCG64 state of every run, ``(runs, 4)`` uint64: state low, high word; increment low, high.
 

@@ -10,6 +10,7 @@ import os
 import shutil
 import subprocess
 import sys
+import textwrap
 import zipfile
 from pathlib import Path
 
@@ -124,10 +125,29 @@ def test_lab_into_a_file_is_one_line(tmp_path, capsys):
 
 
 # -- the student bundle ----------------------------------------------------------------------------
-def test_bundle_has_every_exercise_and_no_solution(tmp_path, capsys):
-    out = tmp_path / "course.zip"
-    assert main(["bundle", str(out)]) == 0
-    assert capsys.readouterr().out.strip() == str(out)
+@pytest.fixture(scope="module")
+def bundle(tmp_path_factory):
+    """`rlbook bundle` once for this module's tests (it builds the wheel): the zip and what it printed."""
+    import contextlib
+
+    folder = tmp_path_factory.mktemp("bundle")
+    out, printed = folder / "course.zip", io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        code = main(["bundle", str(out)])
+    assert code == 0
+    return out, printed.getvalue()
+
+
+def _wheel_of(zipped):
+    (name,) = [n for n in zipped.namelist() if n.endswith(".whl")]
+    return name, zipfile.ZipFile(io.BytesIO(zipped.read(name)))
+
+
+def test_bundle_has_every_exercise_the_wheel_and_a_students_readme(bundle):
+    from packaging.requirements import Requirement
+
+    out, printed = bundle
+    assert printed.strip() == str(out)
     with zipfile.ZipFile(out) as z:
         names = z.namelist()
         assert sorted(n for n in names if n.startswith("rlbook-course/exercises/")) == [
@@ -136,15 +156,61 @@ def test_bundle_has_every_exercise_and_no_solution(tmp_path, capsys):
         assert sorted(n for n in names if n.startswith("rlbook-course/chapters/")) == [
             f"rlbook-course/chapters/{n}" for n in CHAPTERS
         ]
-        assert not [n for n in names if "solution" in n.lower()]
+        assert not [n for n in names if "solution" in n.lower() or "grading" in n.lower()]
         for name in names:
             if name.endswith(".ipynb"):
                 assert b"### BEGIN SOLUTION" not in z.read(name), name
-        assert z.read("rlbook-course/README.md") == (ROOT / "README.md").read_bytes()
+        wheel_name, wheel = _wheel_of(z)
+        assert wheel_name == f"rlbook-course/rlbook-{rl.__version__}-py3-none-any.whl"
+        assert not [n for n in wheel.namelist() if "solutions" in n]
+        readme = z.read("rlbook-course/README.md").decode()
         requirements = z.read("rlbook-course/requirements.txt").decode()
-    assert [line for line in requirements.splitlines() if not line.startswith("#")] == [f"rlbook>={rl.__version__}"]
-    assert len(names) == len(CHAPTERS) + len(EXERCISES) + 2
-    assert list(tmp_path.iterdir()) == [out]  # no temporary file left behind
+    assert len(names) == len(CHAPTERS) + len(EXERCISES) + 3
+    assert list(out.parent.iterdir()) == [out]  # no temporary file left behind
+    # The README speaks to students: install, open, check; none of the developers' tools.
+    for said in ("python3 -m venv", "pip install -r requirements.txt", "rlbook lab", "jupyter lab", "rl.check"):
+        assert said in readme, said
+    for developer in (
+        "make lab",
+        "make test",
+        "make exercises",
+        "solutions/",
+        "RLBOOK_GRADING",
+        "grading/",
+        "pytest",
+        "nbval",
+    ):
+        assert developer not in readme, developer
+    # requirements.txt installs the wheel from the bundle, then rlbook's runtime dependencies.
+    lines = [line for line in requirements.splitlines() if line.strip() and not line.startswith("#")]
+    assert lines[0] == f"./rlbook-{rl.__version__}-py3-none-any.whl"
+    import tomllib
+
+    declared = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    listed = {Requirement(line).name: Requirement(line).specifier for line in lines[1:]}
+    assert listed == {Requirement(r).name: Requirement(r).specifier for r in declared}
+
+
+def test_bundle_ships_a_given_wheel_and_refuses_one_with_solutions(bundle, tmp_path, capsys):
+    with zipfile.ZipFile(bundle[0]) as z:
+        name, _ = _wheel_of(z)
+        wheel = tmp_path / Path(name).name
+        wheel.write_bytes(z.read(name))
+    out = tmp_path / "again.zip"
+    assert main(["bundle", str(out), "--wheel", str(wheel)]) == 0
+    with zipfile.ZipFile(out) as z:
+        assert z.read(name) == wheel.read_bytes()
+    capsys.readouterr()
+    bad = tmp_path / "bad" / wheel.name
+    bad.parent.mkdir()
+    shutil.copy(wheel, bad)
+    with zipfile.ZipFile(bad, "a") as z:
+        z.writestr("grading/hidden.py", "")
+    assert main(["bundle", str(tmp_path / "bad.zip"), "--wheel", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "grading/hidden.py" in err and not (tmp_path / "bad.zip").exists()
+    assert main(["bundle", str(tmp_path / "no.zip"), "--wheel", str(tmp_path / "missing.whl")]) == 2
+    assert "not an rlbook wheel" in capsys.readouterr().err
 
 
 # -- the verdict record and its export -------------------------------------------------------------
@@ -277,3 +343,166 @@ def test_make_bundle_runs_the_command():
         pytest.skip("no make")
     done = subprocess.run(["make", "-n", "bundle"], cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 0 and "rlbook bundle rlbook-course.zip" in done.stdout
+
+
+# -- hidden cases outside the package, and the bundle installed as a student would ---------------------
+# Pieces of the hidden cases moved to grading/hidden.py (their seeds and parameters), compared with
+# whitespace taken out: none may appear in the package a student installs.
+HIDDEN_PIECES = (
+    "[21, 22, 23, 24, 25]",
+    "[11, 12, 13, 14]",
+    '("maze-15x15", 0.5, 0.95, EpsilonGreedy(0.2), 3, 2)',
+    '("sutton-dyna-maze", 30, 4, 2, {})',
+    '("sutton-dyna-maze", 20, 4, 2, {})',
+    "MaxBoltzmann(0.6, 15.0)",
+    "_trace_cases(161, 3)",
+    "_trace_cases(162, 3)",
+    '_watkins_cases(163, 2, "tied")',
+    '165, 2, "exploratory"',
+    "(random_mdp(5), 0.5, 4)",
+    "_rows(3, 60)",
+    "_rows(6, 80)",
+    "_rows(8, 80)",
+    "(100 + k) for k in range(20)",
+    "ties[::-1]",
+    "size=(9, 8)",
+    "(3, 6), (6, 4), (2, 7), (5, 4)",
+    "(20, 9, -0.9), (10, 12, 0.3)",
+    "g.integers(1, 60)",
+    "g.integers(1, 80)",
+    "[0.1 * k for k in range(5)]",
+    "(25, 6, 3.0), (7, 30, 0.25), (4, 5, 8.0)",
+    "(8, 8, 2.0), (3, 20, 5.0)",
+    "(3, 3, 1.0), (20, 20, 1.0)",
+)
+
+
+def _squeezed(text):
+    return "".join(text.split())
+
+
+def test_the_wheel_holds_no_grader_folder_and_no_hidden_case(bundle):
+    grader = _squeezed((ROOT / "grading" / "hidden.py").read_text())
+    pieces = [_squeezed(p) for p in HIDDEN_PIECES]
+    assert all(p in grader for p in pieces)  # the pieces are those of the grader's cases
+    with zipfile.ZipFile(bundle[0]) as z:
+        _, wheel = _wheel_of(z)
+    names = wheel.namelist()
+    assert not [n for n in names if n.startswith("grading/") or n.endswith("hidden.py") or "/grading/" in n]
+    sources = [n for n in names if n.startswith("rlbook/check/") and n.endswith(".py")]  # where the checks live
+    assert "rlbook/check/ch7.py" in sources
+    for name in sources:
+        text = _squeezed(wheel.read(name).decode())
+        found = [p for p, q in zip(HIDDEN_PIECES, pieces) if q in text]
+        assert not found, f"{name} holds hidden cases: {found}"
+
+
+def test_every_check_announces_its_hidden_cases_and_grading_holds_them(monkeypatch):
+    """The package's checks hold only visible cases and, per criterion, the number of hidden ones;
+    grading/hidden.py holds at least that many for each (and nothing for a criterion that does not
+    exist)."""
+    import inspect
+
+    import rlbook.check as rc
+    from rlbook.check.grade import EXERCISES, load_cases
+
+    announced = {}
+    real = rc.criterion
+
+    def recording(report, name, points, cases, run_case):
+        announced[rc._exercise_of(report.title), name] = cases[1]
+        return real(report, name, points, cases, run_case)
+
+    for module in {
+        inspect.getmodule(getattr(rc, check).__wrapped__) for checks in EXERCISES.values() for check, _ in checks
+    }:
+        monkeypatch.setattr(module, "criterion", recording)
+
+    def stub(*args, **kwargs):
+        raise NotImplementedError
+
+    monkeypatch.delenv("RLBOOK_GRADING", raising=False)
+    for checks in EXERCISES.values():
+        for check, names in checks:
+            report = getattr(rc, check)(*[stub] * len(names), quiet=True)
+            assert not report.passed
+    inline = {k: v for k, v in announced.items() if not isinstance(v, int) and len(v)}
+    assert not inline, f"hidden cases inline in the package: {sorted(inline)}"
+    cases = load_cases(ROOT / "grading")
+    assert set(cases) <= set(announced), set(cases) - set(announced)
+    short = {
+        k: (n, len(cases.get(k, []))) for k, n in announced.items() if isinstance(n, int) and len(cases.get(k, [])) < n
+    }
+    assert not short, f"grading/hidden.py holds fewer hidden cases than announced: {short}"
+    assert sum(n for n in announced.values() if isinstance(n, int)) > 300
+
+
+def _site_folders():
+    import site
+
+    folders = list(site.getsitepackages()) + [site.getusersitepackages()]
+    return [f for f in folders if Path(f).is_dir()]
+
+
+@pytest.mark.timeout(600)
+def test_the_bundle_installs_into_a_fresh_venv_and_checks_an_exercise(bundle, tmp_path):
+    """As a student: unzip, make a venv, pip install -r requirements.txt from the folder, run a check.
+    The venv sees this environment's packages (a .pth file) so that numba and the rest need no
+    network (pip runs with --no-index); rlbook itself is installed from the bundle's wheel."""
+    import importlib.util
+
+    import nbformat
+
+    from rlbook.check.grade import extract
+
+    if importlib.util.find_spec("venv") is None or importlib.util.find_spec("ensurepip") is None:
+        pytest.skip("this Python has no venv/ensurepip module to make a virtual environment with")
+    with zipfile.ZipFile(bundle[0]) as z:
+        z.extractall(tmp_path)
+    course, venv = tmp_path / "rlbook-course", tmp_path / "venv"
+    made = subprocess.run([sys.executable, "-m", "venv", str(venv)], capture_output=True, text=True, timeout=300)
+    if made.returncode:
+        pytest.skip(f"python -m venv fails here: {made.stderr.strip()[-300:]}")
+    python = venv / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "RLBOOK_GRADING", "PYTHONHOME")}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba-cache")
+    purelib = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True, text=True, env=env, check=True,
+    ).stdout.strip()  # fmt: skip
+    (Path(purelib) / "_rlbook_test_site.pth").write_text("".join(f"{f}\n" for f in _site_folders()))
+    install = [str(python), "-m", "pip", "install", "--no-index", "--quiet", "-r", "requirements.txt"]
+    done = subprocess.run(install, cwd=course, capture_output=True, text=True, env=env, timeout=400)
+    if done.returncode and "No module named pip" in done.stderr:
+        pytest.skip("the new venv has no pip")
+    assert done.returncode == 0, done.stderr[-2000:]
+    # A solution's function, as the student's notebook defines it, checked by the installed rlbook.
+    solution = nbformat.read(ROOT / "solutions" / "02-fundamentals.ipynb", as_version=4)
+    script = extract(solution).source(["my_greedy"]) + textwrap.dedent(
+        """
+        import importlib.util, json, os
+        import rlbook
+        report = rlbook.check.greedy_policy(my_greedy)
+        os.environ["RLBOOK_GRADING"] = "1"  # no grading/ in a student's install: the hidden cases cannot run
+        graded = rlbook.check.greedy_policy(my_greedy, quiet=True)
+        print(json.dumps(dict(
+            file=rlbook.__file__, passed=report.passed, score=report.score, total=report.total,
+            hidden=report.hidden, graded_hidden=graded.hidden, grading=importlib.util.find_spec("grading") is not None,
+            cases=str(rlbook.check.grade.repository_cases()),
+        )))
+        """
+    )
+    ran = subprocess.run([str(python), "-c", script], cwd=course, capture_output=True, text=True, env=env, timeout=300)
+    assert ran.returncode == 0, ran.stderr[-2000:]
+    text, result = ran.stdout, json.loads(ran.stdout.strip().splitlines()[-1])
+    assert Path(result["file"]).resolve().is_relative_to(venv.resolve())  # the bundle's wheel, not this checkout
+    assert "PASS  ties go to the lowest index" in text and "2 more checks are hidden" in text
+    assert (result["passed"], result["score"], result["total"], result["hidden"]) == (True, 3, 3, 2)
+    assert (result["graded_hidden"], result["grading"], result["cases"]) == (2, False, "None")
+    # The course opens from the folder: rlbook lab keeps the bundle's notebooks and would start JupyterLab.
+    rlbook = venv / ("Scripts/rlbook.exe" if os.name == "nt" else "bin/rlbook")
+    lab = subprocess.run(
+        [str(rlbook), "lab", ".", "--print-only", "--no-warm"], cwd=course, capture_output=True, text=True, env=env
+    )
+    assert lab.returncode == 0 and "copied 0 notebooks" in lab.stdout, lab.stderr
+    assert lab.stdout.strip().splitlines()[-1].split()[1:3] == ["-m", "jupyterlab"]

@@ -34,20 +34,66 @@ step the policy's action, one draw and only if pi(.|s) has more than one action 
 probability > 0; then the outcome, one draw and only if the action has more than one outcome
 (the first k with u < mdp.cum_prob[s, a, k]). Start and outcome are drawn by the helpers of
 ``rlbook/agents/core.py`` that every learner uses.
+
+Prediction methods for ``rl.predict`` (``rlbook/predict.py``; numba twins in
+``rlbook/fast/prediction.py``), each a small part with validated parameters and a repr:
+
+* ``TD(alpha, n=1)``: n-step TD (Sutton & Barto 2nd ed., sec. 7.1), online. V(s_tau) moves towards
+  G = r_{tau+1} + ... + gamma^(h-tau-1) r_h + gamma^(h-tau) V(s_h), h = min(tau + n, T), as soon as
+  s_h is known; V(terminal) = 0, so past the end the return is the Monte Carlo one. n = 1 is TD(0).
+* ``MonteCarlo(alpha=None, first_visit=True)``: after the episode, V(s_t) towards G_t (eq. 2.11);
+  ``alpha=None`` takes sample averages.
+* ``TDLambda(alpha, lam, trace="accumulating" | "replacing")``: the online backward view
+  (eqs. 6.9-6.11, S&B sec. 12.2): the same update as ``credit.td_lambda(..., online=True)``.
+* ``LambdaReturn(alpha, lam, offline="sequential" | "frozen")``: the offline lambda-return. At the
+  episode's end the lambda-returns are computed with V as it was before the episode (the linear
+  recursion of ``credit.lambda_returns``), then applied. ``"sequential"`` (the default) is S&B's
+  offline lambda-return algorithm (eq. 12.4, fig. 12.3): one update after another, each against
+  the current V, = ``credit.offline(..., sequential=True)``. ``"frozen"`` is the thesis's offline
+  rule (sec. 6.3): every increment against the frozen V, their sum added at the end, =
+  ``credit.offline(..., sequential=False)``; it can overshoot on revisits (on the 19-state walk it
+  diverges from alpha = 0.5).
+* ``TrueOnlineTD(alpha, lam)``: true online TD(lambda) (S&B sec. 12.5, van Seijen et al. 2016)
+  with the dutch trace, tabular: it reproduces the online lambda-return algorithm (sec. 12.4) at
+  every step; lam = 0 is TD(0) and lam = 1 constant-alpha every-visit MC at each episode's end (to
+  rounding).
+
+A method learns from one episode at a time, given as ``states`` (s_0 .. s_T) and ``rewards``
+(r_1 .. r_T, ``rewards[t]`` earned on leaving ``states[t]``). The learning draws no random
+numbers and does not change the episode (the policy is fixed), so an online method can learn
+from the episode after it has been generated, in step order, with the same numbers as while it
+is generated. A truncated episode (``mdp.max_steps``) ends at a non-terminal s_T: TD, TD(lambda),
+the lambda-return and true online TD bootstrap from V(s_T) there, Monte Carlo learns from the
+rewards it saw.
 """
 
 from __future__ import annotations
 
+import inspect
 import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .._validate import check_int, check_real
+from ..parts import Bool, Choice, Int, Part, Real
 from ..worlds.mdp import as_mdp, policy_matrix
 from .core import sample_outcome, sample_start
 
-__all__ = ["PredictionResult", "td0", "monte_carlo", "td0_batch", "mc_batch"]
+__all__ = [
+    "PredictionResult",
+    "td0",
+    "monte_carlo",
+    "td0_batch",
+    "mc_batch",
+    "PredictionMethod",
+    "TD",
+    "MonteCarlo",
+    "TDLambda",
+    "LambdaReturn",
+    "TrueOnlineTD",
+    "run_prediction",
+]
 
 
 @dataclass
@@ -228,71 +274,352 @@ def _check_online(mdp, policy, gamma, episodes, V0):
     return mdp, only_action, pi_cum, gamma, episodes, V
 
 
-def td0(mdp, policy, *, alpha, gamma, episodes, seed, V0=None) -> PredictionResult:
-    """Online TD(0) prediction of V^pi: update after every step (eq. 2.10)."""
-    mdp, only_action, pi_cum, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
-    tables = mdp.tables(as_lists=True)  # plain lists: Python indexes them faster than numpy
-    alpha = check_real("alpha", alpha, 0.0, 1.0, low_open=True)
-    rng = _rng(seed)
-    history = np.zeros((episodes + 1, mdp.n_states))
+def policy_tables(pi):
+    """From an (S, A) policy matrix: ``only_action`` (S,) the one action with probability > 0, or -1
+    where there are several (then one draw picks it), and ``pi_cum`` (S, A) the cumulative
+    probabilities, forced to 1 from the last possible action on, so rounding cannot let a draw fall
+    off the end."""
+    pi = np.asarray(pi, dtype=np.float64)
+    pi_cum = np.cumsum(pi, axis=1)
+    only_action = np.where((pi > 0).sum(axis=1) == 1, np.argmax(pi, axis=1), -1).astype(np.int64)
+    for s in range(pi.shape[0]):
+        pi_cum[s, np.flatnonzero(pi[s])[-1] :] = 1.0
+    return only_action, pi_cum
+
+
+def _policy_tables(mdp, policy):
+    only_action, pi_cum = policy_tables(policy_matrix(policy, mdp.n_states, mdp.n_actions))
+    return only_action.tolist(), pi_cum.tolist()
+
+
+def generate_episode(tables, only_action, pi_cum, rng):
+    """One episode with the policy: ``states`` s_0 .. s_T and ``rewards`` r_1 .. r_T (lists). Draws:
+    the start (if several states can start), then at each step the action (if pi(.|s) has several)
+    and the outcome (if the action has several). A start on a terminal state is an episode of 0
+    steps; an episode stops after ``tables.max_steps`` steps (truncated if s_T is not terminal)."""
+    s = sample_start(tables, rng)
+    states, rewards = [s], []
+    while len(rewards) < tables.max_steps and not tables.terminal[s]:
+        a = _sample_action(only_action, pi_cum, s, rng)
+        s, r = _sample_step(tables, s, a, rng)
+        states.append(s)
+        rewards.append(r)
+    return states, rewards
+
+
+# ---------------------------------------------------------------------------------------------
+# Prediction methods: parameters declared as the learners' are (rlbook/parts.py), not registered
+# ---------------------------------------------------------------------------------------------
+_ALPHA = dict(low=0.0, high=1.0, low_open=True, doc="step size")
+_LAM = dict(low=0.0, high=1.0, doc="lambda: 0 is one-step TD, 1 Monte Carlo")
+
+
+class _StepSize(Real):
+    """A step size in (0, 1], or None for sample averages (alpha = 1/N(s))."""
+
+    def check(self, value):
+        return None if value is None else super().check(value)
+
+    def to_kernel(self, value):
+        return 0.0 if value is None else float(value)
+
+    def describe(self):
+        return "None (sample averages) or " + super().describe()
+
+    def bad_values(self):
+        return [v for v in super().bad_values() if v is not None]
+
+
+class PredictionMethod(Part):
+    """Base class of the prediction methods of ``rl.predict``: parameters declared as the learners'
+    (``Real``, ``Int``, ``Choice``: validated at the door, a repr that evaluates back, equality), but
+    not registered as learners: ``rl.predict`` runs them, not ``rl.run``.
+
+    ``REQUIRED``: the parameters without a default. ``KIND``: the method's number in the kernel.
+    ``learn(states, rewards, V, gamma, memory)`` is the reference update after one episode (V a
+    list, changed in place), returning the number of value updates; ``memory(n_states)`` what it
+    keeps from one episode to the next within a run (counts, traces, work space)."""
+
+    REQUIRED: tuple = ()
+    KIND = -1
+    example = "rl.TD(alpha=0.1)"
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        sig = cls.__signature__
+        cls.__signature__ = sig.replace(
+            parameters=[
+                p.replace(default=inspect.Parameter.empty) if p.name in cls.REQUIRED else p
+                for p in sig.parameters.values()
+            ]
+        )
+
+    def __init__(self, *args, **kwargs):
+        given = set(list(self._params)[: len(args)]) | set(kwargs)
+        missing = [name for name in self.REQUIRED if name not in given]
+        if missing:
+            raise TypeError(f"{type(self).__name__}() needs {' and '.join(missing)}, e.g. {self.example}")
+        super().__init__(*args, **kwargs)
+
+    def kernel_args(self):
+        """(kind, alpha, n, lam, option) for ``rlbook.fast.prediction.predict_runs``."""
+        raise NotImplementedError  # pragma: no cover - every method overrides it
+
+    def memory(self, n_states):
+        return None
+
+    def learn(self, states, rewards, V, gamma, memory) -> int:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
+class TD(PredictionMethod):
+    """n-step TD (S&B sec. 7.1), online: V(s_tau) += alpha (G_{tau:tau+n} - V(s_tau)) once s_{tau+n} is
+    seen, in step order; the return past the episode's end is the Monte Carlo one. ``n=1``: TD(0)."""
+
+    REQUIRED = ("alpha",)
+    KIND = 0
+    example = "rl.TD(alpha=0.1, n=4)"
+    alpha = Real(None, **_ALPHA)
+    n = Int(1, low=1, doc="steps of real rewards before the bootstrap")
+
+    def kernel_args(self):
+        return self.KIND, self.alpha, self.n, 0.0, 0
+
+    def learn(self, states, rewards, V, gamma, memory):
+        alpha, n, T = self.alpha, self.n, len(rewards)
+        for tau in range(T):
+            h = min(tau + n, T)
+            g, w = 0.0, 1.0
+            for i in range(tau, h):  # r_{tau+1} + gamma r_{tau+2} + ... + gamma^(h-tau-1) r_h
+                g += w * rewards[i]
+                w *= gamma
+            g += w * V[states[h]]  # + gamma^(h-tau) V(s_h); V(terminal) = 0
+            s = states[tau]
+            V[s] += alpha * (g - V[s])
+        return T
+
+
+class MonteCarlo(PredictionMethod):
+    """Monte Carlo prediction (eq. 2.11): after the episode, V(s_t) += alpha (G_t - V(s_t)) in step
+    order, at the first visit of s_t only (``first_visit=True``) or at every visit; ``alpha=None``
+    takes sample averages, alpha = 1/N(s) with N(s) the returns seen from s in the run."""
+
+    KIND = 1
+    example = "rl.MonteCarlo(alpha=0.05)"
+    alpha = _StepSize(None, **_ALPHA)
+    first_visit = Bool(True, doc="learn from the first visit of a state in an episode only")
+
+    def kernel_args(self):
+        return self.KIND, 0.0 if self.alpha is None else self.alpha, 1, 0.0, int(self.first_visit)
+
+    def memory(self, n_states):
+        return [0] * n_states  # N(s), returns seen per state (for sample averages)
+
+    def learn(self, states, rewards, V, gamma, memory):
+        N, alpha, T = memory, self.alpha, len(rewards)
+        G = [0.0] * T
+        g = 0.0
+        for t in range(T - 1, -1, -1):  # G_t = r_{t+1} + gamma G_{t+1}, backwards
+            g = rewards[t] + gamma * g
+            G[t] = g
+        seen, updates = set(), 0
+        for t in range(T):
+            s = states[t]
+            if self.first_visit:
+                if s in seen:
+                    continue
+                seen.add(s)
+            N[s] += 1
+            step = 1.0 / N[s] if alpha is None else alpha
+            V[s] += step * (G[t] - V[s])
+            updates += 1
+        return updates
+
+
+class TDLambda(PredictionMethod):
+    """TD(lambda), the online backward view (eqs. 6.9-6.11; S&B sec. 12.2): at each step every trace
+    decays by gamma lambda, the state just left gets e += 1 (``"accumulating"``) or e = 1
+    (``"replacing"``), and every state moves by alpha delta e(s). Traces start at 0 each episode."""
+
+    REQUIRED = ("alpha", "lam")
+    KIND = 2
+    example = "rl.TDLambda(alpha=0.1, lam=0.8)"
+    alpha = Real(None, **_ALPHA)
+    lam = Real(None, **_LAM)
+    trace = Choice("accumulating", ("accumulating", "replacing"), doc="how a visit sets the trace")
+
+    def kernel_args(self):
+        return self.KIND, self.alpha, 1, self.lam, int(self.trace == "replacing")
+
+    def memory(self, n_states):
+        return [0.0] * n_states  # the trace e(s)
+
+    def learn(self, states, rewards, V, gamma, memory):
+        e, alpha, T = memory, self.alpha, len(rewards)
+        replacing = self.trace == "replacing"
+        decay = gamma * self.lam
+        for x in range(len(e)):
+            e[x] = 0.0
+        for t in range(T):
+            s, r, s2 = states[t], rewards[t], states[t + 1]
+            delta = r + gamma * V[s2] - V[s]
+            for x in range(len(e)):
+                e[x] *= decay
+            e[s] = 1.0 if replacing else e[s] + 1.0
+            step = alpha * delta
+            for x in range(len(e)):
+                V[x] += step * e[x]
+        return T
+
+
+class LambdaReturn(PredictionMethod):
+    """The offline lambda-return: at the episode's end, R^lambda_t for every step with V as it was
+    before the episode (R^lambda_{T-1} = r_T + gamma V(s_T), R^lambda_t = r_{t+1} + gamma ((1 - lambda)
+    V(s_{t+1}) + lambda R^lambda_{t+1})), then V(s_t) towards them.
+
+    ``offline="sequential"`` (default): S&B's offline lambda-return algorithm (eq. 12.4, fig. 12.3),
+    V(s_t) += alpha (R^lambda_t - V(s_t)) for t = 0..T-1, each against the current V; it cannot
+    overshoot for alpha <= 1. ``offline="frozen"``: the thesis's offline rule (sec. 6.3), each
+    increment against the V of before the episode and their sum added; a state visited k times
+    moves k alpha times its mean error, so it overshoots once alpha > 1/k and can diverge."""
+
+    REQUIRED = ("alpha", "lam")
+    KIND = 3
+    example = "rl.LambdaReturn(alpha=0.4, lam=0.8)"
+    alpha = Real(None, **_ALPHA)
+    lam = Real(None, **_LAM)
+    offline = Choice("sequential", ("sequential", "frozen"), doc="S&B eq. 12.4, or the thesis's sec. 6.3")
+
+    def kernel_args(self):
+        return self.KIND, self.alpha, 1, self.lam, int(self.offline == "frozen")
+
+    def learn(self, states, rewards, V, gamma, memory):
+        alpha, lam, T = self.alpha, self.lam, len(rewards)
+        if T == 0:
+            return 0
+        G = [0.0] * T
+        G[T - 1] = rewards[T - 1] + gamma * V[states[T]]
+        for t in range(T - 2, -1, -1):
+            G[t] = rewards[t] + gamma * ((1 - lam) * V[states[t + 1]] + lam * G[t + 1])
+        if self.offline == "sequential":
+            for t in range(T):
+                s = states[t]
+                V[s] += alpha * (G[t] - V[s])
+        else:
+            change = {}
+            for t in range(T):
+                s = states[t]
+                change[s] = change.get(s, 0.0) + alpha * (G[t] - V[s])
+            for s, c in change.items():
+                V[s] += c
+        return T
+
+
+class TrueOnlineTD(PredictionMethod):
+    """True online TD(lambda) (S&B sec. 12.5), tabular, with the dutch trace. At each step, with
+    v = V(s), v' = V(s') (0 at a terminal) and delta = r + gamma v' - v:
+    z <- gamma lambda z + (1 - alpha gamma lambda z(s)) 1_s;
+    V <- V + alpha (delta + v - v_old) z - alpha (v - v_old) 1_s;  v_old <- v'.
+    z and v_old start at 0 each episode."""
+
+    REQUIRED = ("alpha", "lam")
+    KIND = 4
+    example = "rl.TrueOnlineTD(alpha=0.1, lam=0.9)"
+    alpha = Real(None, **_ALPHA)
+    lam = Real(None, **_LAM)
+
+    def kernel_args(self):
+        return self.KIND, self.alpha, 1, self.lam, 0
+
+    def memory(self, n_states):
+        return [0.0] * n_states  # the dutch trace z(s)
+
+    def learn(self, states, rewards, V, gamma, memory):
+        z, alpha, T = memory, self.alpha, len(rewards)
+        decay = gamma * self.lam
+        c = alpha * gamma * self.lam
+        for x in range(len(z)):
+            z[x] = 0.0
+        v_old = 0.0
+        for t in range(T):
+            s, r, s2 = states[t], rewards[t], states[t + 1]
+            v, v2 = V[s], V[s2]
+            delta = r + gamma * v2 - v
+            zs = z[s]
+            for x in range(len(z)):
+                z[x] *= decay
+            z[s] += 1.0 - c * zs
+            step = alpha * (delta + v - v_old)
+            for x in range(len(z)):
+                V[x] += step * z[x]
+            V[s] -= alpha * (v - v_old)
+            v_old = v2
+        return T
+
+
+def run_prediction(tables, only_action, pi_cum, method, gamma, episodes, rng, V0):
+    """One run of a prediction method, the reference: ``episodes`` episodes with the policy, learning
+    after each. ``tables``: ``mdp.tables(as_lists=True)``; ``only_action``, ``pi_cum`` from
+    ``policy_tables`` (lists); ``rng`` a Generator; ``V0`` the initial values (terminals at 0).
+    Returns ``history`` (episodes + 1, S), ``steps``, ``truncated`` and ``updates`` per episode."""
+    V = [float(v) for v in V0]  # plain floats: Python indexes a list faster, and never warns
+    memory = method.memory(len(V))
+    history = np.zeros((episodes + 1, len(V)))
     history[0] = V
     steps = np.zeros(episodes, dtype=np.int64)
     truncated = np.zeros(episodes, dtype=bool)
-    updates = 0
+    updates = np.zeros(episodes, dtype=np.int64)
     for e in range(episodes):
-        s = sample_start(tables, rng)
-        t = 0
-        while t < mdp.max_steps and not tables.terminal[s]:
-            a = _sample_action(only_action, pi_cum, s, rng)
-            s2, r = _sample_step(tables, s, a, rng)
-            delta = r + gamma * V[s2] - V[s]  # V[terminal] stays 0
-            V[s] += alpha * delta
-            updates += 1
-            t += 1
-            s = s2
-        steps[e] = t
-        truncated[e] = not tables.terminal[s]
+        states, rewards = generate_episode(tables, only_action, pi_cum, rng)
+        updates[e] = method.learn(states, rewards, V, gamma, memory)
+        steps[e] = len(rewards)
+        truncated[e] = not tables.terminal[states[-1]]
         history[e + 1] = V
-    return PredictionResult(V=V, history=history, updates=updates, steps=steps, truncated=truncated)
+    return history, steps, truncated, updates
+
+
+def _check_online(mdp, policy, gamma, episodes, V0):
+    mdp = as_mdp(mdp)
+    only_action, pi_cum = _policy_tables(mdp, policy)
+    gamma = check_real("gamma", gamma, 0.0, 1.0)
+    episodes = check_int("episodes", episodes, 1)
+    if V0 is None:
+        V = np.zeros(mdp.n_states)
+    else:
+        V = np.array(V0, dtype=np.float64)
+        if V.shape != (mdp.n_states,) or not np.all(np.isfinite(V)):
+            raise ValueError(f"V0 must be {mdp.n_states} finite numbers, got shape {V.shape}")
+    V[mdp.terminal] = 0.0
+    return mdp, only_action, pi_cum, gamma, episodes, V
+
+
+def _online(mdp, only_action, pi_cum, method, gamma, episodes, seed, V):
+    history, steps, truncated, updates = run_prediction(
+        mdp.tables(as_lists=True), only_action, pi_cum, method, gamma, episodes, _rng(seed), V
+    )
+    return PredictionResult(
+        V=history[-1].copy(), history=history, updates=int(updates.sum()), steps=steps, truncated=truncated
+    )
+
+
+def td0(mdp, policy, *, alpha, gamma, episodes, seed, V0=None) -> PredictionResult:
+    """Online TD(0) prediction of V^pi: update after every step (eq. 2.10). The same numbers as
+    ``rl.predict(mdp, rl.TD(alpha), ...)`` given the same Generator (here one Generator,
+    ``default_rng(seed)``, where ``rl.predict`` spawns one per run)."""
+    mdp, only_action, pi_cum, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
+    alpha = check_real("alpha", alpha, 0.0, 1.0, low_open=True)
+    return _online(mdp, only_action, pi_cum, TD(alpha), gamma, episodes, seed, V)
 
 
 def monte_carlo(mdp, policy, *, gamma, episodes, seed, first_visit=True, alpha=None, V0=None) -> PredictionResult:
     """Online Monte Carlo prediction of V^pi: after each episode move V(s_t) towards G_t (eq. 2.11).
 
     ``alpha=None`` takes sample averages (alpha = 1/N(s)); a number is a constant step size.
-    A truncated episode (``mdp.max_steps``) is learned from as if it had ended there.
+    A truncated episode (``mdp.max_steps``) is learned from as if it had ended there. The same
+    numbers as ``rl.predict(mdp, rl.MonteCarlo(alpha, first_visit), ...)`` given the same Generator.
     """
     mdp, only_action, pi_cum, gamma, episodes, V = _check_online(mdp, policy, gamma, episodes, V0)
-    tables = mdp.tables(as_lists=True)  # plain lists: Python indexes them faster than numpy
     if alpha is not None:
         alpha = check_real("alpha", alpha, 0.0, 1.0, low_open=True)
-    rng = _rng(seed)
-    N = np.zeros(mdp.n_states, dtype=np.int64)  # returns seen per state (for sample averages)
-    history = np.zeros((episodes + 1, mdp.n_states))
-    history[0] = V
-    steps = np.zeros(episodes, dtype=np.int64)
-    truncated = np.zeros(episodes, dtype=bool)
-    updates = 0
-    for e in range(episodes):
-        # Generate one whole episode with pi ...
-        episode = []
-        s = sample_start(tables, rng)
-        while len(episode) < mdp.max_steps and not tables.terminal[s]:
-            a = _sample_action(only_action, pi_cum, s, rng)
-            s2, r = _sample_step(tables, s, a, rng)
-            episode.append((s, r, s2))
-            s = s2
-        # ... then learn from its returns.
-        G = _returns(episode, gamma)
-        use = _first_visits(episode) if first_visit else [True] * len(episode)
-        for t, (s_t, _, _) in enumerate(episode):
-            if not use[t]:
-                continue
-            N[s_t] += 1
-            step = 1.0 / N[s_t] if alpha is None else alpha
-            V[s_t] += step * (G[t] - V[s_t])
-            updates += 1
-        steps[e] = len(episode)
-        truncated[e] = not tables.terminal[s]
-        history[e + 1] = V
-    return PredictionResult(V=V, history=history, updates=updates, steps=steps, truncated=truncated)
+    method = MonteCarlo(alpha=alpha, first_visit=bool(first_visit))
+    return _online(mdp, only_action, pi_cum, method, gamma, episodes, seed, V)

@@ -33,6 +33,7 @@ from ..agents.core import POLL_MASK, STOP
 CLOCK_MONOTONIC = 1  # Linux <time.h>; the clock behind Python's time.perf_counter_ns()
 
 
+# Not a speed piece: nopython code has no clock of its own, and the episodes' times are taken inside.
 @intrinsic
 def clock_ns(typingctx):
     """The monotonic clock in nanoseconds, read inside compiled code.
@@ -58,6 +59,7 @@ def clock_ns(typingctx):
     return types.int64(), codegen
 
 
+# Kept (BENCHMARKS.md section 14, benchmarks/ablation.py): the plain identity costs 11-13 % of rl.run.
 @intrinsic
 def nonnegative(typingctx, x):
     """``x``, with the promise to the compiler that it is >= 0 (an ``llvm.assume``): a state or
@@ -78,6 +80,7 @@ def nonnegative(typingctx, x):
     return x(x), codegen
 
 
+# Kept (BENCHMARKS.md section 14): a clock_gettime per episode instead costs 6 % of a Q-learning rl.run.
 @intrinsic
 def cycle_count(typingctx):
     """The processor's cycle counter (``llvm.readcyclecounter``: rdtsc on x86), a few nanoseconds to
@@ -171,6 +174,7 @@ def _unbox_stream(typ, obj, c):
     return NativeValue(stream._getvalue(), is_error=state.is_error, cleanup=state.cleanup)
 
 
+# Kept (BENCHMARKS.md section 14): the same step in 64-bit numba words costs 7-10 % of rl.run.
 @intrinsic
 def _pcg64_next(typingctx, state):
     """Advance the 128-bit state in place and return the next 64-bit output (LLVM's i128 does the
@@ -201,6 +205,7 @@ def _stream_random(stream):
     return impl
 
 
+# Kept (BENCHMARKS.md section 14): drawing from the row itself, not a copy, costs 3-6 % of rl.run.
 @intrinsic
 def stream_of(typingctx, state):
     """A Stream over a private copy of one row of a ``(runs, 4)`` array of PCG64 states, made inside
@@ -254,6 +259,8 @@ def stream_save(typingctx, stream, state):
 
 
 # -- the control array: stop flag, work queue and progress, shared with Python threads -------------
+# Not a speed piece: numba has no atomic loads or adds on arrays, and without them the kernel could
+# keep the stop flag in a register for the whole loop (a stop request would never be seen).
 # Monotonic atomics: the Python thread that sets the stop flag, and the one that reads progress,
 # see the kernel's memory without the compiler caching a value in a register across the loop.
 def _element_pointer(context, builder, signature, args):

@@ -683,6 +683,7 @@ LEARNER_LABELS = {
     "ExpectedSarsa": "Expected Sarsa",
     "DoubleQLearning": "Double Q-learning",
     "DynaQ": "Dyna-Q",
+    "DynaQPlus": "Dyna-Q+",
     "PrioritizedSweeping": "prioritized sweeping",
     "SarsaLambda": "Sarsa(\u03bb)",
     "QLambda": "Q(\u03bb)",
