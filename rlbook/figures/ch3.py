@@ -40,6 +40,7 @@ from ..dp import exact_values
 from ..explore import EpsilonGreedy
 from ..results import Comparison
 from ..run import run
+from ..scale import sized
 from ..worlds import graph, problems
 from ..worlds.mdp import greedy_path, policy_path
 from . import colours, new_figure, recipe
@@ -845,6 +846,22 @@ def reward_optima(configs=None) -> dict:
         best = dp.value_iteration(world, gamma=gamma, residual=1e-10, max_sweeps=100_000)
         out[label] = steps_to_goal(world, best.policy)
     return out
+
+
+#: The sizes chapter 3's lesson runs its learning experiments at: (with numba, without it) per size
+#: argument. The functions' own defaults stay the thesis's scale (the verdict store's).
+LESSON_SIZES = {
+    "topology_experiment": dict(episodes=(2000, 500), runs=(20, 4)),
+    "discount_experiment": dict(episodes=(10_000, 2500), runs=(20, 4)),
+    "reward_experiment": dict(episodes=(2000, 300), runs=(20, 3)),
+}
+
+
+def lesson(function, **kwargs):
+    """``function(**kwargs)`` at the lesson's sizes (:data:`LESSON_SIZES`, lighter where numba is
+    missing; see :func:`rlbook.scale.sized`); a size given in ``kwargs`` wins."""
+    sizes = {k: sized(full, light=light) for k, (full, light) in LESSON_SIZES[function.__name__].items()}
+    return function(**{**sizes, **kwargs})
 
 
 @recipe("3.7")

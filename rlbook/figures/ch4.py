@@ -59,8 +59,9 @@ import numpy as np
 
 from .. import dp, plot
 from ..agents.onestep import QLearning
-from ..explore import Boltzmann, EpsilonGreedy, ErrorBased, FrequencyBased, MaxBoltzmann, RecencyBased
-from ..run import compare
+from ..explore import Boltzmann, EpsilonGreedy, ErrorBased, FrequencyBased, Greedy, MaxBoltzmann, RecencyBased
+from ..run import compare, run
+from ..scale import sized
 from ..worlds import problems
 from ..worlds.mdp import greedy_path, policy_path
 from ..worlds.rewards import Rewards
@@ -128,6 +129,7 @@ __all__ = [
     "large_maze_findings",
     "annealing_findings",
     "annealing_verdicts",
+    "hidden_goal_first_look",
 ]
 
 CH4_GOAL = 100.0  # the goal reward of the standard reward, as chapter 4 reads it (see the docstring)
@@ -141,6 +143,25 @@ HIDDEN_TEMPERATURES = (0.1, 0.3, 1.0, 2.0, 3.0, 5.0, 10.0, 15.0, 20.0, 30.0, 100
 _STEP_COUNT = Rewards(
     goal=-1.0, subgoal=-1.0, step=-1.0, obstacle=-1.0, wall=-1.0, abyss=-1.0, cliff=-1.0, gradient=0.0
 )
+
+
+#: The sizes chapter 4's lesson runs its experiments at: (with numba, without it) per size argument.
+#: The functions' own defaults stay the thesis's scale (the verdict store's).
+LESSON_SIZES = {
+    "hidden_goal_first_look": dict(episodes=(1000, 300), runs=(40, 10)),
+    "annealing_comparison": dict(runs=(20, 5), episodes=(500, 200)),
+    "epsilon_study": dict(runs=(30, 3), episodes=(1000, 200), literal_runs=(20, 3)),
+    "hidden_goal_sweep": dict(runs=(40, 5), episodes=(1000, 300)),
+    "max_boltzmann_comparison": dict(runs=(20, 3), episodes=(1000, 200)),
+    "directed_comparison": dict(runs=(12, 3), episodes=(1500, 700)),
+}
+
+
+def lesson(function, **kwargs):
+    """``function(**kwargs)`` at the lesson's sizes (:data:`LESSON_SIZES`, lighter where numba is
+    missing; see :func:`rlbook.scale.sized`); a size given in ``kwargs`` wins."""
+    sizes = {k: sized(full, light=light) for k, (full, light) in LESSON_SIZES[function.__name__].items()}
+    return function(**{**sizes, **kwargs})
 
 
 def clear_cache():
@@ -238,6 +259,24 @@ def exploits_goal(result, world) -> np.ndarray:
     """Per run, whether the greedy path of the final Q table leads from the start into G."""
     goal_states = set(world.states_of("G").tolist())
     return np.array([greedy_path(world, result.Q[r])[-1] in goal_states for r in range(result.runs)])
+
+
+def hidden_goal_first_look(strategies=None, *, episodes=1000, runs=40, seed=0) -> dict:
+    """Section 1 of chapter 4: Q-learning (the standard settings) on the hidden-goal task with each
+    strategy of ``strategies`` (name -> strategy; default greedy, epsilon-greedy 0.1 and 0.5,
+    Boltzmann T = 10): name -> the runs' results."""
+    if strategies is None:
+        strategies = {
+            "greedy": Greedy(),
+            "ε-greedy ε=0.1": EpsilonGreedy(0.1),
+            "ε-greedy ε=0.5": EpsilonGreedy(0.5),
+            "Boltzmann T=10": Boltzmann(10.0),
+        }
+    world = problems.load("hidden-goal")
+    return {
+        name: run(world, q_agent(explore), episodes=episodes, runs=runs, seed=seed, n_jobs=-1)
+        for name, explore in strategies.items()
+    }
 
 
 def hidden_goal_paths(world=None) -> dict:
