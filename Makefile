@@ -31,7 +31,7 @@ SITE_PINNED := sphinx docutils myst-nb myst-parser markdown-it-py mdit-py-plugin
 PINNED := numpy numba llvmlite matplotlib ipywidgets ipympl jupyterlab nbval nbconvert ipykernel pytest pytest-timeout pytest-xdist tqdm scipy ruff selenium gymnasium hypothesis dask distributed \
 	$(SITE_PINNED)
 
-.PHONY: lab author reset-work warm test unit sigint notebooks lint format bench execute exercises constraints clean browser bundle site
+.PHONY: lab author reset-work warm test unit sigint notebooks lint format bench ablation execute exercises constraints clean browser bundle site
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -150,6 +150,9 @@ execute: $(STAMP)
 		--ExecutePreprocessor.timeout=1200 chapters/*.ipynb solutions/*.ipynb replication/*.ipynb
 
 # Writes work/BENCHMARKS.md; `make bench RECORD=1` updates the tracked BENCHMARKS.md instead.
+ablation: $(STAMP)
+	$(BIN)/python benchmarks/ablation.py $(if $(RECORD),--record,)
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py $(if $(RECORD),--record,)
 

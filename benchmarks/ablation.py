@@ -9,7 +9,10 @@ thread, CPU time of the process (less disturbed by other work on a shared machin
 the call runs in one thread). A piece stays only where it saves at least 3 % of that call (issue 18); the report gives
 the median ratio plain / as-is over the pairs, so 1.10 means the plain version is 10 % slower.
 
-    .venv/bin/python benchmarks/ablation.py [--pairs N] [--only NAME ...]
+    .venv/bin/python benchmarks/ablation.py [--pairs N] [--only NAME ...] [--record]
+
+``--record`` (``make ablation RECORD=1``) writes the table into BENCHMARKS.md's section 14, which
+``make bench`` keeps as it is.
 
 Each copy must give the same steps as the package (the pieces change speed, never numbers); the
 script stops if one does not.
@@ -18,6 +21,7 @@ script stops if one does not.
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import os
 import shutil
@@ -161,6 +165,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--pairs", type=int, default=6)
     parser.add_argument("--only", nargs="*", help="variants whose name starts with one of these words")
+    parser.add_argument("--record", action="store_true", help="write the table into BENCHMARKS.md")
     args = parser.parse_args()
     names = [n for n in VARIANTS if not args.only or any(n.startswith(o) for o in args.only)]
     rows = []
@@ -181,16 +186,53 @@ def main() -> None:
             row = {k: (statistics.median(v), min(v), max(v)) for k, v in ratios.items()}
             rows.append((name, row))
             print(f"{name}: " + "; ".join(f"{k} {m:.3f} ({lo:.2f}-{hi:.2f})" for k, (m, lo, hi) in row.items()))
-    print()
-    print(f"| piece | plain / as-is, Q-learning | SARSA | pays >= {BUDGET:.0%}? |")
-    print("|---|---:|---:|---|")
+    lines = [f"| piece | plain / as-is, Q-learning | SARSA | pays >= {BUDGET:.0%}? |", "|---|---:|---:|---|"]
     for name, row in rows:
         q, s = row["Q-learning"], row["SARSA"]
         keep = max(q[0], s[0]) >= 1 + BUDGET
-        print(
+        lines.append(
             f"| {name} | {q[0]:.3f} ({q[1]:.2f}-{q[2]:.2f}) | {s[0]:.3f} ({s[1]:.2f}-{s[2]:.2f}) | "
             f"{'keep' if keep else 'remove'} |"
         )
+    print("\n" + "\n".join(lines))
+    if args.record:
+        record(lines, args.pairs)
+
+
+def record(lines, pairs) -> None:
+    """Replace BENCHMARKS.md's ablation section (between its markers) with this run's table."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from run import ABLATION_END, ABLATION_START, OUT, machine
+
+    info = machine()
+    section = "\n".join(
+        [
+            ABLATION_START,
+            "## 14. What each piece of low-level machinery buys (issue 18)",
+            "",
+            f"`make ablation` (`benchmarks/ablation.py`), {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d}, "
+            f"commit {info['commit']}, load {info['load']}: each piece replaced by its plain version in a copy of "
+            f"the package, timed against the package as it is in {pairs} alternated pairs of fresh processes "
+            "(CPU time of the process; Q-learning and SARSA on sutton-cliff, 500 episodes x 2000 runs, one "
+            "thread). Median ratio plain / as-is, with the pairs' range. A piece stays where it saves at least 3 % "
+            "of the call for either learner; each kept piece says so in a comment at its definition.",
+            "",
+            *lines,
+            "",
+            "Not timed, because nothing plainer does the same: the monotonic clock read inside compiled code "
+            "(`clock_ns`: nopython code has no clock) and the atomic loads and adds on the control array (numba "
+            "has none; without them the stop flag could stay in a register for the whole loop).",
+            "",
+            "Removed: the exec-generated copy code for a workspace's arrays (`restore`, `keep_final` in "
+            "`rlbook/fast/loop.py`), now a recursion over the workspace tuple that numba unrolls at compile time "
+            "(once per run, not a speed piece).",
+            ABLATION_END,
+        ]
+    )
+    old = OUT.read_text()
+    if ABLATION_START in old and ABLATION_END in old:
+        old = old[: old.index(ABLATION_START)].rstrip("\n") + old[old.index(ABLATION_END) + len(ABLATION_END) :]
+    OUT.write_text(old.rstrip("\n") + "\n\n" + section + "\n")
 
 
 if __name__ == "__main__":

@@ -1052,6 +1052,18 @@ def report(info, learners_rows, c, python, compile_, memory, sliders, seconds, m
     return "\n".join(lines)
 
 
+ABLATION_START, ABLATION_END = "<!-- ablation: benchmarks/ablation.py -->", "<!-- /ablation -->"
+
+
+def kept_ablation() -> str:
+    """The machinery ablation section of the tracked BENCHMARKS.md, kept as it is: it takes half an
+    hour, so ``make ablation RECORD=1`` (benchmarks/ablation.py) writes it, not this script."""
+    old = OUT.read_text() if OUT.exists() else ""
+    if ABLATION_START not in old or ABLATION_END not in old:
+        return ""
+    return "\n" + old[old.index(ABLATION_START) : old.index(ABLATION_END) + len(ABLATION_END)] + "\n"
+
+
 def main():
     start = time.perf_counter()
     info = machine()
@@ -1094,6 +1106,7 @@ def main():
         + report_scale(cores, planning_cost, sarsa_maze)
     )
     text = report(info, learners_rows, c, python, compile_, memory, sliders, time.perf_counter() - start, more)
+    text += kept_ablation()
     out = OUT if "--record" in sys.argv[1:] else ROOT / "work" / "BENCHMARKS.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)

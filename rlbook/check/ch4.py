@@ -202,6 +202,30 @@ def _state(rng):
     return rng.bit_generator.state["state"]["state"]
 
 
+def _stable_without_shift(args) -> bool:
+    """Whether exp(Q / T), not shifted by max Q, gives finite probabilities on this case."""
+    q, T = args
+    with np.errstate(all="ignore"):
+        w = np.exp(np.asarray(q, dtype=float) / T)
+        return bool(np.all(np.isfinite(w / w.sum())))
+
+
+def _same_on_probes(fn, mistakes, hint, i) -> bool:
+    """Whether ``fn`` chooses as the mistake whose hint is ``hint`` on small, stable cases."""
+    match = [mistake for mistake, text in mistakes.values() if text == hint]
+    if not match:
+        return False
+    for seed in range(5):
+        args = (np.array([0.0, 0.5, 1.0]), 1.0)
+        mine, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
+        try:
+            if call(fn, args + (mine,), i) != match[0](*args, theirs):
+                return False
+        except Fail:
+            return False
+    return True
+
+
 def _check_rows(fn, reference, mistakes, extra_name=None, overflow_hint=False):
     """A criterion over (q, extra, seed) cases: the same action and the same draws as the reference."""
 
@@ -227,6 +251,13 @@ def _check_rows(fn, reference, mistakes, extra_name=None, overflow_hint=False):
             raise Fail(f"{where}: return the action as an integer index, got {got!r}")
         if got != want:
             hint = _named(mistakes, args, got, seed, _state(mine))
+            # Where exp(Q / T) is not finite, a missing shift is the likely cause, unless the student's
+            # rule behaves as the named mistake also on a case where nothing overflows.
+            if overflow_hint and not _stable_without_shift(args) and not _same_on_probes(fn, mistakes, hint, i):
+                hint = (
+                    "exp(Q / T) overflows or underflows here: every weight is inf or 0, and inf / inf or 0 / 0 "
+                    "is nan; use exp((Q - max Q) / T), whose largest weight is 1"
+                )
             raise Fail(f"{where}: you chose action {int(got)}, expected {want}" + (f" ({hint})" if hint else ""))
         if _state(mine) != _state(ref):
             hint = _named(mistakes, args, got, seed, _state(mine))
@@ -384,7 +415,7 @@ def greedy_choice(fn, *, quiet=False) -> Report:
     unique = [(q, None, s) for s, q in enumerate(_rows(1, 12, ties=False))]
     ties = [([0.0, 0.0, 0.0, 0.0], None, 3), ([-1.0, 2.0, 2.0, -4.0, 2.0], None, 5), ([-3.0, -3.0], None, 8)]
     ties += [(q, None, 20 + s) for s, q in enumerate(_rows(2, 40))]
-    hidden = [(q, None, 100 + s) for s, q in enumerate(_rows(3, 60))]
+    hidden = 60  # in the grader-only grading/hidden.py, as are the other checks' hidden cases
     criterion(
         report,
         "the best action, no draw when it is unique",
@@ -412,10 +443,9 @@ def epsilon_greedy_choice(fn, *, quiet=False) -> Report:
     uniformly random action ``int(rng.random() * n)`` (any action, the greedy one included),
     otherwise the greedy action with the tie rule of ``greedy_choice``."""
     report = Report("Exercise 4.2 - epsilon-greedy selection")
-    g = np.random.default_rng(4)
     eps = [0.0, 0.1, 0.5, 0.9, 1.0]
     visible = [(q, eps[k % len(eps)], 40 + k) for k, q in enumerate(_rows(5, 60))]
-    hidden = [(q, float(np.round(g.random(), 2)), 400 + k) for k, q in enumerate(_rows(6, 80))]
+    hidden = 80
     criterion(
         report,
         "the same action and draws as the rule",
@@ -440,7 +470,7 @@ def boltzmann_choice(fn, *, quiet=False) -> Report:
     report = Report("Exercise 4.3 - Boltzmann selection")
     temps = [0.5, 1.0, 3.0, 10.0, 100.0]
     visible = [(q, temps[k % len(temps)], 60 + k) for k, q in enumerate(_rows(7, 50))]
-    hidden = [(q, temps[(k + 2) % len(temps)], 600 + k) for k, q in enumerate(_rows(8, 80))]
+    hidden = 80
     extreme = [
         ([1000.0, 999.0, 0.0], 0.01, 1),
         ([-500.0, -800.0, -500.0], 0.001, 2),
@@ -560,8 +590,7 @@ def frequency_update(fn, *, quiet=False) -> Report:
             )
 
     visible = [case(k) for k in range(8)]
-    hidden = [case(100 + k) for k in range(20)]
-    criterion(report, "one update, as the rule says", 2, (visible, hidden), run_case)
+    criterion(report, "one update, as the rule says", 2, (visible, 20), run_case)
     from ..explore import FrequencyBased
 
     cls = _student_strategy("frequency")
@@ -580,3 +609,80 @@ def frequency_update(fn, *, quiet=False) -> Report:
         report, "whole runs equal rl.FrequencyBased's, seed for seed", 1, (runs, []), _same_runs("frequency", fn, runs)
     )
     return show(report, quiet)
+
+
+# -- 4.6 an experiment: epsilon-greedy or Boltzmann on the hidden goal? (issue 20) -------------------------
+#: Exercise 4.6's experiment, fixed so that the check can re-run it.
+EXPERIMENT_4 = dict(world="hidden-goal", alpha=0.2, gamma=0.99, epsilon=0.1, T=10.0, episodes=200, runs=20, seed=0,
+                    last=50)  # fmt: skip
+_EXPERIMENT_4_KEYS = ("mean", "low", "high", "verdict")
+_VERDICTS_4 = ("epsilon-greedy", "Boltzmann", "undecided")
+_RERUN_4: list = []
+
+
+def _exploration_difference():
+    """Exercise 4.6's difference as the check computes it: the reward of the last 50 episodes,
+    epsilon-greedy minus Boltzmann, Welch's interval over the runs."""
+    if not _RERUN_4:
+        from ..agents.onestep import QLearning
+        from ..explore import Boltzmann, EpsilonGreedy
+        from ..run import compare
+
+        e = EXPERIMENT_4
+        agents = {
+            "epsilon-greedy": QLearning(alpha=e["alpha"], gamma=e["gamma"], explore=EpsilonGreedy(e["epsilon"])),
+            "Boltzmann": QLearning(alpha=e["alpha"], gamma=e["gamma"], explore=Boltzmann(e["T"])),
+        }
+        cmp = compare(problem(e["world"]), agents, episodes=e["episodes"], runs=e["runs"], seed=e["seed"],
+                      progress=False)  # fmt: skip
+        _RERUN_4.append(
+            cmp.difference("epsilon-greedy", "Boltzmann", metric="reward", episodes=slice(-e["last"], None))
+        )
+    return _RERUN_4[0]
+
+
+def exploration_verdict(fn, *, quiet=False) -> Report:
+    """Check ``fn()``, exercise 4.6's experiment: Q-learning on the hidden-goal task with
+    epsilon-greedy (0.1) and with Boltzmann (T = 10), the difference of their total reward over the
+    last 50 episodes (epsilon-greedy minus Boltzmann: ``mean``, ``low``, ``high``, Welch's 95 %
+    interval over 20 runs) and the ``verdict``: ``"epsilon-greedy"``, ``"Boltzmann"`` (the one that
+    earns more, when the interval excludes 0) or ``"undecided"``. The check re-runs the comparison."""
+    from .ch1 import _experiment_answer, _near
+
+    report = Report("Exercise 4.6 - Experiment: epsilon-greedy or Boltzmann on the hidden goal?")
+    answer = _experiment_answer(fn, _EXPERIMENT_4_KEYS, "my_exploration_experiment")
+    d = _exploration_difference()
+    one = ([None], [])
+
+    def interval(i, _):
+        got = [answer[k] for k in ("mean", "low", "high")]
+        if not all(_near(g, w) for g, w in zip(got, (d.mean, d.low, d.high))):
+            hint = " (that is Boltzmann minus epsilon-greedy)" if _near(got[0], -d.mean) else ""
+            raise Fail(
+                f"you report {', '.join(_shown(g) for g in got)}; re-running the comparison the check finds "
+                f"{num(d.mean)} [{num(d.low)}, {num(d.high)}] (Comparison.difference of the reward over the last "
+                f"{EXPERIMENT_4['last']} episodes){hint}"
+            )
+
+    def verdict(i, _):
+        want = "undecided" if not d.excludes_zero else ("epsilon-greedy" if d.mean > 0 else "Boltzmann")
+        if answer["verdict"] not in _VERDICTS_4:
+            raise Fail(f"verdict must be one of {', '.join(map(repr, _VERDICTS_4))}, got {_shown(answer['verdict'])}")
+        if answer["verdict"] != want:
+            raise Fail(
+                f"the verdict should be {want!r}: the interval [{num(d.low)}, {num(d.high)}] "
+                f"{'excludes' if d.excludes_zero else 'includes'} 0"
+            )
+
+    criterion(report, "the difference and its interval (re-run by the check)", 2, one, interval)
+    criterion(report, "the verdict follows from the interval", 1, one, verdict)
+    return show(report, quiet)
+
+
+def _shown(value):
+    from . import _shown as shown
+
+    return shown(value)
+
+
+__all__ += ["exploration_verdict", "EXPERIMENT_4"]

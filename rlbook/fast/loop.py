@@ -9,7 +9,8 @@ It is compiled with ``_nrt=False`` (no reference counting): it allocates nothing
 it is given stay alive for the call, held by the Python caller. Otherwise each inlined helper that
 takes an array (Q, the stream's state, a workspace's arrays) costs an atomic increment and
 decrement of that array's count at every call, which numba's pruning does not remove once the
-helper has branches: two to four per step, as much as the step itself.
+helper has branches: two to four per step. Kept: with reference counting the cliff walk's rl.run
+takes 8x as long (BENCHMARKS.md section 14).
 
 One cycle-counter reading per episode (the end of one episode is the start of the next), turned
 into seconds with two clock readings per run. The loop is
