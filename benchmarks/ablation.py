@@ -210,7 +210,7 @@ def record(lines, pairs) -> None:
             ABLATION_START,
             "## 14. What each piece of low-level machinery buys (issue 18)",
             "",
-            f"`make ablation` (`benchmarks/ablation.py`), {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d}, "
+            f"`make ablation` (`benchmarks/ablation.py`), {datetime.datetime.now(datetime.UTC):%Y-%m-%d}, "
             f"commit {info['commit']}, load {info['load']}: each piece replaced by its plain version in a copy of "
             f"the package, timed against the package as it is in {pairs} alternated pairs of fresh processes "
             "(CPU time of the process; Q-learning and SARSA on sutton-cliff, 500 episodes x 2000 runs, one "
