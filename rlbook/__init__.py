@@ -11,6 +11,7 @@ from importlib import import_module
 from . import stats  # intervals and tests on scipy.stats (imported on first use)
 from .agents.base import Learner
 from .agents.loop import DivergenceError
+from .agents.nstep import NStepSarsa
 from .agents.onestep import DoubleQLearning, ExpectedSarsa, QLearning, Sarsa
 from .agents.planning import DynaQ, DynaQPlus, PrioritizedSweeping
 from .agents.prediction import (

@@ -36,7 +36,7 @@ ROOT = HERE.parent
 NODE_MODULES = ROOT / "node_modules"
 NODE_STAMP = NODE_MODULES / ".installed"  # the Makefile's stamp too
 # The folders whose notebooks become pages, in the toctree's order (site/index.md globs them).
-SOURCES = ("chapters",)
+SOURCES = ("chapters", "replication")
 
 # What the pages load, from node_modules/ into OUT/_static/: (source, destination, what to leave out)
 WIDGET_FILES = (

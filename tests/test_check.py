@@ -406,3 +406,134 @@ def test_batch_td_text_reads_as_a_product():
     for folder in ("exercises", "solutions"):
         text = (ROOT / folder / "02-fundamentals.ipynb").read_text()
         assert "V(s1) = 0.75 (gamma" not in text and "V(s1) = 0.75 * (gamma + gamma^2)" in text
+
+
+# -- the experiment and derivation tasks (issue 20): each check accepts the solution's answer and rejects a
+# wrong one with a reason. The solution's experiment runs once; the wrong answers are edits of its dict.
+EX3 = solution_functions("03-simulator.ipynb")
+EX5 = solution_functions("05-on-off-policy.ipynb")
+
+
+def _edited(answer, **changes):
+    return lambda: {**answer, **changes}
+
+
+def test_cliff_behaviour_experiment_judges_the_verdicts():
+    answer = EX1["my_cliff_experiment"]()
+    assert verdict(check.cliff_behaviour, lambda: answer)[0]
+    ok, text = verdict(check.cliff_behaviour, _edited(answer, behaves_optimally=True))
+    assert not ok and "behaves_optimally should be False" in text
+    ok, text = verdict(check.cliff_behaviour, _edited(answer, optimal_steps=17))
+    assert not ok and "takes 13 steps" in text
+    ok, text = verdict(check.cliff_behaviour, lambda: [answer])
+    assert not ok and "return a dict" in text
+
+
+def test_evaluation_experiment_names_swapped_sweeps_and_a_wrong_bound():
+    answer = EX2["my_evaluation_experiment"]()
+    assert verdict(check.evaluation_experiment, lambda: answer)[0]
+    swapped = _edited(answer, in_place_sweeps=answer["two_array_sweeps"], two_array_sweeps=answer["in_place_sweeps"])
+    ok, text = verdict(check.evaluation_experiment, swapped)
+    assert not ok and "the two are swapped" in text
+    ok, text = verdict(check.evaluation_experiment, _edited(answer, bound=0.95 * 1e-6))
+    assert not ok and "eq. 2.6" in text
+
+
+def test_two_ways_experiment_rejects_a_dp_path_and_an_off_by_one():
+    answer = EX3["my_two_ways_experiment"]()
+    assert answer["path_gamma_1"] == -1 and answer["path_gamma_09"] == 13
+    assert verdict(check.two_ways_experiment, lambda: answer)[0]
+    ok, text = verdict(check.two_ways_experiment, _edited(answer, path_gamma_1=13))
+    assert not ok and "value iteration's Q gives -1 and 13" in text
+    ok, text = verdict(check.two_ways_experiment, _edited(answer, closed_episode=answer["closed_episode"] - 1))
+    assert not ok and "first falls below 0.01" in text
+
+
+def test_exploration_verdict_rejects_the_reversed_difference_and_a_wrong_verdict():
+    answer = EX4["my_exploration_experiment"]()
+    assert answer["verdict"] == "Boltzmann" and verdict(check.exploration_verdict, lambda: answer)[0]
+    reversed_ = _edited(answer, mean=-answer["mean"], low=-answer["high"], high=-answer["low"])
+    ok, text = verdict(check.exploration_verdict, reversed_)
+    assert not ok and "Boltzmann minus epsilon-greedy" in text
+    ok, text = verdict(check.exploration_verdict, _edited(answer, verdict="undecided"))
+    assert not ok and "should be 'Boltzmann'" in text
+
+
+def test_cliff_edge_epsilon_accepts_the_dp_answer_within_the_tolerance_only():
+    answer = EX5["my_edge_experiment"]()
+    assert verdict(check.cliff_edge_epsilon, lambda: answer)[0]
+    ok, text = verdict(check.cliff_edge_epsilon, _edited(answer, leave_edge=0.1))  # the thesis's epsilon
+    assert not ok and "look below 0.1" in text
+    ok, text = verdict(check.cliff_edge_epsilon, _edited(answer, top_row=answer["top_row"] + 0.001))
+    assert not ok and "top row" in text
+
+
+def test_edge_value_rejects_a_missing_undiscounted_case_and_an_extra_step():
+    assert verdict(check.edge_value, EX5["edge_value"])[0]
+
+    def no_gamma_one(n, gamma, step, goal):
+        return step * (1 - gamma ** (n - 1)) / (1 - gamma) + gamma ** (n - 1) * goal
+
+    def one_step_too_many(n, gamma, step, goal):
+        return EX5["edge_value"](n + 1, gamma, step, goal)
+
+    ok, text = verdict(check.edge_value, no_gamma_one)
+    assert not ok and "ZeroDivisionError" in text
+    ok, text = verdict(check.edge_value, one_step_too_many)
+    assert not ok and "n - 1 of them pay step" in text
+
+
+def test_safe_alpha_rejects_the_limit_for_every_k():
+    assert verdict(check.safe_alpha, EX6["safe_alpha"])[0]
+
+    def limit_only(gamma, lam, k):
+        return 1 - gamma * lam
+
+    ok, text = verdict(check.safe_alpha, limit_only)
+    assert not ok and "the trace is still smaller" in text
+
+
+def test_overshoot_experiment_rejects_a_wrong_rule_and_bound():
+    answer = EX6["my_overshoot_experiment"]()
+    assert answer == {"accumulating": 0.5, "replacing": None, "bound": pytest.approx(0.145)}
+    assert verdict(check.overshoot_experiment, lambda: answer)[0]
+    ok, text = verdict(check.overshoot_experiment, _edited(answer, replacing=1.0))
+    assert not ok and "no alpha at which |Q| exceeds 1" in text
+    ok, text = verdict(check.overshoot_experiment, _edited(answer, bound=1 / (1 - 0.95 * 0.9)))
+    assert not ok and "1 - gamma lambda" in text
+
+
+def test_planning_verdict_rejects_an_undecided_saving_called_fewer():
+    answer = EX7["my_planning_experiment"]()
+    assert (answer["verdict_five"], answer["verdict_fifty"]) == ("fewer", "undecided")
+    assert verdict(check.planning_verdict, lambda: answer)[0]
+    ok, text = verdict(check.planning_verdict, _edited(answer, verdict_fifty="fewer"))
+    assert not ok and "verdict_fifty should be 'undecided'" in text
+    flipped = _edited(answer, five_vs_none=tuple(-x for x in answer["five_vs_none"]))
+    ok, text = verdict(check.planning_verdict, flipped)
+    assert not ok and "the other way round" in text
+
+
+def test_every_exercise_has_an_experiment_and_hides_what_you_should_see():
+    for path in sorted((ROOT / "exercises").glob("*.ipynb")):
+        nb = nbformat.read(path, as_version=4)
+        headings = [c.source for c in nb.cells if c.cell_type == "markdown" and c.source.startswith("## ")]
+        assert any("Experiment" in h.splitlines()[0] for h in headings), path.name
+        for c in nb.cells:
+            if c.cell_type == "markdown" and "What you should see" in c.source:
+                assert "<details><summary>What you should see</summary>" in c.source, path.name
+
+
+def test_no_solution_line_appears_in_its_exercise():
+    for src in sorted((ROOT / "solutions").glob("*.ipynb")):
+        lines, inside = [], False
+        for cell in nbformat.read(src, as_version=4).cells:
+            for line in cell.source.splitlines() if cell.cell_type == "code" else ():
+                s = line.strip()
+                if s in ("### BEGIN SOLUTION", "### END SOLUTION"):
+                    inside = s == "### BEGIN SOLUTION"
+                elif inside and len(s) >= 4 and not s.startswith("#"):
+                    lines.append(s)
+        nb = nbformat.read(ROOT / "exercises" / src.name, as_version=4)
+        text = "\n".join(c.source for c in nb.cells)
+        assert not [s for s in lines if s in text], src.name

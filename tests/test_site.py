@@ -49,9 +49,10 @@ pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "site" / "build.py"
-# Two chapters: chapter 1 (a small one with an ipympl panel) and chapter 4 (verdict tables, three
-# panels, many pictures).
+# Two chapters: chapter 1 (a small one with an ipympl panel) and chapter 4 (three panels, many
+# pictures); and chapter 4's replication notebook, for its verdict tables.
 PAGES = ("chapters/01-introduction.html", "chapters/04-exploration.html")
+TABLES_PAGE = "replication/04-exploration.html"
 BROKEN_WIDGET_TEXTS = ("Error displaying widget", "model not found")
 PAGE_TIMEOUT = 90.0
 SCREENSHOTS = Path(__file__).resolve().parent / "screenshots"  # git-ignored
@@ -321,7 +322,11 @@ def test_two_chapters_load_everything_from_the_site_and_show_their_outputs(serve
         assert not state["raw_tables"], f"{page}: a markdown output shows as raw text, not a table"
         errors = [m for m in console if "favicon.ico" not in m]  # the browser asks for one; the site has none
         assert not errors, f"{page}: errors in the browser's console: {errors}"
-    assert report[PAGES[1]]["output tables"] > 0, "chapter 4's verdict tables are not rendered as tables"
+    state = page_state(driver, f"{server['base']}/{TABLES_PAGE}")
+    away = [u for u in requests_made(driver) if outside(u, server["base"])]
+    assert not away, f"{TABLES_PAGE} made requests outside the site: {away[:10]}"
+    assert state["tables"] > 0, "the replication notebook's verdict tables are not rendered as tables"
+    assert not state["raw_tables"], f"{TABLES_PAGE}: a markdown output shows as raw text, not a table"
     # Every file a page asked for is in the site (the browser's own /favicon.ico aside).
     served = server["seen"]
     missing = [(path, code) for path, code in served if code not in (200, 304) and path != "/favicon.ico"]
@@ -358,7 +363,8 @@ def external(url: str) -> bool:
 @pytest.mark.timeout(900)
 def test_no_page_names_a_script_stylesheet_or_image_outside_the_site(site):
     pages = sorted(site.rglob("*.html"))
-    assert len(pages) >= 13, [str(p.relative_to(site)) for p in pages]  # landing page, 10 chapters, search, index
+    # the landing page, 10 chapters, 8 replication notebooks, search and index
+    assert len(pages) >= 21, [str(p.relative_to(site)) for p in pages]
     found, named = {}, 0
     for page in pages:
         parser = _Links()

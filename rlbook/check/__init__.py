@@ -2,9 +2,11 @@
 
 A check runs the student's function on many cases against the reference and prints a short
 report, like an autograder would: a score and a reason for each criterion, never a traceback,
-never the test code, "k more checks are hidden" where some are (the instructor runs them with
-``RLBOOK_GRADING=1``), and a time limit per case, so that an endless loop gets a verdict ("did
-not return within 2 s on case 3") instead of freezing the notebook. Random learners are checked
+never the test code, "k more checks are hidden" where some are (their cases live in the
+repository's grader-only folder ``grading/``, outside the wheel and the student bundle: the
+teacher's ``rlbook grade`` runs them; a student's check runs the visible cases), and a time
+limit per case, so that an endless loop gets a verdict ("did not return within 2 s on case 3")
+instead of freezing the notebook. Random learners are checked
 exactly: the student's learner and the reference run from the same seeds on the reference backend
 and must agree to the last bit.
 
@@ -98,16 +100,18 @@ _LATEST = threading.local()
 
 def grading() -> bool:
     """Whether the hidden cases run too: under ``rlbook grade`` (:mod:`rlbook.check.grade`, which
-    reads no environment), or where the instructor sets ``RLBOOK_GRADING=1`` for ``rl.check``."""
+    reads no environment), or where the instructor sets ``RLBOOK_GRADING=1`` for ``rl.check`` in a
+    checkout (the cases are read from its ``grading/``; without one they cannot run)."""
     return _GRADER.active or os.environ.get("RLBOOK_GRADING") == "1"
 
 
 class _Grader(threading.local):
     """What ``rlbook grade`` sets in its own process: grading on, and the extra hidden cases read
-    from the grader-only folder ``grading/`` (``{(exercise, criterion name): [cases]}``)."""
+    from the grader-only folder ``grading/`` (``{(exercise, criterion name): [cases]}``, None when
+    there is none: the hidden cases cannot run)."""
 
     active = False
-    extra: dict = {}
+    extra: dict | None = None
 
 
 _GRADER = _Grader()
@@ -205,14 +209,43 @@ def _shown(value, width=60) -> str:
     return text if len(text) <= width else text[: width - 3] + "..."
 
 
+def _hidden_cases(exercise, name):
+    """The hidden cases of criterion ``name`` of ``exercise`` ("2.1"), from the grader-only folder
+    ``grading/`` of the repository (never in the wheel nor the student bundle): those ``rlbook grade``
+    loaded, or, with ``RLBOOK_GRADING=1`` in a checkout, those of its ``grading/``. None where no
+    such folder is there (a student's installed rlbook): then only the visible cases can run."""
+    if _GRADER.active:
+        table = _GRADER.extra
+    elif os.environ.get("RLBOOK_GRADING") == "1":
+        table = _checkout_cases()
+    else:
+        return None
+    return None if table is None else list(table.get((exercise, name), []))
+
+
+_CHECKOUT: list = []  # the checkout's grading/ cases, read once ([None] where there is none)
+
+
+def _checkout_cases():
+    if not _CHECKOUT:
+        from .grade import load_cases, repository_cases
+
+        folder = repository_cases()
+        _CHECKOUT.append(None if folder is None else load_cases(folder))
+    return _CHECKOUT[0]
+
+
 def criterion(report, name, points, cases, run_case):
-    """Run ``run_case(i, case)`` over visible cases (and hidden ones when grading); the first
-    failure is the criterion's reason."""
+    """Run ``run_case(i, case)`` over the visible cases, and the hidden ones when grading; the first
+    failure is the criterion's reason. ``cases`` is ``(visible, hidden)``: ``hidden`` is the number
+    of hidden cases the grader-only folder ``grading/`` holds for this criterion (the report counts
+    them, "k more checks are hidden", while the student's run cannot see them), or a list of cases
+    kept inline."""
     visible, hidden = cases
-    hidden = list(hidden) + list(_GRADER.extra.get((_exercise_of(report.title), name), []))
-    todo = list(visible) + (hidden if grading() else [])
-    if not grading():
-        report.hidden += len(hidden)
+    announced, inline = (hidden, []) if isinstance(hidden, int) else (0, list(hidden))
+    extra = _hidden_cases(_exercise_of(report.title), name) if grading() else None
+    todo = list(visible) + (inline if grading() else []) + (extra or [])
+    report.hidden += (0 if grading() else len(inline)) + (announced if extra is None else 0)
     try:
         for i, case in enumerate(todo, start=1):
             try:

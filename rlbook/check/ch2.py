@@ -60,8 +60,7 @@ def evaluation_sweep(fn, *, quiet=False) -> Report:
     # anything there), so a sweep that backs up a terminal state gives it a value other than 0.
     mdps = [(random_mdp(1), 0.9, 1), (random_mdp(2), 1.0, 2), (problem("sutton-cliff").to_mdp(), 0.9, 3)]
     mdps += [(_live_terminal(random_mdp(3)), 0.9, 6)]
-    hidden = [(random_mdp(5), 0.5, 4), (problem("maze-15x15").to_mdp(), 0.99, 5)]
-    criterion(report, "one in-place sweep, as the reference computes it", 2, (mdps, hidden), run_case)
+    criterion(report, "one in-place sweep, as the reference computes it", 2, (mdps, 2), run_case)  # grading/
     return show(report, quiet)
 
 
@@ -136,10 +135,9 @@ def greedy_policy(fn, *, quiet=False) -> Report:
             [0.5, 0.5 + 2e-4, 0.5 + 1e-3],  # not tied: a 1e-3 tolerance ties all three
         ]
     )
-    criterion(report, "the best action where it is unique", 1, (untied, [g.normal(size=(9, 8))]), run_case)
-    criterion(
-        report, "ties go to the lowest index, within the tolerance", 2, ([ties, near, gaps], [ties[::-1]]), run_case
-    )
+    # The hidden cases (one each) are in the grader-only grading/hidden.py.
+    criterion(report, "the best action where it is unique", 1, (untied, 1), run_case)
+    criterion(report, "ties go to the lowest index, within the tolerance", 2, ([ties, near, gaps], 1), run_case)
     return show(report, quiet)
 
 
@@ -192,12 +190,68 @@ def batch_td_pass(fn, *, quiet=False) -> Report:
 
     # Fig 2.8's episodes: s1 -> s2 -> s5 (end) with rewards 0, 0; three times s2 -> s3 -> s4 (end), rewards 1, 1.
     fig = [[(0, 0.0, 1), (1, 0.0, 4)]] + [[(1, 1.0, 2), (2, 1.0, 3)]] * 3
-    g = np.random.default_rng(3)
-    rand = [
-        [(int(g.integers(5)), float(g.integers(-2, 3)), int(g.integers(5))) for _ in range(int(g.integers(1, 6)))]
-        for _ in range(6)
-    ]
     visible = [([0.0] * 5, fig, 0.1, 1.0), ([0.5, 0.2, -0.1, 0.3, 0.0], fig, 0.5, 0.9)]
-    hidden = [([0.1 * k for k in range(5)], rand, 0.2, 0.8)]
-    criterion(report, "one batch pass over the recorded episodes", 2, (visible, hidden), run_case)
+    criterion(report, "one batch pass over the recorded episodes", 2, (visible, 1), run_case)  # 1 in grading/
     return show(report, quiet)
+
+
+# -- 2.5 an experiment: in place or two arrays, and how close to V^pi (issue 20) ---------------------------
+#: Exercise 2.5's experiment: the uniform random policy on the Dyna maze, evaluated to this residual.
+EXPERIMENT_2 = dict(world="sutton-dyna-maze", gamma=0.95, residual=1e-6)
+_EXPERIMENT_2_KEYS = ("in_place_sweeps", "two_array_sweeps", "max_error", "bound", "within_bound")
+
+
+def _evaluation_numbers():
+    """Exercise 2.5's numbers as the check computes them (deterministic)."""
+    from .. import dp
+
+    e = EXPERIMENT_2
+    world = problem(e["world"])
+    mdp = dp.as_mdp(world)
+    pi = np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions)
+    gs = dp.policy_evaluation(world, pi, gamma=e["gamma"], residual=e["residual"])
+    jacobi = dp.policy_evaluation(world, pi, gamma=e["gamma"], residual=e["residual"], in_place=False)
+    exact = dp.exact_values(world, pi, e["gamma"])
+    bound = e["gamma"] * e["residual"] / (1 - e["gamma"])
+    return gs.sweeps, jacobi.sweeps, float(np.abs(gs.V - exact).max()), bound
+
+
+def evaluation_experiment(fn, *, quiet=False) -> Report:
+    """Check ``fn()``, exercise 2.5's experiment: the sweeps policy evaluation needs in place
+    (``in_place_sweeps``) and with two arrays (``two_array_sweeps``) for the uniform random policy on
+    the Dyna maze (gamma 0.95, residual 1e-6); the largest error of the in-place values against the
+    exact ones (``max_error``), the bound of eq. 2.6 (``bound``: gamma eps / (1 - gamma)) and whether
+    the error is within it (``within_bound``)."""
+    from .ch1 import _experiment_answer, _near, _same_verdict
+
+    report = Report("Exercise 2.5 - Experiment: in place or two arrays, and how close?")
+    answer = _experiment_answer(fn, _EXPERIMENT_2_KEYS, "my_evaluation_experiment")
+    in_place, two, error, bound = _evaluation_numbers()
+    one = ([None], [])
+
+    def sweeps(i, _):
+        got = (answer["in_place_sweeps"], answer["two_array_sweeps"])
+        if got != (in_place, two):
+            swapped = " (the two are swapped)" if got == (two, in_place) else ""
+            raise Fail(
+                f"you report {got[0]} sweeps in place and {got[1]} with two arrays; rl.dp.policy_evaluation takes "
+                f"{in_place} and {two}{swapped}"
+            )
+
+    def accuracy(i, _):
+        if not _near(answer["bound"], bound):
+            raise Fail(f"bound is {answer['bound']!r}; eq. 2.6 gives gamma * residual / (1 - gamma) = {num(bound)}")
+        if not _near(answer["max_error"], error, rel=1e-6, abs_tol=1e-12):
+            raise Fail(
+                f"max_error is {answer['max_error']!r}; the largest |V - V^pi| of the in-place result against "
+                f"rl.dp.exact_values is {num(error)}"
+            )
+        if not _same_verdict(answer["within_bound"], error <= bound):
+            raise Fail(f"within_bound should be {error <= bound}: the error {num(error)}, the bound {num(bound)}")
+
+    criterion(report, "the sweeps of the two kinds of evaluation", 1, one, sweeps)
+    criterion(report, "the error against the exact values, the bound of eq. 2.6 and the verdict", 2, one, accuracy)
+    return show(report, quiet)
+
+
+__all__ += ["evaluation_experiment", "EXPERIMENT_2"]

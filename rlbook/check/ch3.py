@@ -119,11 +119,8 @@ def learning_rate_table(fn, *, quiet=False) -> Report:
     many += [
         (round(float(g.uniform(0.05, 0.95)), 3), int(g.integers(1, 25)), int(g.integers(1, 8)), 1.0) for _ in range(6)
     ]
-    hidden = [
-        (round(float(g.uniform(0.01, 1.0)), 4), int(g.integers(1, 60)), int(g.integers(1, 15)), 0.5) for _ in range(4)
-    ]
     criterion(report, "the thesis's table: alpha=0.5 and 0.2, three states", 1, (table, []), run_case)
-    criterion(report, "many alphas, episode counts, chain lengths and rewards", 2, (many, hidden), run_case)
+    criterion(report, "many alphas, episode counts, chain lengths and rewards", 2, (many, 4), run_case)  # grading/
     return show(report, quiet)
 
 
@@ -167,8 +164,74 @@ def learning_rate_closed_form(fn, *, quiet=False) -> Report:
     visible += [
         (round(float(g.uniform(0.05, 0.95)), 3), int(g.integers(1, 40)), int(g.integers(1, 10)), 1.0) for _ in range(8)
     ]
-    hidden = [
-        (round(float(g.uniform(0.01, 1.0)), 4), int(g.integers(1, 80)), int(g.integers(1, 20)), -1.5) for _ in range(4)
-    ]
-    criterion(report, "r P[Binomial(n, alpha) >= k] on many cases (k > n included)", 2, (visible, hidden), run_case)
+    # 4 hidden cases in grading/hidden.py
+    criterion(report, "r P[Binomial(n, alpha) >= k] on many cases (k > n included)", 2, (visible, 4), run_case)
     return show(report, quiet)
+
+
+# -- 3.4 an experiment: what gamma = 1 leaves to the learning rate (issue 20) ------------------------------
+#: Exercise 3.4's experiment: DP on the two-path maze at two discounts, and the closed form's gap
+#: between the starts of the short way (13 states from the goal) and the long way (23).
+EXPERIMENT_3 = dict(world="two-path-10x10", gammas=(1.0, 0.9), alpha=0.5, short=13, long=23, closed=0.01)
+_EXPERIMENT_3_KEYS = ("path_gamma_1", "path_gamma_09", "peak_episode", "peak_gap", "closed_episode")
+
+
+def _closed(alpha, n, k):
+    return math.fsum(math.comb(n, j) * alpha**j * (1 - alpha) ** (n - j) for j in range(k, n + 1))
+
+
+def _two_way_numbers():
+    """Exercise 3.4's numbers as the check computes them (deterministic)."""
+    from .. import dp
+    from ..figures import path_steps
+    from ..worlds import problems
+
+    e = EXPERIMENT_3
+    world = problems.load(e["world"])
+    paths = [path_steps(world, dp.value_iteration(world, gamma=g).Q) for g in e["gammas"]]
+    gaps = [0.0] + [_closed(e["alpha"], n, e["short"]) - _closed(e["alpha"], n, e["long"]) for n in range(1, 200)]
+    peak = int(np.argmax(gaps))
+    closed = next(n for n in range(peak, len(gaps)) if gaps[n] < e["closed"])
+    return paths[0], paths[1], peak, gaps[peak], closed
+
+
+def two_ways_experiment(fn, *, quiet=False) -> Report:
+    """Check ``fn()``, exercise 3.4's experiment: the greedy path length (``rl.figures.path_steps``,
+    -1 if it never reaches the goal) of value iteration on the two-path maze at gamma 1
+    (``path_gamma_1``) and 0.9 (``path_gamma_09``); with alpha 0.5 and r = 1, the episode n at which
+    the closed form's gap V_n(S_13) - V_n(S_23) is largest (``peak_episode``, the first if several),
+    that gap (``peak_gap``), and the first episode after the peak at which the gap is below 0.01
+    (``closed_episode``)."""
+    from .ch1 import _experiment_answer, _near
+
+    report = Report("Exercise 3.4 - Experiment: what gamma = 1 leaves to the learning rate")
+    answer = _experiment_answer(fn, _EXPERIMENT_3_KEYS, "my_two_ways_experiment")
+    path_1, path_09, peak, gap, closed = _two_way_numbers()
+    one = ([None], [])
+
+    def dp_paths(i, _):
+        got = (answer["path_gamma_1"], answer["path_gamma_09"])
+        if got != (path_1, path_09):
+            raise Fail(
+                f"you report the greedy paths {got[0]} (gamma = 1) and {got[1]} (gamma = 0.9); value iteration's Q "
+                f"gives {path_1} and {path_09} (-1: the greedy path never reaches the goal)"
+            )
+
+    def gap_in_time(i, _):
+        if answer["peak_episode"] != peak or not _near(answer["peak_gap"], gap):
+            raise Fail(
+                f"you report the largest gap {answer['peak_gap']!r} at episode {answer['peak_episode']!r}; the closed "
+                f"form gives {num(gap)} at episode {peak}"
+            )
+        if answer["closed_episode"] != closed:
+            raise Fail(
+                f"closed_episode is {answer['closed_episode']!r}; after its peak the gap first falls below "
+                f"{EXPERIMENT_3['closed']:g} at episode {closed}"
+            )
+
+    criterion(report, "the greedy paths of DP at gamma 1 and 0.9", 1, one, dp_paths)
+    criterion(report, "when the learning-rate discount separates the two ways, and when no longer", 2, one, gap_in_time)
+    return show(report, quiet)
+
+
+__all__ += ["two_ways_experiment", "EXPERIMENT_3"]

@@ -90,16 +90,13 @@ def _case_sets(kind, seed):
     if kind == "fall":
         tables = [_learnt("sutton-cliff", 1), _learnt("sutton-cliff", 2)]
     else:
-        tables = [_learnt("thesis-cliff", 1), _learnt("sutton-cliff", 1), _learnt("thesis-cliff", 2)]
-    visible, hidden = [], []
-    for i, (world, Q) in enumerate(tables):
-        cases = _transitions(world, Q, kind, rng, 4)
-        if i < 2:  # two visible and two hidden cases from each of the first two tables
-            visible += cases[:2]
-            hidden += cases[2:]
-        else:
-            hidden += cases
-    return visible, hidden
+        tables = [_learnt("thesis-cliff", 1), _learnt("sutton-cliff", 1)]
+    # Two visible cases from each table; the hidden ones (4, or 8 with a third table besides the
+    # fall's) are in the grader-only grading/hidden.py.
+    visible = []
+    for world, Q in tables:
+        visible += _transitions(world, Q, kind, rng, 2)
+    return visible, 4 if kind == "fall" else 8
 
 
 def _new_value(Q, s, a, r, s2, a2, done, alpha, gamma, rule):
@@ -231,7 +228,7 @@ def on_off_episodes(sarsa_update, q_learning_update, *, quiet=False) -> Report:
     Q-learning built on ``q_learning_update`` must give the same episodes (steps, rewards, updates)
     as ``rl.Sarsa`` and ``rl.QLearning`` from the same seeds, and the same Q tables."""
     from ..agents.onestep import QLearning, Sarsa
-    from ..explore import EpsilonGreedy, MaxBoltzmann
+    from ..explore import EpsilonGreedy
     from ..run import run
 
     report = Report("Exercise 5.3 - both updates inside a run, seed for seed")
@@ -241,10 +238,7 @@ def on_off_episodes(sarsa_update, q_learning_update, *, quiet=False) -> Report:
         ("thesis-cliff", 0.2, 0.99, EpsilonGreedy(0.1), 4, 0),
         ("sutton-cliff", 0.5, 1.0, EpsilonGreedy(0.1), 6, 1),
     ]
-    hidden = [
-        ("thesis-cliff", 0.5, 0.9, MaxBoltzmann(0.6, 15.0), 3, 2),
-        ("sutton-cliff", 0.1, 0.95, EpsilonGreedy(0.3), 4, 3),
-    ]
+    hidden = 2  # in grading/hidden.py
 
     def run_case(rule):
         label = "SARSA" if rule == "sarsa" else "Q-learning"
@@ -284,3 +278,139 @@ def on_off_episodes(sarsa_update, q_learning_update, *, quiet=False) -> Report:
         report, "Q-learning with your update, seed for seed with rl.QLearning", 1, (visible, hidden), run_case("q")
     )
     return show(report, quiet)
+
+
+# -- 5.5 an experiment: the epsilon at which SARSA leaves the edge (issue 20) -----------------------------
+#: Exercise 5.5's experiment: the thesis's cliff, gamma 0.99; the answers within this tolerance.
+EXPERIMENT_5 = dict(world="thesis-cliff", gamma=0.99, tolerance=1e-4)
+_EXPERIMENT_5_KEYS = ("leave_edge", "top_row")
+_THRESHOLDS: list = []
+
+
+def _sarsa_path(world, epsilon, gamma):
+    """The greedy path length of the values SARSA converges to in expectation under epsilon-greedy."""
+    from ..explore import EpsilonGreedy
+    from ..figures import path_steps
+    from ..figures.ch5 import behaviour_values
+
+    return path_steps(world, behaviour_values(world, EpsilonGreedy(float(epsilon)), gamma=gamma))
+
+
+def _edge_thresholds():
+    """The smallest epsilon (to 1e-7) at which SARSA's expected greedy path is longer than the edge
+    path (23 steps) and the smallest at which it walks the top row (27 steps), by bisection."""
+    if not _THRESHOLDS:
+        e = EXPERIMENT_5
+        world = problem(e["world"])
+        edge = _sarsa_path(world, 0.0, e["gamma"])
+        top = edge + 2 * (world.shape[0] - 2)  # the edge row is next to the start's; each row further: 2 steps
+
+        def first(test):
+            low, high = 0.0, 1.0  # test(low) is False, test(high) True
+            while high - low > 1e-7:
+                mid = (low + high) / 2
+                low, high = (low, mid) if test(_sarsa_path(world, mid, e["gamma"])) else (mid, high)
+            return high
+
+        _THRESHOLDS.extend([first(lambda p: p > edge), first(lambda p: p >= top), edge, top])
+    return tuple(_THRESHOLDS)
+
+
+def cliff_edge_epsilon(fn, *, quiet=False) -> Report:
+    """Check ``fn()``, exercise 5.5's experiment: on the thesis's cliff (gamma 0.99), the smallest
+    epsilon at which the greedy path of the values SARSA converges to under epsilon-greedy leaves the
+    edge row (``leave_edge``) and the smallest at which it walks the top row (``top_row``), each
+    within 0.0001. Found by dynamic programming on the MDP: the check bisects to 1e-7."""
+    from .ch1 import _experiment_answer
+
+    report = Report("Exercise 5.5 - Experiment: the epsilon at which SARSA leaves the edge")
+    answer = _experiment_answer(fn, _EXPERIMENT_5_KEYS, "my_edge_experiment")
+    leave, top, edge, top_steps = _edge_thresholds()
+    tol = EXPERIMENT_5["tolerance"]
+
+    def near(key, want, what):
+        def run_case(i, _):
+            got = answer[key]
+            try:
+                ok = abs(float(got) - want) <= tol
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                hint = ""
+                if isinstance(got, (int, float)) and float(got) > want:
+                    hint = f" (at your epsilon the path has left already: look below {float(got):g})"
+                elif isinstance(got, (int, float)):
+                    hint = f" (at your epsilon the path has not yet changed: look above {float(got):g})"
+                raise Fail(f"{key} = {_shown(got)} is not within {tol:g} of the epsilon at which {what}{hint}")
+
+        return run_case
+
+    one = ([None], [])
+    criterion(report, f"the epsilon at which the path leaves the edge ({edge} steps)", 2, one,
+              near("leave_edge", leave, f"the greedy path becomes longer than {edge} steps"))  # fmt: skip
+    criterion(report, f"the epsilon at which it walks the top row ({top_steps} steps)", 1, one,
+              near("top_row", top, f"the greedy path takes {top_steps} steps"))  # fmt: skip
+    return show(report, quiet)
+
+
+# -- 5.6 a derivation: the value of a path ----------------------------------------------------------------
+def edge_value(fn, *, quiet=False) -> Report:
+    """Check ``fn(n, gamma, step, goal)``: the discounted return from the start of a path of ``n``
+    steps whose first n - 1 steps each pay ``step`` and whose last step (into the goal) pays ``goal``,
+    in closed form: step (1 - gamma^(n-1)) / (1 - gamma) + gamma^(n-1) goal, and step (n - 1) + goal
+    at gamma = 1. The last criterion compares it with DP's V*(start) on the two cliffs, without slip."""
+    from .. import dp
+    from .ch1 import _near
+
+    report = Report("Exercise 5.6 - Derivation: the value of the edge path")
+
+    def want(n, gamma, step, goal):
+        if gamma == 1.0:
+            return step * (n - 1) + goal
+        return step * (1 - gamma ** (n - 1)) / (1 - gamma) + gamma ** (n - 1) * goal
+
+    def run_case(i, args):
+        got = call(fn, args, i)
+        if not _near(got, want(*args), rel=1e-9, abs_tol=1e-9):
+            n, gamma, step, goal = args
+            hint = ""
+            if _near(got, want(n + 1, gamma, step, goal), rel=1e-9, abs_tol=1e-9):
+                hint = " (n steps: n - 1 of them pay step, the last one pays goal)"
+            raise Fail(
+                f"case {i}: n={n}, gamma={gamma:g}, step={step:g}, goal={goal:g}: you returned {_shown(got)}, "
+                f"expected {num(want(*args))}{hint}"
+            )
+
+    # Every case is visible: a derivation's answer is a formula, and the grader may add cases in grading/.
+    discounted = [(23, 0.99, -1.0, 1.0), (5, 0.5, -1.0, 10.0), (1, 0.9, -1.0, 2.0), (40, 0.95, -0.5, 100.0)]
+    discounted.append((17, 0.8, -3.0, 7.0))
+    undiscounted = [(13, 1.0, -1.0, -1.0), (1, 1.0, -1.0, 5.0), (30, 1.0, -2.0, 0.0), (100, 1.0, -1.0, 1.0)]
+    criterion(report, "discounted paths (gamma < 1)", 1, (discounted, []), run_case)
+    criterion(report, "no discount (gamma = 1)", 1, (undiscounted, []), run_case)
+
+    def against_dp(i, case):
+        name, gamma, n = case
+        world = problem(name, slip=None)  # deterministic moves: V*(start) is the optimal path's return
+        mdp = dp.as_mdp(world)
+        v_star = float(dp.value_iteration(world, gamma=gamma, residual=1e-12).V[mdp.start > 0][0])
+        rw = world.rewards
+        got = call(fn, (n, gamma, float(rw.step), float(rw.goal)), i)
+        if not _near(got, v_star, rel=1e-8, abs_tol=1e-8):
+            raise Fail(
+                f"case {i} ({name} without slip, gamma={gamma:g}, the optimal path has {n} steps): you returned "
+                f"{_shown(got)}, "
+                f"DP's V*(start) is {num(v_star)}"
+            )
+
+    criterion(report, "the optimal path's value is DP's V*(start) on both cliffs (no slip)", 1,
+              ([("thesis-cliff", 0.99, 23), ("sutton-cliff", 1.0, 13)], []), against_dp)  # fmt: skip
+    return show(report, quiet)
+
+
+def _shown(value):
+    from . import _shown as shown
+
+    return shown(value)
+
+
+__all__ += ["cliff_edge_epsilon", "edge_value", "EXPERIMENT_5"]

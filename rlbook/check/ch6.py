@@ -169,8 +169,8 @@ def _check_rule(fn, title, reference, mistakes, seed):
         case_text = f"s={s}, a={a}, gamma={gamma:g}, lambda={lam:g}"
         _compare(i, case_text, got, reference(e, s, a, gamma, lam), mistakes(e, s, a, gamma, lam), e.shape)
 
-    visible, hidden = _trace_cases(seed, 4) + _fresh_pair_cases(seed), _trace_cases(seed + 100, 3)
-    return report, run_case, visible, hidden
+    visible = _trace_cases(seed, 4) + _fresh_pair_cases(seed)
+    return report, run_case, visible, 3  # 3 hidden cases, in the grader-only grading/hidden.py
 
 
 def _fresh_pair_cases(seed):
@@ -253,8 +253,124 @@ def watkins_trace(fn, *, quiet=False) -> Report:
                  e.shape)  # fmt: skip
 
     greedy = _watkins_cases(63, 2, "greedy") + _watkins_cases(64, 2, "tied")
-    criterion(report, "a greedy action (ties included) keeps the traces, decayed", 2,
-              (greedy, _watkins_cases(163, 2, "tied")), run_case)  # fmt: skip
+    # 2 hidden cases each, in the grader-only grading/hidden.py
+    criterion(report, "a greedy action (ties included) keeps the traces, decayed", 2, (greedy, 2), run_case)
     criterion(report, "an exploratory action cuts every trace; the new pair gets 1", 2,
-              (_watkins_cases(65, 3, "exploratory"), _watkins_cases(165, 2, "exploratory")), run_case)  # fmt: skip
+              (_watkins_cases(65, 3, "exploratory"), 2), run_case)  # fmt: skip
     return show(report, quiet)
+
+
+# -- 6.5 a derivation: how large may alpha be under accumulating traces? (issue 20) -----------------------
+def safe_alpha(fn, *, quiet=False) -> Report:
+    """Check ``fn(gamma, lam, k)``: the largest alpha for which alpha * e stays at most 1 for a pair
+    taken on k consecutive steps from a zero trace, under the accumulating rule. Its trace is then
+    e_k = 1 + gl + ... + gl^(k-1) = (1 - gl^k) / (1 - gl) with gl = gamma * lam, so the answer is
+    1 / e_k; ``k = math.inf`` gives 1 - gl, and gl = 1 gives 1 / k (0 for ever)."""
+    import math
+
+    from .ch1 import _near
+
+    report = Report("Exercise 6.5 - Derivation: how large may alpha be under accumulating traces?")
+
+    def want(gamma, lam, k):
+        gl = gamma * lam
+        if gl == 1.0:
+            return 0.0 if math.isinf(k) else 1.0 / k
+        return 1.0 - gl if math.isinf(k) else (1.0 - gl) / (1.0 - gl**k)
+
+    def run_case(i, args):
+        got = call(fn, args, i)
+        if not _near(got, want(*args), rel=1e-9, abs_tol=1e-12):
+            gamma, lam, k = args
+            hint = ""
+            if _near(got, 1.0 - gamma * lam) and not math.isinf(k):
+                hint = " (1 - gamma lambda is the limit for ever; after k visits the trace is still smaller)"
+            raise Fail(
+                f"case {i}: gamma={gamma:g}, lam={lam:g}, k={k}: you returned {got!r}, "
+                f"expected {num(want(*args))}{hint}"
+            )
+
+    # Every case is visible: a derivation's answer is a formula, and the grader may add cases in grading/.
+    finite = [(0.9, 0.8, 1), (0.9, 0.8, 2), (0.95, 0.9, 10), (1.0, 0.5, 3), (0.99, 0.7, 25)]
+    limits = [(0.9, 0.8, math.inf), (0.95, 0.9, math.inf), (1.0, 1.0, 4), (1.0, 1.0, math.inf), (0.5, 0.5, math.inf)]
+    criterion(report, "k consecutive visits", 1, (finite, []), run_case)
+    criterion(report, "visits for ever (k = inf), and gamma lambda = 1", 1, (limits, []), run_case)
+    return show(report, quiet)
+
+
+# -- 6.6 an experiment: when do accumulating traces overshoot? ------------------------------------------------
+#: Exercise 6.6's experiment: SARSA(0.9) on the Dyna maze (only the goal pays, +1: no value can exceed 1).
+EXPERIMENT_6 = dict(world="sutton-dyna-maze", gamma=0.95, lam=0.9, epsilon=0.1, episodes=30, runs=5, seed=0,
+                    max_steps=2000, alphas=tuple(round(0.1 * k, 1) for k in range(1, 11)))  # fmt: skip
+_EXPERIMENT_6_KEYS = ("accumulating", "replacing", "bound")
+_OVERSHOOT: dict = {}
+
+
+def _first_overshoot(trace):
+    """The smallest alpha of the grid at which SARSA(0.9) with ``trace`` learns some |Q| > 1 (None: never)."""
+    if trace not in _OVERSHOOT:
+        from ..agents.loop import DivergenceError
+        from ..agents.traces import SarsaLambda
+        from ..explore import EpsilonGreedy
+        from ..run import run
+        from ..worlds import problems
+
+        e = EXPERIMENT_6
+        world = problems.load(e["world"])
+        found = None
+        for alpha in e["alphas"]:
+            agent = SarsaLambda(alpha=alpha, gamma=e["gamma"], lam=e["lam"], trace=trace,
+                                explore=EpsilonGreedy(e["epsilon"]))  # fmt: skip
+            try:
+                res = run(world, agent, episodes=e["episodes"], runs=e["runs"], seed=e["seed"],
+                          max_steps=e["max_steps"], progress=False)  # fmt: skip
+                over = float(np.abs(res.Q).max()) > 1.0 + 1e-9
+            except DivergenceError:
+                over = True
+            if over:
+                found = alpha
+                break
+        _OVERSHOOT[trace] = found
+    return _OVERSHOOT[trace]
+
+
+def overshoot_experiment(fn, *, quiet=False) -> Report:
+    """Check ``fn()``, exercise 6.6's experiment: for SARSA(0.9) on the Dyna maze (gamma 0.95,
+    epsilon-greedy 0.1, 30 episodes, 5 runs from seed 0, episodes cut at 2,000 steps), the smallest
+    alpha of 0.1, 0.2, ..., 1.0 at which some learned |Q| exceeds 1 with accumulating traces
+    (``accumulating``) and with replacing ones (``replacing``; None if at none), and the bound of 6.5
+    for a pair visited for ever (``bound``: 1 - gamma lambda)."""
+    from .ch1 import _experiment_answer, _near
+
+    report = Report("Exercise 6.6 - Experiment: when do accumulating traces overshoot?")
+    answer = _experiment_answer(fn, _EXPERIMENT_6_KEYS, "my_overshoot_experiment")
+    e = EXPERIMENT_6
+    one = ([None], [])
+
+    def grid(trace):
+        def run_case(i, _):
+            want, got = _first_overshoot(trace), answer[trace]
+            same = got is None if want is None else _near(got, want)
+            if not same:
+                raise Fail(
+                    f"{trace} = {got!r}; re-running the grid the check finds "
+                    + ("no alpha at which |Q| exceeds 1" if want is None else f"|Q| above 1 first at alpha = {want:g}")
+                )
+
+        return run_case
+
+    def bound(i, _):
+        want = 1.0 - e["gamma"] * e["lam"]
+        if not _near(answer["bound"], want):
+            raise Fail(
+                f"bound = {answer['bound']!r}; a pair visited for ever needs alpha <= 1 - gamma lambda = {num(want)}"
+            )
+
+    criterion(report, "accumulating traces: the first alpha with |Q| > 1 (re-run by the check)", 1, one,
+              grid("accumulating"))  # fmt: skip
+    criterion(report, "replacing traces: the first alpha with |Q| > 1, or None", 1, one, grid("replacing"))
+    criterion(report, "the bound of 6.5 for a pair visited for ever", 1, one, bound)
+    return show(report, quiet)
+
+
+__all__ += ["safe_alpha", "overshoot_experiment", "EXPERIMENT_6"]

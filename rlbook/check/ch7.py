@@ -323,8 +323,8 @@ def dyna_planning(fn, *, quiet=False) -> Report:
         _dyna_cases([1, 2, 3])
         + [c for c in _dyna_cases(range(30, 60), True) if _into_terminal(c["model"], c["terminal"])][:2]
     )
-    hidden = _dyna_cases([11, 12, 13, 14])
-    criterion(report, "n planning updates, drawn and computed as Dyna-Q does", 2, (visible, hidden), run_case)
+    # 4 hidden cases here and 2 below, in the grader-only grading/hidden.py
+    criterion(report, "n planning updates, drawn and computed as Dyna-Q does", 2, (visible, 4), run_case)
 
     def episode_case(i, c):
         name, n, episodes, seed, kwargs = c
@@ -333,7 +333,7 @@ def dyna_planning(fn, *, quiet=False) -> Report:
         )
 
     visible = [("sutton-dyna-maze", 5, 3, 0, {}), ("maze-15x15", 3, 2, 1, dict(max_steps=300))]
-    hidden = [("sutton-dyna-maze", 20, 4, 2, {}), ("random-10x10", 7, 3, 3, {})]
+    hidden = 2
     criterion(
         report,
         "inside a Dyna-Q episode: the same episodes and Q table as rl.DynaQ, seed for seed",
@@ -576,7 +576,7 @@ def ps_reflection(fn, *, quiet=False) -> Report:
             raise Fail(f"{where}: {what}{hint()}")
 
     visible = _ps_cases([1, 2, 3, 4]) + [_eta_zero_case()] + _ps_cases([5, 6], live_terminal=True)
-    hidden = _ps_cases([21, 22, 23, 24, 25])
+    hidden = 5  # 5 hidden cases here and 2 below, in the grader-only grading/hidden.py
     criterion(
         report,
         "one reflection: the signed update, then |delta| priorities with increase-key",
@@ -593,7 +593,7 @@ def ps_reflection(fn, *, quiet=False) -> Report:
             raise Fail(f"{fail}{_ps_diagnosis(fn, name, n, episodes, seed, kwargs)}") from None
 
     visible = [("sutton-dyna-maze", 5, 3, 0, {}), ("maze-15x15", 4, 2, 1, dict(max_steps=300))]
-    hidden = [("sutton-dyna-maze", 30, 4, 2, {}), ("random-10x10", 10, 3, 3, {})]
+    hidden = 2
     criterion(
         report,
         "inside a Prioritized Sweeping episode: the same episodes and Q table as rl.PrioritizedSweeping",
@@ -706,3 +706,90 @@ def _ps_learner(reflect):
         return world.max_steps, total, real + planned, True
 
     return _student_class("PS", episode)
+
+
+# -- 7.4 an experiment: how much planning pays? (issue 20) ---------------------------------------------------
+#: Exercise 7.4's experiment, fixed so that the check can re-run it.
+EXPERIMENT_7 = dict(world="sutton-dyna-maze", alpha=0.1, gamma=0.95, epsilon=0.1, episodes=20, runs=10, seed=0,
+                    planning=(5, 50))  # fmt: skip
+_EXPERIMENT_7_KEYS = ("five_vs_none", "fifty_vs_five", "verdict_five", "verdict_fifty", "updates_ratio")
+_VERDICTS_7 = ("fewer", "more", "undecided")
+_RERUN_7: list = []
+
+
+def _planning_numbers():
+    """Exercise 7.4's numbers as the check computes them: the real steps of Dyna-Q(5) minus
+    Q-learning's and of Dyna-Q(50) minus Dyna-Q(5) (Welch over the runs), and the ratio of the
+    mean total updates of Dyna-Q(50) to Dyna-Q(5)."""
+    if not _RERUN_7:
+        from ..agents.onestep import QLearning
+        from ..agents.planning import DynaQ
+        from ..explore import EpsilonGreedy
+        from ..run import compare
+
+        e = EXPERIMENT_7
+        few, many = e["planning"]
+        settings = dict(alpha=e["alpha"], gamma=e["gamma"], explore=EpsilonGreedy(e["epsilon"]))
+        agents = {
+            "Q-learning": QLearning(**settings),
+            f"Dyna-Q({few})": DynaQ(**settings, n_planning=few),
+            f"Dyna-Q({many})": DynaQ(**settings, n_planning=many),
+        }
+        cmp = compare(problem(e["world"]), agents, episodes=e["episodes"], runs=e["runs"], seed=e["seed"],
+                      progress=False)  # fmt: skip
+        five = cmp.difference(f"Dyna-Q({few})", "Q-learning", metric="steps")
+        fifty = cmp.difference(f"Dyna-Q({many})", f"Dyna-Q({few})", metric="steps")
+        ratio = cmp[f"Dyna-Q({many})"].updates.sum(axis=1).mean() / cmp[f"Dyna-Q({few})"].updates.sum(axis=1).mean()
+        _RERUN_7.append((five, fifty, float(ratio)))
+    return _RERUN_7[0]
+
+
+def planning_verdict(fn, *, quiet=False) -> Report:
+    """Check ``fn()``, exercise 7.4's experiment on the Dyna maze (20 episodes, 10 runs from seed 0):
+    ``five_vs_none`` and ``fifty_vs_five``, each ``(mean, low, high)``, the difference of the total real
+    steps of Dyna-Q(5) minus Q-learning and of Dyna-Q(50) minus Dyna-Q(5) with Welch's 95 % interval;
+    a verdict for each (``"fewer"``, ``"more"`` or ``"undecided"`` real steps for the first-named
+    learner), and ``updates_ratio``, Dyna-Q(50)'s mean total updates over Dyna-Q(5)'s."""
+    from .ch1 import _experiment_answer, _near
+
+    report = Report("Exercise 7.4 - Experiment: how much planning pays?")
+    answer = _experiment_answer(fn, _EXPERIMENT_7_KEYS, "my_planning_experiment")
+    five, fifty, ratio = _planning_numbers()
+    one = ([None], [])
+
+    def interval(key, d, what):
+        def run_case(i, _):
+            got = answer[key]
+            try:
+                values = [float(x) for x in got]
+            except (TypeError, ValueError):
+                values = []
+            if len(values) != 3 or not all(_near(g, w) for g, w in zip(values, (d.mean, d.low, d.high))):
+                hint = " (the difference the other way round?)" if values and _near(values[0], -d.mean) else ""
+                raise Fail(
+                    f"{key} is {got!r}; re-running the comparison the check finds {num(d.mean)} "
+                    f"[{num(d.low)}, {num(d.high)}] ({what}, total steps over the runs){hint}"
+                )
+
+        return run_case
+
+    def verdicts(i, _):
+        for key, d in (("verdict_five", five), ("verdict_fifty", fifty)):
+            want = "undecided" if not d.excludes_zero else ("fewer" if d.mean < 0 else "more")
+            if answer[key] != want:
+                raise Fail(
+                    f"{key} should be {want!r}: the interval [{num(d.low)}, {num(d.high)}] "
+                    f"{'excludes' if d.excludes_zero else 'includes'} 0"
+                )
+        if not _near(answer["updates_ratio"], ratio):
+            raise Fail(f"updates_ratio is {answer['updates_ratio']!r}; the check finds {num(ratio)}")
+
+    criterion(report, "Dyna-Q(5) against Q-learning (re-run by the check)", 1, one,
+              interval("five_vs_none", five, "Dyna-Q(5) minus Q-learning"))  # fmt: skip
+    criterion(report, "Dyna-Q(50) against Dyna-Q(5) (re-run by the check)", 1, one,
+              interval("fifty_vs_five", fifty, "Dyna-Q(50) minus Dyna-Q(5)"))  # fmt: skip
+    criterion(report, "the verdicts follow from the intervals, and the cost in updates", 2, one, verdicts)
+    return show(report, quiet)
+
+
+__all__ += ["planning_verdict", "EXPERIMENT_7"]

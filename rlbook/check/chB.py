@@ -55,15 +55,13 @@ def _welch_cases(kind, seed):
     Student differ most); "levels" at 90 % and 99 %."""
     rng = np.random.default_rng(seed)
     out = []
+    # The visible cases; as many more of each kind are hidden, in the grader-only grading/hidden.py.
     if kind == "equal":
-        shapes = [(5, 5, 1.0), (10, 10, 1.0), (3, 3, 1.0), (20, 20, 1.0)]
-        levels = [0.95] * 4
+        shapes, levels = [(5, 5, 1.0), (10, 10, 1.0)], [0.95] * 2
     elif kind == "unequal":
-        shapes = [(3, 12, 6.0), (15, 4, 0.2), (2, 9, 4.0), (25, 6, 3.0), (7, 30, 0.25), (4, 5, 8.0)]
-        levels = [0.95] * 6
+        shapes, levels = [(3, 12, 6.0), (15, 4, 0.2), (2, 9, 4.0)], [0.95] * 3
     else:
-        shapes = [(6, 11, 3.0), (12, 5, 0.5), (8, 8, 2.0), (3, 20, 5.0)]
-        levels = [0.9, 0.99, 0.99, 0.9]
+        shapes, levels = [(6, 11, 3.0), (12, 5, 0.5)], [0.9, 0.99]
     for (na, nb, ratio), c in zip(shapes, levels):
         scale = float(rng.choice([1.0, 50.0, 2000.0]))
         a = rng.normal(rng.normal(0.0, 2.0) * scale, scale, na)
@@ -71,8 +69,7 @@ def _welch_cases(kind, seed):
         if rng.random() < 0.4:  # totals of steps: whole numbers
             a, b = np.round(a), np.round(b)
         out.append((a, b, c))
-    half = len(out) // 2
-    return out[:half], out[half:]
+    return out, len(shapes)
 
 
 def _welch_reference(a, b, c):
@@ -258,23 +255,22 @@ def _tiny_cases(seed):
         (np.array([10.0, 12.0]), np.array([11.0, 15.0, 16.0, 13.0, 14.0])),
     ]
     random = []
-    for na, nb in ((4, 5), (5, 5), (3, 6), (6, 4), (2, 7), (5, 4)):
+    for na, nb in ((4, 5), (5, 5)):  # 4 more are hidden, in grading/hidden.py
         a = np.round(rng.normal(0.0, 3.0, na))
         b = np.round(rng.normal(rng.choice([-2.0, 2.0]), 3.0, nb))
         random.append((a, b))
-    cases = fixed + random
-    return cases[:5], cases[5:]
+    return fixed + random, 4
 
 
 def _large_cases(seed):
     rng = np.random.default_rng(seed)
     cases = []
-    for na, nb, shift in ((12, 10, 0.8), (8, 20, -0.6), (15, 15, 0.5), (20, 9, -0.9), (10, 12, 0.3)):
+    for na, nb, shift in ((12, 10, 0.8), (8, 20, -0.6), (15, 15, 0.5)):  # 2 more are hidden, in grading/hidden.py
         scale = float(rng.choice([1.0, 100.0]))
         a = rng.normal(shift * scale, scale, na)
         b = rng.normal(0.0, scale * rng.uniform(0.7, 1.5), nb)
         cases.append((a, b))
-    return cases[:3], cases[3:]
+    return cases, 2
 
 
 def _scipy_p(a, b, seed):

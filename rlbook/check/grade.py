@@ -18,9 +18,10 @@ For each notebook the grader
    on the checker's own references (``rlbook.check.ch6._watkins``, ...). A student's function
    that calls one scores 0 on that criterion, with the reason, even if it swallows the error; a
    graded function that names an internal of ``rlbook.check`` in its source is refused outright;
-4. runs each check of the exercise with the hidden cases, those of the package and the extra ones
-   of the grader-only folder ``grading/`` (``grading/hidden.py``, in the repository, never in the
-   wheel nor the student bundle), and writes one JSON file per notebook plus ``summary.csv``.
+4. runs each check of the exercise with its hidden cases, which live only in the grader-only folder
+   ``grading/`` (``grading/hidden.py``, in the repository, never in the wheel nor the student
+   bundle: the package holds the visible cases and the number of hidden ones), and writes one JSON
+   file per notebook plus ``summary.csv``.
 
 The notebook's own environment plays no part: ``RLBOOK_GRADING`` is neither read nor needed.
 """
@@ -46,33 +47,48 @@ FORMAT = "rlbook-grade/1"
 #: Per notebook (by its file's stem): the checks of its exercises, each with the names of the
 #: student's functions it takes, in order. The names and signatures are the gradebook's keys.
 EXERCISES = {
-    "01-introduction": [("q_update", ("q_update",)), ("q_learning_episode", ("my_episode",))],
+    "01-introduction": [
+        ("q_update", ("q_update",)),
+        ("q_learning_episode", ("my_episode",)),
+        ("cliff_behaviour", ("my_cliff_experiment",)),
+    ],
     "02-fundamentals": [
         ("evaluation_sweep", ("my_sweep",)),
         ("greedy_policy", ("my_greedy",)),
         ("batch_td_pass", ("my_batch_pass",)),
+        ("evaluation_experiment", ("my_evaluation_experiment",)),
     ],
     "03-simulator": [
         ("learning_rate_table", ("my_chain_table",)),
         ("learning_rate_closed_form", ("my_closed_form",)),
+        ("two_ways_experiment", ("my_two_ways_experiment",)),
     ],
     "04-exploration": [
         ("greedy_choice", ("my_greedy",)),
         ("epsilon_greedy_choice", ("my_epsilon_greedy",)),
         ("boltzmann_choice", ("my_boltzmann",)),
         ("frequency_update", ("my_frequency_update",)),
+        ("exploration_verdict", ("my_exploration_experiment",)),
     ],
     "05-on-off-policy": [
         ("sarsa_update", ("sarsa_update",)),
         ("q_learning_update", ("q_learning_update",)),
         ("on_off_episodes", ("sarsa_update", "q_learning_update")),
+        ("cliff_edge_epsilon", ("my_edge_experiment",)),
+        ("edge_value", ("edge_value",)),
     ],
     "06-traces": [
         ("accumulating_trace", ("my_accumulating",)),
         ("replacing_trace", ("my_replacing",)),
         ("watkins_trace", ("my_watkins",)),
+        ("safe_alpha", ("safe_alpha",)),
+        ("overshoot_experiment", ("my_overshoot_experiment",)),
     ],
-    "07-planning": [("dyna_planning", ("dyna_planning",)), ("ps_reflection", ("ps_reflect",))],
+    "07-planning": [
+        ("dyna_planning", ("dyna_planning",)),
+        ("ps_reflection", ("ps_reflect",)),
+        ("planning_verdict", ("my_planning_experiment",)),
+    ],
     "B-methodology": [
         ("welch_interval", ("welch_interval",)),
         ("permutation_p_value", ("permutation_p_value",)),
@@ -151,8 +167,9 @@ START_LIMIT = 60.0  # seconds for a worker to start and run the notebook's impor
 
 def repository_cases() -> Path | None:
     """The grader-only folder ``grading/`` next to the package, in a checkout (never installed)."""
-    folder = Path(__file__).resolve().parents[2] / "grading"
-    return folder if (folder / "hidden.py").is_file() else None
+    root = Path(__file__).resolve().parents[2]
+    folder = root / "grading"
+    return folder if (folder / "hidden.py").is_file() and (root / "pyproject.toml").is_file() else None
 
 
 # -- reading a notebook ----------------------------------------------------------------------------
@@ -719,7 +736,7 @@ def grade_notebook(path, cases=None) -> dict:
     worker = Worker(extracted.source(graded), forbidden)
     worker.start()
     previous = (rlcheck._GRADER.active, rlcheck._GRADER.extra)
-    rlcheck._GRADER.active, rlcheck._GRADER.extra = True, dict(cases or {})
+    rlcheck._GRADER.active, rlcheck._GRADER.extra = True, (None if cases is None else dict(cases))
     try:
         for check, names in EXERCISES[exercise]:
             functions = []

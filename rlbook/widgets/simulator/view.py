@@ -680,6 +680,7 @@ def _buttons(widget):
 LEARNER_LABELS = {
     "QLearning": "Q-learning",
     "Sarsa": "Sarsa",
+    "NStepSarsa": "n-step Sarsa",
     "ExpectedSarsa": "Expected Sarsa",
     "DoubleQLearning": "Double Q-learning",
     "DynaQ": "Dyna-Q",
@@ -693,7 +694,7 @@ LEARNER_LABELS = {
     "ValueIteration": "value iteration",
 }
 # The parameter that tells a learner's variants apart, shown after its name ("Sarsa(λ) 0.8").
-LEARNER_KEYS = {"lam": "\u03bb", "theta": "\u03b8", "n_planning": "planning", "residual": "residual"}
+LEARNER_KEYS = {"n": "n", "lam": "\u03bb", "theta": "\u03b8", "n_planning": "planning", "residual": "residual"}
 STRATEGY_LABELS = {
     "Greedy": ("greedy", ()),
     "Uniform": ("uniform", ()),
