@@ -107,3 +107,21 @@ def test_links_to_notebooks_resolve(notebook):
 def test_link_pattern_reads_markdown_links():
     text = "see [the replication](../replication/01-introduction.ipynb#seeds) and [B](B-methodology.ipynb)"
     assert LINK.findall(text) == ["../replication/01-introduction.ipynb#seeds", "B-methodology.ipynb"]
+
+
+STORED = LINKING + sorted((ROOT / "solutions").glob("*.ipynb"))
+
+
+@pytest.mark.parametrize("notebook", STORED, ids=[f"{p.parent.name}/{p.stem}" for p in STORED])
+def test_no_stored_output_is_an_empty_or_redrawn_stderr_box(notebook):
+    # A progress bar's carriage returns, or a warning filtered to nothing, leave a red box with no
+    # message (or a half-drawn bar) in the stored notebook and on the site.
+    bad = [
+        f"cell {i}"
+        for i, cell in enumerate(_cells(notebook))
+        for out in cell.get("outputs", [])
+        if out.get("output_type") == "stream"
+        and out.get("name") == "stderr"
+        and (not "".join(out["text"]).strip() or "\r" in "".join(out["text"]))
+    ]
+    assert bad == [], f"{notebook.relative_to(ROOT)}: empty or redrawn stderr outputs in " + ", ".join(bad)
