@@ -89,6 +89,9 @@ __all__ = [
     "seed_batches",
     "sensitivity",
     "verdict_table",
+    "lesson_epsilon_experiment",
+    "lesson_boltzmann_experiment",
+    "lesson_annealed_experiment",
 ]
 
 #: The learning settings of each cliff: the thesis's standard settings (section 3.2: alpha = 0.2,
@@ -1065,3 +1068,57 @@ def max_boltzmann_findings(exp) -> list:
             evidence=slower,
         ),
     ]
+
+
+# =============================================================================================
+# The lesson's scale (chapters/05-on-off-policy.ipynb): the experiments above at the sizes the
+# chapter runs, which are the library's business (``rlbook.scale.sized``: fewer where only the
+# reference backend runs). At full size these are the thesis's scale, the verdicts' scale.
+# =============================================================================================
+def lesson_epsilon_experiment(world=None):
+    """Figs 5.1-5.2: :func:`cliff_experiment` with epsilon-greedy 0.1, 50 runs of 2,000 episodes,
+    seed 0 (5 runs of 300 episodes on the reference backend alone)."""
+    from ..explore import EpsilonGreedy
+    from ..scale import sized
+
+    return cliff_experiment(
+        world,
+        EpsilonGreedy(THESIS_EPSILON),
+        episodes=sized(EPISODES_5_2, light=300),
+        runs=sized(RUNS_5, light=5),
+        seed=0,
+    )
+
+
+def lesson_boltzmann_experiment(world=None):
+    """Fig 5.3: :func:`cliff_experiment` with Max-Boltzmann (0.6, 15), 50 runs of 400 episodes, the
+    greedy paths checked every 25 episodes, seed 0 (5 runs of 100 episodes, every 10, on the
+    reference backend alone)."""
+    from ..explore import MaxBoltzmann
+    from ..scale import sized
+
+    mb = MaxBoltzmann(THESIS_MAX_BOLTZMANN["epsilon"], THESIS_MAX_BOLTZMANN["T"])
+    return cliff_experiment(
+        world,
+        mb,
+        episodes=sized(EPISODES_5_3, light=100),
+        runs=sized(RUNS_5, light=5),
+        seed=0,
+        every=sized(25, light=10),
+        n_jobs=2,
+    )
+
+
+def lesson_annealed_experiment(world=None):
+    """Section 6: :func:`cliff_experiment` with epsilon-greedy 0.1 decaying by 0.995 an episode,
+    50 runs of 2,000 episodes, seed 0 (5 runs of 300 episodes on the reference backend alone)."""
+    from ..explore import EpsilonGreedy
+    from ..scale import sized
+
+    return cliff_experiment(
+        world,
+        EpsilonGreedy(THESIS_EPSILON, decay=0.995),
+        episodes=sized(EPISODES_5_2, light=300),
+        runs=sized(RUNS_5, light=5),
+        seed=0,
+    )

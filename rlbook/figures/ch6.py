@@ -105,6 +105,10 @@ __all__ = [
     "delta_check",
     "fig_6_10",
     "smoothed",
+    "lesson_lambda_sweep",
+    "lesson_hill_experiment",
+    "lesson_trace_rule_study",
+    "lesson_delta_check",
 ]
 
 
@@ -1547,3 +1551,47 @@ def equivalence_findings(check) -> list:
             ),  # fmt: skip
         ),
     ]
+
+
+# =============================================================================================
+# The lesson's scale (chapters/06-traces.ipynb): the experiments above at the sizes the chapter
+# runs, which are the library's business (``rlbook.scale.sized``: fewer where only the reference
+# backend runs). The figures' own defaults are the thesis's scale; the verdicts are judged there.
+# =============================================================================================
+def lesson_lambda_sweep():
+    """Fig 6.6 as the chapter runs it: :func:`lambda_sweep`, 20 runs of 1,000 episodes, seed 0
+    (2 runs of 200 episodes on the reference backend alone)."""
+    from ..scale import sized
+
+    return lambda_sweep(episodes=sized(1000, light=200), runs=sized(20, light=2), seed=0)
+
+
+def lesson_hill_experiment():
+    """Fig 6.8 as the chapter runs it: :func:`hill_experiment`, 100 runs of 200 episodes, seed 0
+    (10 runs of 100 episodes on the reference backend alone)."""
+    from ..scale import sized
+
+    return hill_experiment(episodes=sized(200, light=100), runs=sized(100, light=10), seed=0)
+
+
+def lesson_trace_rule_study():
+    """Fig 6.9 as the chapter runs it: :func:`trace_rule_study`, 50 runs of 200 episodes at the
+    standard alpha and 10 runs of 100 episodes for each alpha, seed 0 (3 x 50 and 2 x 20 on the
+    reference backend alone)."""
+    from ..scale import sized
+
+    return trace_rule_study(
+        runs=sized(50, light=3),
+        episodes=sized(200, light=50),
+        alpha_runs=sized(10, light=2),
+        alpha_episodes=sized(100, light=20),
+        seed=0,
+    )
+
+
+def lesson_delta_check():
+    """Fig 6.10 as the chapter runs it: :func:`delta_check`, 30 runs of 100 episodes, seed 0 (5
+    runs on the reference backend alone)."""
+    from ..scale import sized
+
+    return delta_check(runs=sized(30, light=5), episodes=100, seed=0)

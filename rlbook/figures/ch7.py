@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import plot
+from ..scale import sized
 from ..worlds import problems
 from . import colours, new_figure, recipe
 from .replication import Exact, Finding, Verdict, _num, by_rule, compared, findings, no, not_shown, partly, yes
@@ -101,7 +102,7 @@ ETA_VALUES = (0.3, 0.2, 0.1, 0.05, 0.0)
 ETA_SETTINGS = dict(
     problem="random-10x10", alpha=0.2, gamma=0.99, epsilon=0.1, n_planning=5, capacity=50, episodes=30, runs=30
 )
-#: Figs 7.4-7.5: the readings (module docstring). ``runs``: the figure's default; the chapter runs 20.
+#: Figs 7.4-7.5: the readings (module docstring). ``runs``: the figures' and the chapter's default.
 MODEL_SETTINGS = dict(
     problem="maze-15x15", rewards="binary", alpha=0.2, gamma=0.99, epsilon=0.1, eta=0.1, lam=0.8, episodes=20, runs=50
 )
@@ -117,6 +118,11 @@ PLANNING_COLOURS = {
     "SARSA(0.8)": "#e7298a",
     "Q-learning": "#666666",
 }
+
+
+def _runs(runs, full, *, light):
+    """``runs`` as given, or (None) ``full``, ``light`` where only the reference backend runs."""
+    return sized(full, light=light) if runs is None else runs
 
 
 # =============================================================================================
@@ -373,13 +379,16 @@ def eta_experiment(
     gamma=ETA_SETTINGS["gamma"],
     epsilon=ETA_SETTINGS["epsilon"],
     episodes=ETA_SETTINGS["episodes"],
-    runs=ETA_SETTINGS["runs"],
+    runs=None,
     seed=0,
     n_jobs=-1,
 ) -> EtaExperiment:
     """Figs 7.2-7.3: Prioritized Sweeping with each threshold eta (and Q-learning) on the same
-    seeds, with the queue length recorded after every real step."""
+    seeds, with the queue length recorded after every real step. ``runs=None``: the thesis's
+    scale (30), fewer (4) where only the reference backend runs (``rlbook.scale.sized``)."""
     from ..run import compare
+
+    runs = _runs(runs, ETA_SETTINGS["runs"], light=4)
 
     world = eta_world() if world is None else world
     agents = eta_agents(etas, n_planning=n_planning, capacity=capacity, alpha=alpha, gamma=gamma, epsilon=epsilon)
@@ -410,8 +419,10 @@ class EtaStudy:
         return self.main.episodes
 
 
-def eta_study(*, runs=ETA_SETTINGS["runs"], episodes=ETA_SETTINGS["episodes"], seed=0, n_jobs=-1) -> EtaStudy:
-    """Figs 7.2-7.3 and their sensitivity runs (:class:`EtaStudy`), ``runs`` x ``episodes`` each."""
+def eta_study(*, runs=None, episodes=ETA_SETTINGS["episodes"], seed=0, n_jobs=-1) -> EtaStudy:
+    """Figs 7.2-7.3 and their sensitivity runs (:class:`EtaStudy`), ``runs`` x ``episodes`` each
+    (``runs=None``: as :func:`eta_experiment`)."""
+    runs = _runs(runs, ETA_SETTINGS["runs"], light=4)
     scale = dict(runs=runs, episodes=episodes, seed=seed, n_jobs=n_jobs)
     return EtaStudy(
         main=eta_experiment(**scale),
@@ -945,14 +956,17 @@ def model_experiment(
     world=None,
     agents=None,
     episodes=MODEL_SETTINGS["episodes"],
-    runs=MODEL_SETTINGS["runs"],
+    runs=None,
     seed=0,
     n_jobs=-1,
     **agent_settings,
 ) -> ModelExperiment:
     """Figs 7.4-7.5: the agents of ``model_agents(**agent_settings)`` (or ``agents``) on the
-    maze of ``model_world()`` (or ``world``), with PS's queue length recorded per real step."""
+    maze of ``model_world()`` (or ``world``), with PS's queue length recorded per real step.
+    ``runs=None``: 50, fewer (2) where only the reference backend runs (``rlbook.scale.sized``)."""
     from ..run import compare
+
+    runs = _runs(runs, MODEL_SETTINGS["runs"], light=2)
 
     world = model_world() if world is None else world
     agents = model_agents(**agent_settings) if agents is None else agents
@@ -984,8 +998,10 @@ class ModelStudy:
         return self.main.episodes
 
 
-def model_study(*, runs=MODEL_SETTINGS["runs"], episodes=MODEL_SETTINGS["episodes"], seed=0, n_jobs=-1) -> ModelStudy:
-    """Figs 7.4-7.5 and their sensitivity runs (:class:`ModelStudy`), ``runs`` x ``episodes`` each."""
+def model_study(*, runs=None, episodes=MODEL_SETTINGS["episodes"], seed=0, n_jobs=-1) -> ModelStudy:
+    """Figs 7.4-7.5 and their sensitivity runs (:class:`ModelStudy`), ``runs`` x ``episodes`` each
+    (``runs=None``: as :func:`model_experiment`)."""
+    runs = _runs(runs, MODEL_SETTINGS["runs"], light=2)
     scale = dict(runs=runs, episodes=episodes, seed=seed, n_jobs=n_jobs)
     worlds = {
         "slip": model_world(),
@@ -1396,14 +1412,16 @@ def dyna_maze_experiment(
     gamma=DYNA_MAZE_SETTINGS["gamma"],
     epsilon=DYNA_MAZE_SETTINGS["epsilon"],
     episodes=DYNA_MAZE_SETTINGS["episodes"],
-    runs=DYNA_MAZE_SETTINGS["runs"],
+    runs=None,
     seed=0,
     n_jobs=-1,
     after_episodes=2,
 ) -> DynaMazeExperiment:
     """Sutton & Barto's fig 8.2: Dyna-Q with n planning steps per real step on their maze (n = 0 is
     Q-learning), the same seeds; plus each n's Q tables after ``after_episodes`` episodes (their
-    fig 8.3 shows the policies halfway through the second)."""
+    fig 8.3 shows the policies halfway through the second). ``runs=None``: their 30, fewer (4)
+    where only the reference backend runs (``rlbook.scale.sized``)."""
+    runs = _runs(runs, DYNA_MAZE_SETTINGS["runs"], light=4)
     from ..agents.planning import DynaQ
     from ..explore import EpsilonGreedy
     from ..run import compare, run

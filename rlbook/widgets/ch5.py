@@ -201,16 +201,21 @@ def on_off_draw(fig, world, data):
         Line2D([], [], color="black", ls="--", lw=1.2, label="path of the DP fixed point"),
         Patch(facecolor="#555555", alpha=0.25, lw=0, label=band_label(runs)),
     ]
+    # The mazes' cell kinds (the heat map covers the free cells; the terminal ones keep their colour).
+    kinds = [ch for ch in ("A", "C", "G") if np.any(world.cells == ch)]
+    cells = [Patch(facecolor=plot.CELL_STYLE[ch][0], edgecolor="#888888", label=plot.CELL_STYLE[ch][1]) for ch in kinds]
+    band_at = len(handles) - 1  # the band's entry, which refresh() rewrites
+    handles += cells
     legend = fig.legend(
         handles=handles,
         loc="outside lower center",
-        ncol=len(handles),
+        ncol=4,
         fontsize="small",
         frameon=False,
         handlelength=1.5,
         columnspacing=1.2,
     )
-    band_handle, band_text = legend.legend_handles[-1], legend.get_texts()[-1]
+    band_handle, band_text = legend.legend_handles[band_at], legend.get_texts()[band_at]
     band_handle.set_visible(runs >= MIN_BAND_RUNS)
 
     def refresh(data):
