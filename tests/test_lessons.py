@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 LESSONS = sorted((ROOT / "chapters").glob("0[1-8]-*.ipynb"))
 MAX_WORDS = 4000
 SHORTENED = {"01", "02", "03", "04", "05", "06", "07", "08"}  # the lessons already within MAX_WORDS
-CLEAN = {"01", "02", "03", "04", "05", "06", "07"}  # the lessons already free of developer talk
+CLEAN = {"01", "02", "03", "04", "05", "06", "07", "08"}  # the lessons already free of developer talk
 NOT_YET = pytest.mark.xfail(strict=True, reason="not yet shortened (issue 20)")
 FORBIDDEN = {
     "rl.sized": re.compile(r"rl\.sized"),

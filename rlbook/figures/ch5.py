@@ -1122,3 +1122,145 @@ def lesson_annealed_experiment(world=None):
         runs=sized(RUNS_5, light=5),
         seed=0,
     )
+
+
+# -- Sutton & Barto's figs 6.3 and 6.5 (kind "book"): Expected SARSA and the maximisation bias ------
+EXPECTED_SARSA_SETTINGS = dict(alphas=(0.1, 0.5, 1.0), epsilon=0.1, episodes=100, runs=30)
+
+
+@dataclass
+class ExpectedSarsaExperiment:
+    """Per alpha and learner, each run's mean reward per episode over the episodes run."""
+
+    reward: dict
+    alphas: tuple
+    runs: int
+    episodes: int
+
+
+def expected_sarsa_experiment(runs=None, episodes=None, *, seed=0, **settings) -> ExpectedSarsaExperiment:
+    """Sutton & Barto's fig 6.3 (interim performance): SARSA, Expected SARSA and Q-learning on
+    their cliff walk, epsilon-greedy 0.1, the mean reward per episode of the first 100 episodes."""
+    from ..agents.onestep import ExpectedSarsa, QLearning, Sarsa
+    from ..explore import EpsilonGreedy
+    from ..run import run
+
+    s = {**EXPECTED_SARSA_SETTINGS, **settings}
+    runs = s["runs"] if runs is None else runs
+    episodes = s["episodes"] if episodes is None else episodes
+    world = problems.load("sutton-cliff")
+    reward = {}
+    for alpha in s["alphas"]:
+        for L in (Sarsa, ExpectedSarsa, QLearning):
+            agent = L(alpha=alpha, gamma=1.0, explore=EpsilonGreedy(s["epsilon"]))
+            res = run(world, agent, episodes=episodes, runs=runs, seed=seed)
+            reward[alpha, L.__name__] = res.reward.mean(axis=1)
+    return ExpectedSarsaExperiment(reward, tuple(s["alphas"]), runs, episodes)
+
+
+@findings(
+    "S&B 6.3",
+    experiment=expected_sarsa_experiment,
+    thesis_scale=dict(runs=EXPECTED_SARSA_SETTINGS["runs"], episodes=EXPECTED_SARSA_SETTINGS["episodes"]),
+    reading="the book's interim measure (the first 100 episodes) at three of its alphas; it averages 50,000 runs",
+)
+def expected_sarsa_findings(exp) -> list:
+    """Fig 6.3's claim that Expected SARSA does better than SARSA, most of all at a large alpha."""
+    evidence = tuple(
+        compared(
+            f"Expected SARSA, alpha {alpha:g}",
+            exp.reward[alpha, "ExpectedSarsa"],
+            f"SARSA, alpha {alpha:g}",
+            exp.reward[alpha, "Sarsa"],
+            expect="higher",
+            metric="mean reward per episode",
+            episodes=f"episodes 1-{exp.episodes}",
+        )
+        for alpha in exp.alphas
+    )
+    means = "; ".join(
+        f"alpha {a:g}: {exp.reward[a, 'ExpectedSarsa'].mean():.1f} against {exp.reward[a, 'Sarsa'].mean():.1f}"
+        for a in exp.alphas
+    )
+    return [
+        Finding(
+            "Expected SARSA collects more reward than SARSA on the cliff, for every alpha",
+            "fig. 6.3",
+            "mean reward per episode, Expected SARSA against SARSA: " + means,
+            by_rule(*evidence),
+            kind="book",
+            evidence=evidence,
+        )
+    ]
+
+
+MAX_BIAS_SETTINGS = dict(alpha=0.1, epsilon=0.1, episodes=300, runs=200)
+
+
+@dataclass
+class MaxBiasExperiment:
+    """Per learner, each run's share of the first ``early`` episodes that went left from A, and
+    the same per episode (means over runs)."""
+
+    left: dict
+    curve: dict
+    runs: int
+    episodes: int
+    early: int
+
+
+def max_bias_experiment(runs=None, episodes=None, *, seed=0, early=20, **settings) -> MaxBiasExperiment:
+    """Sutton & Barto's fig 6.5 on their MDP (``sutton-max-bias``): how often Q-learning and Double
+    Q-learning go left from A, epsilon-greedy 0.1, alpha 0.1."""
+    from ..agents.onestep import DoubleQLearning, QLearning
+    from ..explore import EpsilonGreedy
+    from ..run import run
+
+    s = {**MAX_BIAS_SETTINGS, **settings}
+    runs = s["runs"] if runs is None else runs
+    episodes = s["episodes"] if episodes is None else episodes
+    world = problems.load("sutton-max-bias")
+    left, curve = {}, {}
+    for L in (QLearning, DoubleQLearning):
+        res = run(
+            world,
+            L(alpha=s["alpha"], gamma=1.0, explore=EpsilonGreedy(s["epsilon"])),
+            episodes=episodes,
+            runs=runs,
+            seed=seed,
+        )
+        went_left = res.steps == 2  # left takes two steps (A, then B), right one
+        left[L.__name__] = went_left[:, :early].mean(axis=1)
+        curve[L.__name__] = went_left.mean(axis=0)
+    return MaxBiasExperiment(left, curve, runs, episodes, early)
+
+
+@findings(
+    "S&B 6.5",
+    experiment=max_bias_experiment,
+    thesis_scale=dict(runs=MAX_BIAS_SETTINGS["runs"], episodes=MAX_BIAS_SETTINGS["episodes"]),
+    reading="every state has 10 actions here (one action count per MDP): in A, 9 of them go right, so "
+    "exploration goes left with probability 0.01, not the book's 0.05",
+)
+def max_bias_findings(exp) -> list:
+    """Fig 6.5's claim: Q-learning goes left far more often than Double Q-learning at first."""
+    evidence = compared(
+        "Q-learning",
+        exp.left["QLearning"],
+        "Double Q-learning",
+        exp.left["DoubleQLearning"],
+        expect="higher",
+        metric="share of episodes that went left",
+        episodes=f"episodes 1-{exp.early}",
+    )
+    return [
+        Finding(
+            "Q-learning goes left from A much more often than Double Q-learning in the early episodes",
+            "fig. 6.5",
+            f"left in the first {exp.early} episodes: Q-learning {exp.left['QLearning'].mean():.0%}, "
+            f"Double Q-learning {exp.left['DoubleQLearning'].mean():.0%} ({exp.runs} runs); the optimum is 1 %",
+            by_rule(evidence),
+            kind="book",
+            evidence=evidence,
+        )
+    ]

@@ -1595,3 +1595,128 @@ def lesson_delta_check():
     from ..scale import sized
 
     return delta_check(runs=sized(30, light=5), episodes=100, seed=0)
+
+
+# -- Sutton & Barto's figs 7.2 and 12.3 (kind "book"): n-step TD and the offline lambda-return ------
+WALK_SETTINGS = dict(alphas=tuple(np.round(np.arange(0.05, 1.0001, 0.05), 2)), episodes=10, runs=100)
+
+
+@dataclass
+class WalkSweepExperiment:
+    """Per setting (n, or lambda), per alpha: each run's RMS error averaged over its episodes."""
+
+    rms: dict
+    settings: tuple
+    alphas: tuple
+    runs: int
+    episodes: int
+    label: str
+
+
+def _walk_sweep(make, settings, label, runs, episodes, seed, alphas):
+    from ..predict import predict
+
+    world = problems.load("random-walk-19")
+    rms = {}
+    for x in settings:
+        for alpha in alphas:
+            res = predict(world, make(x, alpha), episodes=episodes, runs=runs, seed=seed)
+            rms[x, alpha] = res.rms.mean(axis=1)
+    return WalkSweepExperiment(rms, tuple(settings), tuple(alphas), runs, episodes, label)
+
+
+def n_step_td_experiment(runs=None, episodes=None, *, seed=0, ns=(1, 2, 4, 8, 16, 32, 64), alphas=None):
+    """Sutton & Barto's fig 7.2: n-step TD on the 19-state random walk, RMS error over the first
+    10 episodes against alpha, for several n."""
+    from ..agents.prediction import TD
+
+    s = WALK_SETTINGS
+    return _walk_sweep(
+        lambda n, alpha: TD(alpha=float(alpha), n=int(n)),
+        ns,
+        "n",
+        s["runs"] if runs is None else runs,
+        s["episodes"] if episodes is None else episodes,
+        seed,
+        s["alphas"] if alphas is None else alphas,
+    )
+
+
+def lambda_return_experiment(runs=None, episodes=None, *, seed=0, lams=(0.0, 0.4, 0.8, 0.9, 0.95, 1.0), alphas=None):
+    """Sutton & Barto's fig 12.3: the offline lambda-return (their eq. 12.4: each update against the
+    current values) on the 19-state random walk, RMS error over the first 10 episodes."""
+    from ..agents.prediction import LambdaReturn
+
+    s = WALK_SETTINGS
+    return _walk_sweep(
+        lambda lam, alpha: LambdaReturn(alpha=float(alpha), lam=float(lam)),
+        lams,
+        "lambda",
+        s["runs"] if runs is None else runs,
+        s["episodes"] if episodes is None else episodes,
+        seed,
+        s["alphas"] if alphas is None else alphas,
+    )
+
+
+def _best(exp, x):
+    """The alpha whose mean RMS is lowest for setting ``x``, and that alpha's per-run values."""
+    alpha = min(exp.alphas, key=lambda a: exp.rms[x, a].mean())
+    return alpha, exp.rms[x, alpha]
+
+
+def _intermediate_best(exp, claim, source):
+    best = {x: _best(exp, x) for x in exp.settings}
+    top = min(exp.settings, key=lambda x: best[x][1].mean())
+    lo, hi = exp.settings[0], exp.settings[-1]
+    evidence = tuple(
+        compared(
+            f"{exp.label} = {top:g}",
+            best[top][1],
+            f"{exp.label} = {x:g}",
+            best[x][1],
+            expect="lower",
+            metric="RMS error, mean of episodes 1-10, at its best alpha",
+            episodes=f"episodes 1-{exp.episodes}",
+        )
+        for x in (lo, hi)
+        if x != top
+    )
+    measured = ", ".join(f"{exp.label} {x:g}: {best[x][1].mean():.3f} (alpha {best[x][0]:g})" for x in exp.settings)
+    verdict = by_rule(*evidence) if top not in (lo, hi) else no(f"the best is at {exp.label} = {top:g}, an end")
+    return Finding(claim, source, "best RMS per setting: " + measured, verdict, kind="book", evidence=evidence)
+
+
+@findings(
+    "S&B 7.2",
+    experiment=n_step_td_experiment,
+    thesis_scale=dict(runs=WALK_SETTINGS["runs"], episodes=WALK_SETTINGS["episodes"]),
+    reading="the book's settings (100 runs of 10 episodes); n up to 64 of its 512",
+)
+def n_step_td_findings(exp) -> list:
+    """Fig 7.2's claim: an intermediate n learns best; one-step TD and long returns do worse."""
+    return [
+        _intermediate_best(exp, "an intermediate n gives the lowest error, below TD(0)'s and long returns'", "fig. 7.2")
+    ]
+
+
+@findings(
+    "S&B 12.3",
+    experiment=lambda_return_experiment,
+    thesis_scale=dict(runs=WALK_SETTINGS["runs"], episodes=WALK_SETTINGS["episodes"]),
+    reading="the book's settings (100 runs of 10 episodes); the lambda-returns from the values at the episode's start",
+)
+def lambda_return_findings(exp) -> list:
+    """Fig 12.3's claims: an intermediate lambda is best, and no alpha up to 1 makes it diverge."""
+    worst = max(exp.rms[x, a].mean() for x in exp.settings for a in exp.alphas)
+    return [
+        _intermediate_best(exp, "an intermediate lambda gives the lowest error, below lambda 0 and 1", "fig. 12.3"),
+        Finding(
+            "the offline lambda-return stays bounded for every alpha up to 1",
+            "fig. 12.3",
+            f"the largest mean RMS over every lambda and alpha: {worst:.3f}",
+            yes() if np.isfinite(worst) and worst < 1.0 else no(f"{worst:.3g}"),
+            kind="book",
+            evidence=Exact(values={"largest mean RMS": worst}, against="below 1 (the values start 0.5 RMS away)"),
+        ),
+    ]

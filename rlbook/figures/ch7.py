@@ -1685,3 +1685,215 @@ def fig_dyna_values(experiment=None, *, run=0, ns=None, **kwargs):
         fontsize="medium",
     )
     return fig
+
+
+# -- Sutton & Barto's figs 8.4-8.5 and Example 8.4 (kind "book"): the canon's planning claims ------
+CHANGING_SETTINGS = dict(alpha=1.0, gamma=0.95, epsilon=0.1, n_planning=10, kappa=1e-3, runs=20)
+
+
+@dataclass
+class ChangingMazeExperiment:
+    """Dyna-Q and Dyna-Q+ on the blocking and shortcut mazes: the goals each run reached by every
+    real step (``goals[name][maze]``: runs x steps), the switch and horizon of each maze."""
+
+    goals: dict
+    switch: dict
+    horizon: dict
+    runs: int
+    settings: dict
+
+
+def _goals_by_step(res, horizon) -> np.ndarray:
+    """Goals reached by each real step 1..horizon, per run (the reward is 1 at the goal only)."""
+    ends = np.cumsum(res.steps, axis=1)
+    out = np.zeros((res.steps.shape[0], horizon), dtype=np.int64)
+    for r in range(res.steps.shape[0]):
+        done = ends[r][(~res.truncated[r]) & (ends[r] <= horizon)]
+        np.add.at(out[r], done - 1, 1)
+    return np.cumsum(out, axis=1)
+
+
+def changing_maze_experiment(runs=None, *, seed=0, **settings) -> ChangingMazeExperiment:
+    """Sutton & Barto's figs 8.4-8.5: cumulative reward of Dyna-Q and Dyna-Q+ (n = 10 planning
+    steps, kappa 1e-3) on the blocking maze (the way closes after 1000 real steps; 3000 shown)
+    and the shortcut maze (a shorter way opens after 3000; 6000 shown). The mazes change during
+    a run, which only the reference backend runs (rl.ChangingWorld)."""
+    from ..agents.planning import DynaQ, DynaQPlus
+    from ..explore import EpsilonGreedy
+    from ..run import run
+
+    s = {**CHANGING_SETTINGS, **settings}
+    runs = s["runs"] if runs is None else runs
+    explore = EpsilonGreedy(s["epsilon"])
+    base = dict(alpha=s["alpha"], gamma=s["gamma"], explore=explore, n_planning=s["n_planning"])
+    agents = {"Dyna-Q": DynaQ(**base), "Dyna-Q+": DynaQPlus(**base, kappa=s["kappa"])}
+    mazes = {"blocking": ("sutton-blocking-maze", 1000, 3000), "shortcut": ("sutton-shortcut-maze", 3000, 6000)}
+    goals = {name: {} for name in agents}
+    for maze, (problem, _, horizon) in mazes.items():
+        world = problems.load(problem)
+        for name, agent in agents.items():
+            # enough episodes to pass the horizon: no episode is shorter than the shortest path
+            res = run(world, agent, episodes=horizon // 10, runs=runs, seed=seed)
+            goals[name][maze] = _goals_by_step(res, horizon)
+    return ChangingMazeExperiment(
+        goals,
+        {m: v[1] for m, v in mazes.items()},
+        {m: v[2] for m, v in mazes.items()},
+        runs,
+        dict(s, runs=runs, seed=seed),
+    )
+
+
+@findings(
+    "S&B 8.4",
+    "S&B 8.5",
+    experiment=changing_maze_experiment,
+    thesis_scale=dict(runs=CHANGING_SETTINGS["runs"]),
+    reading="the book's settings as far as it states them (n = 10, epsilon 0.1); alpha 1 and kappa 1e-3 are ours",
+    scale=lambda exp: f"{exp.runs} runs of 3000 (blocking) and 6000 (shortcut) real steps",
+)
+def changing_maze_findings(exp) -> list:
+    """Sutton & Barto's figs 8.4-8.5 (kind "book"): Dyna-Q+ recovers from a blocked way and finds a
+    new shortcut; Dyna-Q finds the blocked way's replacement later and the shortcut not at all."""
+    rows = []
+    plus, plain = exp.goals["Dyna-Q+"], exp.goals["Dyna-Q"]
+    h = exp.horizon["blocking"]
+    evidence = compared(
+        "Dyna-Q+",
+        plus["blocking"][:, h - 1],
+        "Dyna-Q",
+        plain["blocking"][:, h - 1],
+        expect="higher",
+        metric="goals reached",
+        episodes=f"real steps 1-{h:,}",
+    )
+    rows.append(
+        Finding(
+            "on the blocking maze, Dyna-Q+ collects more reward than Dyna-Q",
+            "fig. 8.4",
+            f"goals in {h:,} steps: Dyna-Q+ {plus['blocking'][:, h - 1].mean():.1f}, "
+            f"Dyna-Q {plain['blocking'][:, h - 1].mean():.1f} (means of {exp.runs} runs)",
+            by_rule(evidence, why="the interval of the difference lies above 0"),
+            kind="book",
+            evidence=evidence,
+        )
+    )
+    switch, h = exp.switch["shortcut"], exp.horizon["shortcut"]
+    after = {name: g["shortcut"][:, h - 1] - g["shortcut"][:, switch - 1] for name, g in exp.goals.items()}
+    evidence = compared(
+        "Dyna-Q+",
+        after["Dyna-Q+"],
+        "Dyna-Q",
+        after["Dyna-Q"],
+        expect="higher",
+        metric="goals reached after the shortcut opened",
+        episodes=f"real steps {switch + 1:,}-{h:,}",
+    )
+    rows.append(
+        Finding(
+            "on the shortcut maze, Dyna-Q+ finds the shortcut and Dyna-Q keeps to the long way",
+            "fig. 8.5",
+            f"goals in steps {switch + 1:,}-{h:,}: Dyna-Q+ {after['Dyna-Q+'].mean():.1f}, "
+            f"Dyna-Q {after['Dyna-Q'].mean():.1f}",
+            by_rule(evidence, why="the interval of the difference lies above 0"),
+            kind="book",
+            evidence=evidence,
+        )
+    )
+    return rows
+
+
+SWEEPING_SETTINGS = dict(alpha=0.5, gamma=0.95, epsilon=0.1, n_planning=5, eta=1e-4, runs=20, tolerance=1.2)
+
+
+@dataclass
+class SweepingRulesExperiment:
+    """Per agent, the updates each run made until its greedy path was within ``tolerance`` times
+    the shortest (inf: not within 80 episodes)."""
+
+    updates: dict
+    runs: int
+    settings: dict
+
+
+def sweeping_rules_experiment(runs=None, *, seed=1, **settings) -> SweepingRulesExperiment:
+    """Sutton & Barto's Example 8.4 on their Dyna maze: the updates Dyna-Q and both Prioritized
+    Sweeping rules need until their greedy path is near the shortest (14 steps). Each run is
+    re-run with one episode more until it is (the same seed gives the same first episodes)."""
+    from ..agents.planning import DynaQ, PrioritizedSweeping
+    from ..explore import EpsilonGreedy
+    from ..run import run
+
+    s = {**SWEEPING_SETTINGS, **settings}
+    runs = s["runs"] if runs is None else runs
+    world = problems.load("sutton-dyna-maze")
+    mdp = world.to_mdp()
+    start = int(np.flatnonzero(mdp.start)[0])
+    shortest = len(world.shortest_path()) - 1
+
+    def path_length(Q):
+        state, n = start, 0
+        while not mdp.terminal[state] and n < 100:
+            state, n = mdp.next_state[state, int(np.argmax(Q[state])), 0], n + 1
+        return n
+
+    base = dict(alpha=s["alpha"], gamma=s["gamma"], explore=EpsilonGreedy(s["epsilon"]), n_planning=s["n_planning"])
+    agents = {
+        "Dyna-Q": DynaQ(**base),
+        "PS (the book's rule)": PrioritizedSweeping(**base, eta=s["eta"], rule="sutton-barto"),
+        "PS (the thesis's rule)": PrioritizedSweeping(**base, eta=s["eta"]),
+    }
+    updates = {}
+    for name, agent in agents.items():
+        found = np.full(runs, np.inf)
+        for episodes in range(1, 81):
+            res = run(world, agent, episodes=episodes, runs=runs, seed=seed)
+            for r in np.flatnonzero(np.isinf(found)):
+                if path_length(res.Q[r]) <= s["tolerance"] * shortest:
+                    found[r] = res.updates[r].sum()
+            if np.all(np.isfinite(found)):
+                break
+        updates[name] = found
+    return SweepingRulesExperiment(updates, runs, dict(s, runs=runs, seed=seed, shortest=shortest))
+
+
+@findings(
+    "S&B Ex 8.4",
+    experiment=sweeping_rules_experiment,
+    thesis_scale=dict(runs=SWEEPING_SETTINGS["runs"]),
+    reading="'until optimal' read as a greedy path within 1.2 times the shortest (ties in Q leave some "
+    "runs short of the exact optimum for long)",
+    scale=lambda exp: f"{exp.runs} runs, each until its greedy path is near the shortest",
+)
+def sweeping_rules_findings(exp) -> list:
+    """Sutton & Barto's Example 8.4 (kind "book"): Prioritized Sweeping needs 5-10 times fewer
+    updates than Dyna-Q on the Dyna maze; and the course's check that the thesis's variant saves
+    less (its real pair first, its predecessors every pair ever seen)."""
+    med = {name: float(np.median(u)) for name, u in exp.updates.items()}
+    book = med["Dyna-Q"] / med["PS (the book's rule)"]
+    thesis = med["Dyna-Q"] / med["PS (the thesis's rule)"]
+    measured = ", ".join(f"{name} {m:,.0f}" for name, m in med.items()) + f" updates (medians of {exp.runs} runs)"
+    return [
+        Finding(
+            "prioritized sweeping needs 5 to 10 times fewer updates than Dyna-Q to find the way",
+            "Example 8.4",
+            measured + f": {book:.1f}x fewer",
+            yes(f"{book:.1f}x")
+            if 5.0 <= book <= 10.0
+            else partly(f"{book:.1f}x")
+            if book > 1.0
+            else no(f"{book:.1f}x"),
+            kind="book",
+            evidence=Exact(values={"Dyna-Q / PS (book), medians": book}, against="5 to 10 (the book's range)"),
+        ),
+        Finding(
+            "the thesis's variant of prioritized sweeping saves fewer updates than the book's",
+            "sec. 7.2 against S&B sec. 8.4",
+            f"Dyna-Q / PS: {thesis:.1f}x with the thesis's rule, {book:.1f}x with the book's",
+            yes() if thesis < book else no(),
+            kind="course",
+            evidence=Exact(
+                values={"thesis's rule": thesis, "book's rule": book}, against="the thesis's ratio below the book's"
+            ),
+        ),
+    ]

@@ -37,6 +37,7 @@ import numpy as np
 from matplotlib.ticker import MaxNLocator
 
 from .. import plot
+from ..scale import sized
 from ..worlds import problems
 from . import new_figure
 from .ch7 import _and, _ruled
@@ -185,11 +186,12 @@ class ClosingComparison:
 
 
 def closing_comparison(
-    names=tuple(CLOSING_PROBLEMS), *, runs=10, seed=0, tune_seed=100, tune_runs=None, episodes=None, n_jobs=-1
+    names=tuple(CLOSING_PROBLEMS), *, runs=None, seed=0, tune_seed=100, tune_runs=None, episodes=None, n_jobs=-1
 ) -> ClosingComparison:
     """Pick each family's best member per problem on ``tune_seed`` (``tune_runs`` runs), then run
-    every member on ``seed`` (``runs`` runs). ``episodes``: {problem: episodes} to override
-    :data:`CLOSING_PROBLEMS`."""
+    every member on ``seed`` (``runs`` runs; None: 10, or 2 where only the reference backend runs).
+    ``episodes``: {problem: episodes} to override :data:`CLOSING_PROBLEMS`."""
+    runs = sized(10, light=2) if runs is None else runs
     probs = tuple(names)
     tune_runs = runs if tune_runs is None else tune_runs
     eps = {p: (episodes or {}).get(p, CLOSING_PROBLEMS[p]["episodes"]) for p in probs}
