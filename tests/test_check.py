@@ -537,3 +537,43 @@ def test_no_solution_line_appears_in_its_exercise():
         nb = nbformat.read(ROOT / "exercises" / src.name, as_version=4)
         text = "\n".join(c.source for c in nb.cells)
         assert not [s for s in lines if s in text], src.name
+
+
+def _solution_lines(path, shortest=12):
+    """The lines of a solution notebook's solution blocks (not comments), at least ``shortest`` long."""
+    lines, inside = [], False
+    for cell in nbformat.read(path, as_version=4).cells:
+        for line in cell.source.splitlines() if cell.cell_type == "code" else ():
+            s = line.strip()
+            if s in ("### BEGIN SOLUTION", "### END SOLUTION"):
+                inside = s == "### BEGIN SOLUTION"
+            elif inside and len(s) >= shortest and not s.startswith("#"):
+                lines.append(s)
+    return lines
+
+
+def _stored_text(path):
+    """A notebook's sources and its stored text outputs."""
+    parts = []
+    for cell in nbformat.read(path, as_version=4).cells:
+        parts.append(cell.source)
+        for out in cell.get("outputs", []):
+            parts.append(out.get("text", ""))
+            parts.append("".join(out.get("data", {}).get("text/plain", "")))
+    return "\n".join(parts)
+
+
+def test_no_solution_line_appears_in_a_lesson_or_replication_notebook():
+    # Set-up lines (loading a problem, a settings dict) are allowed: a lesson and an answer both start so.
+    setup = ("rl.problems.load(", "settings = dict(", "import ")
+    lines = {
+        (src.name, s)
+        for src in sorted((ROOT / "solutions").glob("*.ipynb"))
+        for s in _solution_lines(src)
+        if not any(word in s for word in setup)
+    }
+    found = []
+    for notebook in sorted((ROOT / "chapters").glob("*.ipynb")) + sorted((ROOT / "replication").glob("*.ipynb")):
+        text = _stored_text(notebook)
+        found += [f"{notebook.name}: {s} (from {name})" for name, s in sorted(lines) if s in text]
+    assert found == [], "solution lines outside solutions/:\n" + "\n".join(found)
