@@ -182,6 +182,11 @@ def test_three_agents_give_what_rl_run_gives_for_the_same_seed():
     assert sim.agent_figure.axes[0].lines, "no greedy path drawn"
     # The bar counts episodes over all three agents (15 episodes x 3 runs each), and ends full.
     assert sim.w_progress.max == sim.w_progress.value == 3 * 15 * 3
+    # Steps per episode span decades (a random first walk, then the learned path): a log axis, so
+    # that the later episodes are not flattened into the x axis; accumulated panels stay linear.
+    scales = {ax.get_title(): ax.get_yscale() for ax in sim.results_figure.axes if ax.get_title()}
+    steps = [s for title, s in scales.items() if "steps" in title.lower() and "accum" not in title.lower()]
+    assert steps and all(s in ("log", "symlog") for s in steps), scales
 
 
 def test_stop_from_another_thread_ends_a_long_run_within_a_second():

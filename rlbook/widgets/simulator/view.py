@@ -38,6 +38,25 @@ from .model import (
 __all__ = ["Simulator"]
 
 CPU_PANELS = ("reward", "cum_reward", "steps", "cum_steps", "cpu_time", "cum_cpu_time")
+COUNTS = ("steps", "updates", "cpu_time")  # per-episode panels that hold counts (never below 0)
+
+
+def _spanning_decades(curves, panels) -> tuple:
+    """The per-episode count panels whose mean curves span more than a decade: drawn on a log axis,
+    where a linear one would flatten every curve but the first episodes' (thesis fig A.5 draws
+    them so too)."""
+    out = []
+    for panel in panels:
+        if panel not in COUNTS:
+            continue
+        means = [np.atleast_2d(np.asarray(c[panel], dtype=float)).mean(axis=0) for c in curves.values()]
+        top = max(float(m.max()) for m in means)
+        low = min(float(m[m > 0].min()) if np.any(m > 0) else top for m in means)
+        if top > 10 * max(low, 1e-12):
+            out.append(panel)
+    return tuple(out)
+
+
 UPDATE_PANELS = ("reward", "cum_reward", "steps", "cum_steps", "updates", "cum_updates")
 
 
@@ -570,7 +589,9 @@ class Simulator:
         fig.clear()
         ax = fig.add_subplot()
         title = f"{world.name}\nDP values and policy, gamma {self.model.dp_gamma:g}"  # two lines: no clipping
-        plot.maze(world, ax=ax, values=solution.V, policy=solution.Q, title=title, legend=False)
+        # One arrow per state (the first best action): DP's exact ties drew overlapping arrows as blobs.
+        best = np.argmax(solution.Q, axis=1)
+        plot.maze(world, ax=ax, values=solution.V, policy=best, title=title, legend=False, colorbar_label="V by DP")
         if world.wind is not None:
             for c, strength in enumerate(world.wind):
                 if strength:
@@ -599,7 +620,9 @@ class Simulator:
             for ax in grid[3]:
                 ax.set_visible(False)
             curves = {n: r.curves() for n, r in results.items()}
-            plot.learning_curves(curves, axes=grid[:3].ravel(), panels=panels, cpu_noise=None)
+            plot.learning_curves(
+                curves, axes=grid[:3].ravel(), panels=panels, cpu_noise=None, log=_spanning_decades(curves, panels)
+            )
         self._show_which()
         self._show_results()
         self._draw_agent()
@@ -621,7 +644,15 @@ class Simulator:
             Q = result.Q[0]
             path = greedy_path(world, Q, max_steps=4 * world.n_states)
             values = np.where(world.terminal, 0.0, Q.max(axis=1))
-            plot.maze(world, ax=ax, values=values, policy=Q, path=path, title=f"{name}\nmax Q, greedy policy and path")
+            plot.maze(
+                world,
+                ax=ax,
+                values=values,
+                policy=Q,
+                path=path,
+                title=f"{name}\nmax Q, greedy policy and path",
+                colorbar_label="max Q (run 1)",
+            )
         self._show_agent()
 
     # -- display -------------------------------------------------------------------------------------
