@@ -426,6 +426,6 @@ def test_the_readme_names_the_browser_prerequisite_and_an_honest_test_time():
     readme = " ".join((ROOT / "README.md").read_text().split())
     browser_rule = (ROOT / "Makefile").read_text().split("\nbrowser:", 1)[1].split("\n\n", 1)[0]
     assert "apt-get install -y chromium chromium-driver" in browser_rule  # what the README promises
-    assert "`chromium` and `chromium-driver`" in readme and "`make browser` installs them" in readme
+    assert "`chromium` with its `chromium-driver`" in readme and "Run `make browser` once first" in readme
     assert "10.4-11.2" not in readme
-    assert "depends on the machine" in readme and "about 20-25 minutes" in readme
+    assert "depends on the machine" in readme and "15-27 minutes" in readme

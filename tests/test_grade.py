@@ -207,3 +207,42 @@ def test_grading_folder_is_not_shipped():
     assert "grading" not in manifest
     assert not (ROOT / "grading" / "__init__.py").exists()  # not a package: packages.find never takes it
     assert grade.repository_cases() == ROOT / "grading"
+
+
+def test_the_wire_carries_data_and_builds_nothing_else():
+    # What the worker (student code) sends is decoded here: it may build data, never run code.
+    import collections
+    import types
+
+    import numpy as np
+
+    from rlbook.check.wire import WireError, decode, encode
+
+    Step = collections.namedtuple("Step", "s a r")
+    g = np.random.default_rng(3)
+    g.random()
+    value = {
+        (0, 1): [1, 2.5, float("nan"), None, True, "x"],
+        "arr": np.arange(6, dtype=np.int32).reshape(2, 3),
+        "scalar": np.float64(0.25),
+        "set": {1, 2},
+        "step": Step(1, 2, -1.0),
+        "rng": g,
+        "obj": types.SimpleNamespace(alpha=0.5, Q=np.zeros(2)),
+        "nested": (b"raw", 3 + 4j, frozenset({"a"})),
+    }
+    back = decode(encode(value))
+    assert back[0, 1][:2] == [1, 2.5] and np.isnan(back[0, 1][2]) and back[0, 1][3:] == [None, True, "x"]
+    assert back["arr"].dtype == np.int32 and np.array_equal(back["arr"], value["arr"])
+    assert isinstance(back["scalar"], np.float64) and back["set"] == {1, 2}
+    assert back["step"] == (1, 2, -1.0) and back["step"].r == -1.0
+    assert back["rng"].random() == g.random()  # the same stream, continued
+    assert back["obj"].alpha == 0.5 and back["nested"] == (b"raw", 3 + 4j, frozenset({"a"}))
+    # A crafted message can name anything; it only ever becomes data.
+    crafted = b'{"o": ["os.system", {"__reduce__": "rm -rf /"}]}'
+    assert decode(crafted).__reduce__ == "rm -rf /"
+    for bad in (b'{"x": 1}', b'{"a": ["|O", [1], ""]}', b'{"g": ["Evil", {}]}'):
+        with pytest.raises(ValueError):
+            decode(bad)
+    with pytest.raises(WireError):
+        encode(lambda: None)

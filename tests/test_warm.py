@@ -22,7 +22,7 @@ def test_the_tasks_are_every_learner_with_kernels_once_then_dp():
     assert strategies <= set(_kinds())  # every strategy of rlbook's is in the shared table
     assert work[-1] == (None, None)
     loops = work[:-1]
-    assert len(loops) == len(set(loops)) == len(learners) == 10
+    assert len(loops) == len(set(loops)) == len(learners) == 12
     assert {learner for learner, _ in loops} == learners and {s for _, s in loops} == {rl.EpsilonGreedy}
 
 

@@ -6,11 +6,12 @@ For each notebook the grader
    import`` statements and the ``def`` of each graded function (and of the notebook's other
    functions that these call). No other top-level code runs: a monkeypatch of the checker, an
    ``os.environ`` line or a print does nothing;
-2. starts a worker process (multiprocessing, spawn) that executes that code, and nothing else, in
+2. starts a worker process (a fresh interpreter) that executes that code, and nothing else, in
    a fresh module. Every call of a student's function made by a check goes to the worker: the
-   arguments are pickled over, the function runs there, and the result and the arguments (which
-   the function may change in place) come back, so the checks compare in this process, where no
-   student code runs. A call that does not return in time is ended by killing the worker
+   arguments go over as plain data (JSON, rlbook/check/wire.py: a message from student code
+   can build data here, never run code), the function runs there, and the result and the
+   arguments (which the function may change in place) come back, so the checks compare in this
+   process, where no student code runs. A call that does not return in time is ended by killing the worker
    (SIGKILL: no ``except:`` in the student's code can swallow it) and scores 0 on its criterion
    with the reason "time limit"; the next call starts a new worker;
 3. arms tripwires in the worker, per check, on the library functions the exercise re-implements
@@ -35,7 +36,6 @@ import importlib.util
 import io
 import json
 import os
-import pickle
 import sys
 import time
 import types
@@ -319,29 +319,19 @@ def _namespace_of(obj):
     return names
 
 
-class _Pickler(pickle.Pickler):
-    """Pickles what the checks pass; an object whose class cannot be found by name (a learner's
-    workspace of a class registered at run time) travels as a SimpleNamespace of its attributes."""
-
-    def reducer_override(self, obj):
-        klass = type(obj)
-        if klass.__module__ in ("builtins", "numpy") or isinstance(obj, type):
-            return NotImplemented
-        try:
-            found = importlib.import_module(klass.__module__)
-            for part in klass.__qualname__.split("."):
-                found = getattr(found, part)
-            if found is klass:
-                return NotImplemented
-        except Exception:  # noqa: BLE001 - not findable by name
-            pass
-        return (types.SimpleNamespace, (), _namespace_of(obj))
-
-
 def _dumps(value) -> bytes:
-    buffer = io.BytesIO()
-    _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(value)
-    return buffer.getvalue()
+    """``value`` for the other process (rlbook/check/wire.py: plain data, never a pickle); an object
+    whose class the other side may not have (a learner's workspace of a class made at run time)
+    travels as a SimpleNamespace of its attributes."""
+    from .wire import encode
+
+    return encode(value, _namespace_of)
+
+
+def _loads(data: bytes):
+    from .wire import decode
+
+    return decode(data)
 
 
 def _install_tripwires(names, namespace, state):
@@ -406,7 +396,7 @@ def _serve(read_fd, write_fd):
     except (OSError, AttributeError):
         pass
     inbox, outbox = Connection(read_fd, writable=False), Connection(write_fd, readable=False)
-    source, forbidden = inbox.recv()
+    source, forbidden = _loads(inbox.recv_bytes())
     _worker(inbox, outbox, source, forbidden)
 
 
@@ -420,7 +410,7 @@ def _worker(inbox, conn, source, forbidden):
     try:
         exec(compile(source, "<notebook>", "exec"), namespace)
     except BaseException as error:  # noqa: BLE001 - reported as the verdict of every call
-        conn.send(("error", f"{type(error).__name__}: {_said(error)}"))
+        conn.send_bytes(_dumps(("error", f"{type(error).__name__}: {_said(error)}")))
         return
     internals = []
     for name in CHECK_MODULES:
@@ -439,18 +429,18 @@ def _worker(inbox, conn, source, forbidden):
                 signatures[name] = str(inspect.signature(value))
             except (TypeError, ValueError):
                 signatures[name] = "(*args, **kwargs)"
-    conn.send(("ready", signatures))
+    conn.send_bytes(_dumps(("ready", signatures)))
     while True:
         try:
-            message = inbox.recv()
+            message = _loads(inbox.recv_bytes())
         except EOFError:
             return
         name, payload, armed = message
         state["armed"], state["hits"] = set(armed), []
         try:
-            args = pickle.loads(payload)
+            args = _loads(payload)
         except Exception as error:  # noqa: BLE001
-            conn.send(("broken", f"the grader could not pass the arguments ({_said(error)})", []))
+            conn.send_bytes(_dumps(("broken", f"the grader could not pass the arguments ({_said(error)})", [])))
             continue
         try:
             result = namespace[name](*args)
@@ -506,6 +496,10 @@ def _sync(orig, new):
                 _sync(orig[key], value)
             else:
                 orig[key] = value
+    elif isinstance(orig, tuple) and isinstance(new, tuple) and len(orig) == len(new):  # named tuples
+        for a, b in zip(orig, new):
+            if isinstance(a, (list, dict, np.ndarray, np.random.Generator)):
+                _sync(a, b)
     elif isinstance(orig, np.random.Generator) and isinstance(new, np.random.Generator):
         orig.bit_generator.state = new.bit_generator.state
     elif hasattr(orig, "__dict__") or hasattr(type(orig), "__slots__"):
@@ -545,13 +539,13 @@ class Worker:
         os.close(to_parent)
         self.outbox = Connection(to_child, readable=False)
         self.conn = Connection(from_child, writable=False)
-        self.outbox.send((self.source, self.forbidden))
+        self.outbox.send_bytes(_dumps((self.source, self.forbidden)))
         if not self.conn.poll(START_LIMIT):
             self.kill()
             self.start_error = f"time limit: the notebook's imports and definitions took over {START_LIMIT:g} s"
             return
         try:
-            kind, value = self.conn.recv()
+            kind, value = _loads(self.conn.recv_bytes())
         except (EOFError, OSError):
             self.kill()
             self.start_error = "the notebook's imports and definitions ended the grader's worker"
@@ -594,11 +588,11 @@ class Worker:
         except Exception as error:  # noqa: BLE001 - the grader's own limit, said plainly
             raise Fail(f"the grader could not pass the arguments of case {case} ({_said(error)})") from None
         try:
-            self.outbox.send((name, payload, tuple(armed)))
+            self.outbox.send_bytes(_dumps((name, payload, tuple(armed))))
             if not self.conn.poll(max(0.05, deadline - time.monotonic())):
                 self.kill()
                 raise Fail(f"time limit: did not return within {limit:g} s on case {case} (an endless loop?)")
-            outcome, after, hits = pickle.loads(self.conn.recv_bytes())
+            outcome, after, hits = _loads(self.conn.recv_bytes())
         except (EOFError, OSError, ConnectionError):
             code = self.process.poll() if self.process is not None else None
             self.kill()
