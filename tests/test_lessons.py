@@ -51,8 +51,9 @@ def _lesson_params(done):
 
 
 def markdown_words(path: Path) -> int:
-    """The word tokens of a notebook's markdown cells: ``len(re.findall(r"\\S+", source))`` summed."""
-    return sum(len(re.findall(r"\S+", _source(c))) for c in _cells(path) if c["cell_type"] == "markdown")
+    """The word tokens of a notebook's markdown cells: ``len(re.findall(r"\\w+", source))`` summed (so
+    "S&B's fig. 8.4" is five tokens: a count that splits at punctuation, as a reviewer's does)."""
+    return sum(len(re.findall(r"\w+", _source(c))) for c in _cells(path) if c["cell_type"] == "markdown")
 
 
 def test_every_lesson_is_found():
